@@ -1,0 +1,275 @@
+//! `graspline eval`: grasp accuracy by the paper's equations, on a scenario set or a frame
+//! directory, printed in the layout of the paper's Tables 3-6 beside its numbers.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use clap::{Args, ValueEnum};
+use graspline_framedir::{FrameDir, GroundTruth, RgbdImage};
+use graspline_perception::{
+    DepthImage, EstimatorConfig, GraspEstimator, Method, PixelBox, metrics,
+};
+use graspline_sim::Simulator;
+use nalgebra::{Point3, Vector3};
+use serde::Serialize;
+use serde_json::{Map, Value};
+use shared_types::CameraIntrinsics;
+
+use super::sim::{ScenarioArgs, SceneSource};
+use super::tables::{self, PaperTables};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BoxSource {
+    /// The ground-truth box of the visible drill: isolates the point-cloud stage.
+    Oracle,
+    /// The project's trained detector (not available yet).
+    Detector,
+}
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    pub scenes: ScenarioArgs,
+    /// Evaluate the frames of this frame directory (it must have gt/) instead of a scenario set.
+    #[arg(long)]
+    pub frames: Option<PathBuf>,
+    #[arg(long, default_value = "robust")]
+    pub method: Method,
+    #[arg(long, value_enum, default_value = "oracle")]
+    pub boxes: BoxSource,
+    /// Where to write the per-pattern results and the summary.
+    #[arg(long)]
+    pub json: PathBuf,
+    /// The paper's tables (default: ../shared/paper/paper_tables.json).
+    #[arg(long)]
+    pub paper_tables: Option<PathBuf>,
+}
+
+/// One evaluated frame, as written to the JSON report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Pattern {
+    pub drill: String,
+    #[serde(flatten)]
+    pub params: Map<String, Value>,
+    pub detected: bool,
+    pub estimated: bool,
+    pub position_error_m: Option<f64>,
+    pub orientation_error_deg: Option<f64>,
+    pub orientation_error_3d_deg: Option<f64>,
+    pub confidence: Option<f64>,
+    pub failure: Option<String>,
+}
+
+#[derive(Debug, Serialize)]
+struct Stats {
+    mean: Option<f64>,
+    p95: Option<f64>,
+    max: Option<f64>,
+}
+
+#[derive(Debug, Serialize)]
+struct Summary {
+    count: usize,
+    success_rate: f64,
+    position_error_m: Stats,
+    orientation_error_deg: Stats,
+    orientation_error_3d_deg: Stats,
+}
+
+#[derive(Debug, Serialize)]
+struct Report<'a> {
+    method: &'a str,
+    scenario: String,
+    boxes: &'a str,
+    patterns: &'a [Pattern],
+    summary: Summary,
+}
+
+pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
+    if args.boxes == BoxSource::Detector {
+        bail!("--boxes detector: the detector is not part of this build yet; use --boxes oracle");
+    }
+    let mut estimator = GraspEstimator::new(EstimatorConfig {
+        method: args.method,
+        ..EstimatorConfig::default()
+    });
+    let (patterns, scenario) = match &args.frames {
+        Some(dir) => (
+            eval_frame_dir(dir, &mut estimator)?,
+            format!("frames:{}", dir.display()),
+        ),
+        None => {
+            let k = CameraIntrinsics::default();
+            let source = SceneSource::new(&args.scenes, k)?;
+            let mut sim = Simulator::new(k);
+            let mut out = Vec::with_capacity(source.len());
+            for i in 0..source.len() {
+                let frame = sim.render(&source.get(i)?);
+                out.push(evaluate(
+                    &mut estimator,
+                    &frame.intrinsics,
+                    &frame.image,
+                    &frame.truth,
+                ));
+                if (i + 1) % 100 == 0 {
+                    eprintln!("evaluated {}/{}", i + 1, source.len());
+                }
+            }
+            (out, format!("{:?}", args.scenes.scenario).to_lowercase())
+        }
+    };
+    let method_name = format!("{:?}", args.method).to_lowercase();
+    let method = method_name.as_str();
+    let boxes = match args.boxes {
+        BoxSource::Oracle => "oracle",
+        BoxSource::Detector => "detector",
+    };
+    let paper_path = args
+        .paper_tables
+        .clone()
+        .unwrap_or_else(tables::default_path);
+    let paper = match PaperTables::load(&paper_path) {
+        Ok(p) => Some(p),
+        Err(e) => {
+            eprintln!("note: the paper's tables are not shown ({e:#})");
+            None
+        }
+    };
+    print!("{}", tables::render(&patterns, paper.as_ref(), method));
+    let summary = summarize(&patterns);
+    println!(
+        "{method}: {} patterns, {:.1} % estimated; position error mean {} / p95 {} / max {} m; orientation error mean {} / p95 {} / max {} deg (3-D: p95 {} deg)",
+        summary.count,
+        100.0 * summary.success_rate,
+        fmt(summary.position_error_m.mean, 4),
+        fmt(summary.position_error_m.p95, 4),
+        fmt(summary.position_error_m.max, 4),
+        fmt(summary.orientation_error_deg.mean, 2),
+        fmt(summary.orientation_error_deg.p95, 2),
+        fmt(summary.orientation_error_deg.max, 2),
+        fmt(summary.orientation_error_3d_deg.p95, 2),
+    );
+    let report = Report {
+        method,
+        scenario,
+        boxes,
+        patterns: &patterns,
+        summary,
+    };
+    let json = serde_json::to_string_pretty(&report)?;
+    std::fs::write(&args.json, json).with_context(|| format!("writing {}", args.json.display()))?;
+    Ok(())
+}
+
+fn fmt(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".into(), |x| format!("{x:.digits$}"))
+}
+
+fn eval_frame_dir(dir: &Path, estimator: &mut GraspEstimator) -> anyhow::Result<Vec<Pattern>> {
+    let frames = FrameDir::open(dir)
+        .with_context(|| format!("opening frame directory {}", dir.display()))?;
+    let k = *frames.intrinsics();
+    let mut out = Vec::with_capacity(frames.len());
+    for &i in frames.indices() {
+        let (image, truth) = frames
+            .read(i)
+            .with_context(|| format!("reading frame {i}"))?;
+        let Some(truth) = truth else {
+            bail!(
+                "frame {i} of {} has no gt/ file: eval needs ground truth",
+                dir.display()
+            );
+        };
+        out.push(evaluate(estimator, &k, &image, &truth));
+    }
+    Ok(out)
+}
+
+/// Runs the estimator on one frame and scores it against its ground truth.
+pub fn evaluate(
+    estimator: &mut GraspEstimator,
+    k: &CameraIntrinsics,
+    image: &RgbdImage,
+    truth: &GroundTruth,
+) -> Pattern {
+    let mut p = Pattern {
+        drill: truth
+            .drill
+            .as_ref()
+            .map_or_else(|| "none".into(), |d| d.name.clone()),
+        params: truth.params.clone(),
+        detected: false,
+        estimated: false,
+        position_error_m: None,
+        orientation_error_deg: None,
+        orientation_error_3d_deg: None,
+        confidence: None,
+        failure: None,
+    };
+    let Some(d) = &truth.drill else {
+        p.failure = Some("no_drill_in_ground_truth".into());
+        return p;
+    };
+    p.detected = true;
+    let [x0, y0, x1, y1] = d.bbox_xyxy.map(|v| v as f32);
+    let depth = DepthImage {
+        depth: &image.depth,
+        intrinsics: k,
+    };
+    match estimator.estimate(&depth, PixelBox { x0, y0, x1, y1 }) {
+        Ok(est) => {
+            let floor_n = Vector3::from(truth.floor_normal);
+            let truth_axis = Vector3::from(d.chuck_axis);
+            p.estimated = true;
+            p.confidence = Some(est.confidence);
+            p.position_error_m = Some(metrics::position_error_m(
+                &est.position_m,
+                &Point3::from(d.grasp_position_m),
+            ));
+            p.orientation_error_deg = Some(metrics::orientation_error_deg(
+                &est.chuck_axis,
+                &truth_axis,
+                &floor_n,
+            ));
+            p.orientation_error_3d_deg = Some(metrics::orientation_error_3d_deg(
+                &est.chuck_axis,
+                &truth_axis,
+            ));
+        }
+        Err(e) => p.failure = Some(e.reason().to_string()),
+    }
+    p
+}
+
+fn summarize(patterns: &[Pattern]) -> Summary {
+    let stats = |f: fn(&Pattern) -> Option<f64>| {
+        let mut v: Vec<f64> = patterns.iter().filter_map(f).collect();
+        v.sort_by(f64::total_cmp);
+        Stats {
+            mean: (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64),
+            p95: percentile(&v, 0.95),
+            max: v.last().copied(),
+        }
+    };
+    let ok = patterns.iter().filter(|p| p.estimated).count();
+    Summary {
+        count: patterns.len(),
+        success_rate: if patterns.is_empty() {
+            0.0
+        } else {
+            ok as f64 / patterns.len() as f64
+        },
+        position_error_m: stats(|p| p.position_error_m),
+        orientation_error_deg: stats(|p| p.orientation_error_deg),
+        orientation_error_3d_deg: stats(|p| p.orientation_error_3d_deg),
+    }
+}
+
+/// Nearest-rank percentile of sorted values.
+pub fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    Some(sorted[rank - 1])
+}

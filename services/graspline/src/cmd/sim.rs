@@ -1,0 +1,221 @@
+//! `graspline sim`: scenario sets to frame directories, and the preview contact sheet.
+
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::sync::Arc;
+
+use anyhow::{Context, bail};
+use clap::{Args, ValueEnum};
+use graspline_framedir::FrameDirWriter;
+use graspline_sim::drill::{DrillSpec, find_mesh_drills, shared_drills_dir};
+use graspline_sim::scenario::{self, RandomOptions, RandomScenes};
+use graspline_sim::scene::PlacedDrill;
+use graspline_sim::{NoiseModel, Posture, Scene, Simulator};
+use shared_types::CameraIntrinsics;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ScenarioKind {
+    /// The paper's 32 patterns (16 per drill; drills A and B unless --drill is given).
+    Paper,
+    /// Seeded random scenes: distance, offset, yaw, camera height/pitch/roll, distractors, noise.
+    Random,
+}
+
+/// Which scenes to render or evaluate; shared by `sim` and `eval`.
+#[derive(Debug, Args)]
+pub struct ScenarioArgs {
+    #[arg(long, value_enum, default_value = "paper")]
+    pub scenario: ScenarioKind,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Number of frames (random scenario, default 100; the paper set has a fixed size, which this caps).
+    #[arg(long)]
+    pub count: Option<usize>,
+    /// `a`, `b`, `all` (A, B and every mesh drill) or a path to a mesh drill's drill.toml;
+    /// repeat for several. Default: A and B for the paper set, all for the random one.
+    #[arg(long = "drill")]
+    pub drills: Vec<String>,
+    /// Depth noise; default ideal for the paper set, structured-light for the random one.
+    #[arg(long)]
+    pub noise: Option<NoiseModel>,
+    /// Where mesh drills are found (default: $GRASPLINE_DRILLS_DIR or ../shared/data/drills).
+    #[arg(long)]
+    pub drills_dir: Option<PathBuf>,
+}
+
+impl ScenarioArgs {
+    pub fn drills_dir(&self) -> PathBuf {
+        self.drills_dir.clone().unwrap_or_else(shared_drills_dir)
+    }
+
+    /// The `--drill` values with `all` expanded.
+    pub fn drill_specs(&self) -> anyhow::Result<Vec<DrillSpec>> {
+        let mut specs = Vec::new();
+        for d in &self.drills {
+            if d.eq_ignore_ascii_case("all") {
+                specs.extend([DrillSpec::A, DrillSpec::B]);
+                let dir = self.drills_dir();
+                let found = find_mesh_drills(&dir)
+                    .with_context(|| format!("looking for mesh drills in {}", dir.display()))?;
+                specs.extend(found.into_iter().map(DrillSpec::File));
+            } else {
+                specs
+                    .push(DrillSpec::from_str(d).map_err(|e| anyhow::anyhow!("--drill {d}: {e}"))?);
+            }
+        }
+        Ok(specs)
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    #[command(flatten)]
+    pub scenes: ScenarioArgs,
+    /// Frame directory to write.
+    #[arg(long, required_unless_present = "preview")]
+    pub out: Option<PathBuf>,
+    /// Write a contact sheet of scenes (both procedural drills and every mesh drill) instead.
+    #[arg(long, conflicts_with = "out")]
+    pub preview: Option<PathBuf>,
+}
+
+pub fn run(args: &SimArgs) -> anyhow::Result<()> {
+    if let Some(path) = &args.preview {
+        return preview(args, path);
+    }
+    let out = args
+        .out
+        .as_deref()
+        .expect("clap requires --out without --preview");
+    let k = CameraIntrinsics::default();
+    let mut sim = Simulator::new(k);
+    let mut writer =
+        FrameDirWriter::create(out, &k).with_context(|| format!("creating {}", out.display()))?;
+    let scenes = SceneSource::new(&args.scenes, k)?;
+    let n = scenes.len();
+    for i in 0..n {
+        let scene = scenes.get(i)?;
+        let frame = sim.render(&scene);
+        writer
+            .write(i, &frame.image, Some(&frame.truth))
+            .with_context(|| format!("writing frame {i}"))?;
+    }
+    eprintln!("wrote {n} frames to {}", out.display());
+    Ok(())
+}
+
+/// The scenes a `sim` or `eval` run goes through, in order.
+pub enum SceneSource {
+    Fixed(Vec<Scene>),
+    Random { scenes: RandomScenes, count: usize },
+}
+
+impl SceneSource {
+    pub fn new(args: &ScenarioArgs, k: CameraIntrinsics) -> anyhow::Result<Self> {
+        Ok(match args.scenario {
+            ScenarioKind::Paper => {
+                let mut v = scenario::paper(
+                    &args.drill_specs()?,
+                    args.noise.unwrap_or(NoiseModel::Ideal),
+                    k,
+                )?;
+                if let Some(c) = args.count {
+                    v.truncate(c);
+                }
+                Self::Fixed(v)
+            }
+            ScenarioKind::Random => {
+                let opts = RandomOptions {
+                    seed: args.seed,
+                    intrinsics: k,
+                    drills: args.drill_specs()?,
+                    mesh_drills_dir: Some(args.drills_dir()),
+                    noise: args.noise.unwrap_or(NoiseModel::StructuredLight),
+                    ..RandomOptions::default()
+                };
+                Self::Random {
+                    scenes: RandomScenes::new(opts)?,
+                    count: args.count.unwrap_or(100),
+                }
+            }
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        match self {
+            Self::Fixed(v) => v.len(),
+            Self::Random { count, .. } => *count,
+        }
+    }
+
+    pub fn get(&self, i: usize) -> anyhow::Result<Scene> {
+        Ok(match self {
+            Self::Fixed(v) => v[i].clone(),
+            Self::Random { scenes, .. } => scenes.scene(i)?,
+        })
+    }
+}
+
+/// Per drill: the paper view at 0.6 m and yaw 45, a lying pose, and two random scenes.
+fn preview(args: &SimArgs, path: &Path) -> anyhow::Result<()> {
+    let dir = args.scenes.drills_dir();
+    let mut specs = vec![DrillSpec::A, DrillSpec::B];
+    match find_mesh_drills(&dir) {
+        Ok(found) if !found.is_empty() => specs.extend(found.into_iter().map(DrillSpec::File)),
+        _ => eprintln!(
+            "note: no mesh drills under {}; the sheet shows procedural drills only",
+            dir.display()
+        ),
+    }
+    let k = CameraIntrinsics::default();
+    let mut sim = Simulator::new(k);
+    let mut frames = Vec::new();
+    for (d, spec) in specs.iter().enumerate() {
+        let model = Arc::new(spec.nominal()?);
+        let paper = &scenario::paper(std::slice::from_ref(spec), NoiseModel::Ideal, k)?[1];
+        frames.push(sim.render(paper));
+        let mut lying = Scene::new(
+            k,
+            graspline_sim::CameraPose {
+                height_m: 0.6,
+                pitch_down_rad: 30f64.to_radians(),
+                roll_rad: 0.0,
+            },
+        );
+        lying.drill = Some(PlacedDrill::on_floor(
+            model,
+            Posture::Lying,
+            [0.05, 0.8],
+            120f64.to_radians(),
+        ));
+        frames.push(sim.render(&lying));
+        let random = RandomScenes::new(RandomOptions {
+            seed: args.scenes.seed + d as u64,
+            drills: vec![spec.clone()],
+            ..RandomOptions::default()
+        })?;
+        for i in 0..2 {
+            frames.push(sim.render(&random.scene(i)?));
+        }
+    }
+    let sheet = graspline_sim::preview::contact_sheet(&frames, 4, 4);
+    if sheet.width == 0 {
+        bail!("nothing to preview");
+    }
+    image::save_buffer(
+        path,
+        &sheet.rgb,
+        sheet.width,
+        sheet.height,
+        image::ExtendedColorType::Rgb8,
+    )
+    .with_context(|| format!("writing {}", path.display()))?;
+    eprintln!(
+        "wrote a {}x{} preview of {} scenes to {}",
+        sheet.width,
+        sheet.height,
+        frames.len(),
+        path.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,47 @@
+//! The `graspline` command: one binary, one subcommand per job.
+//!
+//! `main` parses the flags and calls [`run`]; each subcommand lives in its own module under
+//! `cmd/` and turns validated options into library calls.
+
+mod cmd;
+
+use clap::{Parser, Subcommand};
+
+pub use cmd::eval::EvalArgs;
+pub use cmd::sim::SimArgs;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "graspline",
+    version,
+    about = "Depth camera to drill grasp poses, in real time"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render synthetic RGB-D frames with ground truth into a frame directory, or a preview sheet.
+    Sim(SimArgs),
+    /// Grasp accuracy by the paper's equations, beside the paper's Tables 3-6.
+    Eval(EvalArgs),
+}
+
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Sim(args) => cmd::sim::run(&args),
+        Command::Eval(args) => cmd::eval::run(&args),
+    }
+}
+
+/// Logs go to stderr; `RUST_LOG` sets the level (default: warnings only).
+pub fn init_tracing() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}

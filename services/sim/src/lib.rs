@@ -1,0 +1,24 @@
+//! The synthetic RGB-D depth camera that stands in for a real driver in demos, tests and
+//! benchmarks.
+//!
+//! A [`scene::Scene`] (floor, optional walls, distractors, one drill) is rendered by the
+//! [`render::Renderer`] through a pinhole camera into RGB8 and 16-bit depth, with the
+//! ground truth of the drill's grasp in the camera optical frame (REP 103: x right, y down,
+//! z forward). [`noise`] turns ideal depth into Kinect-like depth and [`scenario`] builds the
+//! paper's 32 patterns and seeded random sets.
+//!
+//! World frame used by scenes: metres, Z up, the floor is z = 0.
+
+pub mod camera;
+pub mod drill;
+pub mod mesh;
+pub mod noise;
+pub mod primitives;
+pub mod render;
+pub mod scenario;
+pub mod scene;
+
+pub use camera::CameraPose;
+pub use noise::NoiseModel;
+pub use scene::{Posture, Scene, SimFrame, Simulator};
+pub mod preview;
