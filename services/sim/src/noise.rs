@@ -146,3 +146,100 @@ fn to_units(z_m: f32, scale_m: f32) -> u16 {
     }
     (z_m / scale_m).round().min(u16::MAX as f32) as u16
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::CameraPose;
+    use crate::scene::{Scene, Simulator, Wall};
+    use nalgebra::Vector3;
+    use rand::SeedableRng;
+    use shared_types::CameraIntrinsics;
+
+    /// A level camera facing a wall 1 m ahead: the centre of the image is a frontal surface.
+    fn wall_scene(noise: NoiseModel) -> Scene {
+        let mut scene = Scene::new(CameraIntrinsics::default(), CameraPose::level(1.0));
+        scene.walls.push(Wall {
+            normal_world: Vector3::y(),
+            distance_m: 1.0,
+            rgb: [200, 200, 200],
+            alt_rgb: [180, 180, 180],
+            tile_m: 0.3,
+        });
+        scene.noise = noise;
+        scene
+    }
+
+    fn centre_depths_m(frame: &crate::scene::SimFrame) -> Vec<f64> {
+        let w = frame.image.width as usize;
+        (200..280)
+            .flat_map(|v| (280..360).map(move |u| v * w + u))
+            .map(|i| frame.image.depth[i] as f64 * 1e-3)
+            .collect()
+    }
+
+    #[test]
+    fn ideal_depth_is_exact_to_the_millimetre() {
+        let mut sim = Simulator::new(CameraIntrinsics::default());
+        let f = sim.render(&wall_scene(NoiseModel::Ideal));
+        assert!(
+            centre_depths_m(&f)
+                .iter()
+                .all(|&z| (z - 1.0).abs() < 0.0005)
+        );
+    }
+
+    #[test]
+    fn structured_light_noise_has_the_kinect_spread_and_dropouts() {
+        let mut sim = Simulator::new(CameraIntrinsics::default());
+        let f = sim.render(&wall_scene(NoiseModel::StructuredLight));
+        let all = centre_depths_m(&f);
+        let valid: Vec<f64> = all.iter().copied().filter(|&z| z > 0.0).collect();
+        let dropped = 1.0 - valid.len() as f64 / all.len() as f64;
+        assert!(
+            dropped < 0.02,
+            "a frontal wall keeps its returns, {dropped:.3} dropped"
+        );
+        let mean = valid.iter().sum::<f64>() / valid.len() as f64;
+        let sd =
+            (valid.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / valid.len() as f64).sqrt();
+        // sigma(1 m) = 1.88 mm axial, plus ~0.9 mm from 1/8 px disparity steps of 3.2 mm.
+        assert!((mean - 1.0).abs() < 0.001, "mean {mean}");
+        assert!((0.0015..0.0035).contains(&sd), "sd {sd}");
+        // Quantised: far fewer distinct values than pixels.
+        let mut distinct: Vec<u16> = f
+            .image
+            .depth
+            .iter()
+            .copied()
+            .filter(|&d| (950..1050).contains(&d))
+            .collect();
+        distinct.sort_unstable();
+        distinct.dedup();
+        assert!(
+            distinct.len() < 50,
+            "{} distinct depths near 1 m",
+            distinct.len()
+        );
+    }
+
+    #[test]
+    fn grazing_floor_far_away_loses_its_returns() {
+        let mut sim = Simulator::new(CameraIntrinsics::default());
+        let scene = Scene::new(CameraIntrinsics::default(), CameraPose::level(0.22));
+        sim.rasterize(&scene);
+        let mut out = Vec::new();
+        depth_image(
+            sim.renderer(),
+            NoiseModel::StructuredLight,
+            &mut rand_pcg::Pcg64::seed_from_u64(1),
+            &mut out,
+        );
+        // Just below the horizon the floor is seen at a grazing angle and beyond range.
+        let row = 245 * 640;
+        assert!(out[row..row + 640].iter().all(|&d| d == 0));
+        // The near floor at the bottom of the image mostly returns.
+        let bottom = 479 * 640;
+        assert!(out[bottom..bottom + 640].iter().filter(|&&d| d > 0).count() > 500);
+    }
+}

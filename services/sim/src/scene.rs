@@ -394,7 +394,7 @@ fn class_bbox(classes: &[PixelClass], width: usize, class: PixelClass) -> Option
         y0 = y0.min(y);
         y1 = y1.max(y);
     }
-    (x0 != usize::MAX).then(|| {
+    (x0 != usize::MAX).then_some({
         [
             x0 as f64 - 0.5,
             y0 as f64 - 0.5,
