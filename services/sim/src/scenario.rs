@@ -210,7 +210,12 @@ impl RandomScenes {
                     [lateral_m, distance_m],
                     yaw_deg.to_radians(),
                 ));
-                if !(o.allow_cut_by_border || scene.drill_fully_in_view(2.0)) {
+                let in_view = if o.allow_cut_by_border {
+                    scene.grip_in_view()
+                } else {
+                    scene.drill_fully_in_view(2.0)
+                };
+                if !in_view {
                     continue;
                 }
                 let drill = scene.drill.as_ref().expect("just placed");
@@ -350,7 +355,9 @@ fn random_distractors(
 /// One distractor at the origin resting on z = 0, with its horizontal bounding radius.
 fn random_object(rng: &mut impl Rng) -> (Mesh, f64) {
     let rgb = random_rgb(rng, 20, 240);
-    match rng.random_range(0..3) {
+    match rng.random_range(0..5) {
+        3 => hammer(rng, rgb),
+        4 => spray_can(rng, rgb),
         0 => {
             let (sx, sy, sz) = (
                 rng.random_range(0.04..0.3f32),
@@ -401,4 +408,45 @@ fn random_object(rng: &mut impl Rng) -> (Mesh, f64) {
             }
         }
     }
+}
+
+/// A hammer lying on the floor: a tool-like hard negative for the detector (handle + head).
+fn hammer(rng: &mut impl Rng, rgb: [u8; 3]) -> (Mesh, f64) {
+    let handle_len = rng.random_range(0.2..0.35f32);
+    let r = rng.random_range(0.012..0.02f32);
+    let mut m = primitives::cylinder(
+        Point3::new(-handle_len / 2.0, 0.0, r),
+        Vector3::new(handle_len, 0.0, 0.0),
+        r,
+        16,
+        rgb,
+    );
+    let (hx, hy, hz) = (
+        rng.random_range(0.025..0.04f32),
+        rng.random_range(0.08..0.14f32),
+        rng.random_range(0.025..0.04f32),
+    );
+    let head = primitives::cuboid(
+        Point3::new(handle_len / 2.0 - hx, -hy / 2.0, 0.0),
+        Point3::new(handle_len / 2.0, hy / 2.0, hz),
+        random_rgb(rng, 20, 120),
+    );
+    m.append(&head);
+    (m, 0.5 * (handle_len as f64).hypot(hy as f64))
+}
+
+/// An upright can with a narrower cap: a cylinder-like tool with a nozzle.
+fn spray_can(rng: &mut impl Rng, rgb: [u8; 3]) -> (Mesh, f64) {
+    let r = rng.random_range(0.025..0.04f32);
+    let h = rng.random_range(0.12..0.25f32);
+    let mut m = primitives::cylinder(Point3::origin(), Vector3::new(0.0, 0.0, h), r, 24, rgb);
+    let cap = primitives::cylinder(
+        Point3::new(0.0, 0.0, h),
+        Vector3::new(0.0, 0.0, 0.03),
+        r * 0.7,
+        16,
+        random_rgb(rng, 20, 240),
+    );
+    m.append(&cap);
+    (m, r as f64)
 }

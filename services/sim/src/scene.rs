@@ -171,6 +171,19 @@ impl Scene {
         }
     }
 
+    /// Whether the drill's grip centre projects inside the image (the drill may still be cut
+    /// by the border).
+    pub fn grip_in_view(&self) -> bool {
+        let Some(drill) = &self.drill else {
+            return false;
+        };
+        let q = self.camera.world_from_camera().inverse() * drill.grip_center_world();
+        let k = &self.intrinsics;
+        k.project([q.x, q.y, q.z]).is_some_and(|[u, v]| {
+            u >= 0.0 && v >= 0.0 && u <= k.width as f64 - 1.0 && v <= k.height as f64 - 1.0
+        })
+    }
+
     /// Whether every corner of the drill's bounding box projects inside the image with
     /// `margin_px` to spare.
     pub fn drill_fully_in_view(&self, margin_px: f64) -> bool {

@@ -19,6 +19,9 @@ pub enum ScenarioKind {
     Paper,
     /// Seeded random scenes: distance, offset, yaw, camera height/pitch/roll, distractors, noise.
     Random,
+    /// The random set made harder for detector training: distractors may occlude the drill,
+    /// the drill may be cut by the image border, and 10 % of scenes have no drill.
+    Train,
 }
 
 /// Which scenes to render or evaluate; shared by `sim` and `eval`.
@@ -124,13 +127,17 @@ impl SceneSource {
                 }
                 Self::Fixed(v)
             }
-            ScenarioKind::Random => {
+            ScenarioKind::Random | ScenarioKind::Train => {
+                let train = args.scenario == ScenarioKind::Train;
                 let opts = RandomOptions {
                     seed: args.seed,
                     intrinsics: k,
                     drills: args.drill_specs()?,
                     mesh_drills_dir: Some(args.drills_dir()),
                     noise: args.noise.unwrap_or(NoiseModel::StructuredLight),
+                    allow_occlusion: train,
+                    allow_cut_by_border: train,
+                    empty_probability: if train { 0.1 } else { 0.0 },
                     ..RandomOptions::default()
                 };
                 Self::Random {
