@@ -11,7 +11,8 @@ use crate::render::{PixelClass, Renderer};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum NoiseModel {
-    /// Exact depth, rounded to the depth unit: the paper's ideal Gazebo camera.
+    /// Exact depth, rounded to the depth unit, out to 10 m (the far clip of Gazebo's depth
+    /// camera): the paper's ideal camera.
     #[default]
     Ideal,
     /// Kinect-like structured light: axial noise sigma(z) = 0.0012 + 0.0019 (z - 0.4)^2 m,
@@ -42,6 +43,10 @@ impl NoiseModel {
     }
 }
 
+/// An ideal camera still has a far clip plane; without one, floor seen near the horizon
+/// would saturate the 16-bit image at 65 m instead of reading as no return.
+pub const IDEAL_MAX_RANGE_M: f32 = 10.0;
+
 /// Parameters of the structured-light model, after the Kinect v1 figures (Khoshelham and
 /// Elberink 2012; Nguyen et al. 2012).
 mod kinect {
@@ -70,7 +75,7 @@ pub fn depth_image(renderer: &Renderer, model: NoiseModel, rng: &mut impl Rng, o
     match model {
         NoiseModel::Ideal => {
             for (o, &z) in out.iter_mut().zip(depth) {
-                *o = to_units(z, scale);
+                *o = if z <= IDEAL_MAX_RANGE_M { to_units(z, scale) } else { 0 };
             }
         }
         NoiseModel::StructuredLight => {
