@@ -337,6 +337,7 @@ impl Simulator {
             let grip = camera_from_drill * d.model.grip_center_m.cast::<f64>();
             let axis = camera_from_drill.rotation * d.model.chuck_axis.into_inner().cast::<f64>();
             params.insert("posture".into(), d.posture.name().into());
+            params.insert("side_handle".into(), d.model.side_handle.into());
             Some(DrillTruth {
                 name: d.model.name.clone(),
                 bbox_xyxy: bbox,

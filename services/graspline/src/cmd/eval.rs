@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
+use graspline_detector::{Detector, OrtDetector, RgbView};
 use graspline_framedir::{FrameDir, GroundTruth, RgbdImage};
 use graspline_perception::{
     DepthImage, EstimatorConfig, GraspEstimator, Method, PixelBox, metrics,
@@ -15,6 +16,7 @@ use serde::Serialize;
 use serde_json::{Map, Value};
 use shared_types::CameraIntrinsics;
 
+use super::detect_eval::DetectorArgs;
 use super::sim::{ScenarioArgs, SceneSource};
 use super::tables::{self, PaperTables};
 
@@ -22,7 +24,8 @@ use super::tables::{self, PaperTables};
 pub enum BoxSource {
     /// The ground-truth box of the visible drill: isolates the point-cloud stage.
     Oracle,
-    /// The project's trained detector (not available yet).
+    /// The project's trained detector's top-scored box (--model, default the committed
+    /// services/detector/models/drill_detector.onnx); a frame without one is a miss.
     Detector,
 }
 
@@ -35,7 +38,9 @@ pub struct EvalArgs {
     pub frames: Option<PathBuf>,
     #[arg(long, default_value = "robust")]
     pub method: Method,
-    #[arg(long, value_enum, default_value = "oracle")]
+    /// Where the drill box comes from (the product uses its detector; oracle isolates the
+    /// point-cloud stage).
+    #[arg(long, value_enum, default_value = "detector")]
     pub boxes: BoxSource,
     /// Where to write the per-pattern results and the summary.
     #[arg(long)]
@@ -43,6 +48,9 @@ pub struct EvalArgs {
     /// The paper's tables (default: ../shared/paper/paper_tables.json).
     #[arg(long)]
     pub paper_tables: Option<PathBuf>,
+    /// The detector used by --boxes detector.
+    #[command(flatten)]
+    pub detector: DetectorArgs,
 }
 
 /// One evaluated frame, as written to the JSON report.
@@ -86,16 +94,17 @@ struct Report<'a> {
 }
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
-    if args.boxes == BoxSource::Detector {
-        bail!("--boxes detector: the detector is not part of this build yet; use --boxes oracle");
-    }
+    let mut detector = match args.boxes {
+        BoxSource::Detector => Some(args.detector.load()?),
+        BoxSource::Oracle => None,
+    };
     let mut estimator = GraspEstimator::new(EstimatorConfig {
         method: args.method,
         ..EstimatorConfig::default()
     });
     let (patterns, scenario) = match &args.frames {
         Some(dir) => (
-            eval_frame_dir(dir, &mut estimator)?,
+            eval_frame_dir(dir, &mut estimator, detector.as_mut())?,
             format!("frames:{}", dir.display()),
         ),
         None => {
@@ -110,6 +119,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
                     &frame.intrinsics,
                     &frame.image,
                     &frame.truth,
+                    detector.as_mut(),
                 ));
                 if (i + 1) % 100 == 0 {
                     eprintln!("evaluated {}/{}", i + 1, source.len());
@@ -165,7 +175,11 @@ fn fmt(v: Option<f64>, digits: usize) -> String {
     v.map_or_else(|| "-".into(), |x| format!("{x:.digits$}"))
 }
 
-fn eval_frame_dir(dir: &Path, estimator: &mut GraspEstimator) -> anyhow::Result<Vec<Pattern>> {
+fn eval_frame_dir(
+    dir: &Path,
+    estimator: &mut GraspEstimator,
+    mut detector: Option<&mut OrtDetector>,
+) -> anyhow::Result<Vec<Pattern>> {
     let frames = FrameDir::open(dir)
         .with_context(|| format!("opening frame directory {}", dir.display()))?;
     let k = *frames.intrinsics();
@@ -180,17 +194,25 @@ fn eval_frame_dir(dir: &Path, estimator: &mut GraspEstimator) -> anyhow::Result<
                 dir.display()
             );
         };
-        out.push(evaluate(estimator, &k, &image, &truth));
+        out.push(evaluate(
+            estimator,
+            &k,
+            &image,
+            &truth,
+            detector.as_deref_mut(),
+        ));
     }
     Ok(out)
 }
 
-/// Runs the estimator on one frame and scores it against its ground truth.
+/// Runs the estimator on one frame and scores it against its ground truth; the drill box comes
+/// from `detector` if given (its top-scored detection), else from the ground truth.
 pub fn evaluate(
     estimator: &mut GraspEstimator,
     k: &CameraIntrinsics,
     image: &RgbdImage,
     truth: &GroundTruth,
+    detector: Option<&mut OrtDetector>,
 ) -> Pattern {
     let mut p = Pattern {
         drill: truth
@@ -210,8 +232,22 @@ pub fn evaluate(
         p.failure = Some("no_drill_in_ground_truth".into());
         return p;
     };
+    let [x0, y0, x1, y1] = match detector {
+        None => d.bbox_xyxy.map(|v| v as f32),
+        Some(det) => match det.detect(&RgbView::packed(&image.rgb, image.width, image.height)) {
+            Ok([best, ..]) => best.bbox,
+            Ok([]) => {
+                p.failure = Some("not_detected".into());
+                return p;
+            }
+            Err(e) => {
+                tracing::warn!(error = %e, "detector failed on a frame");
+                p.failure = Some("detector_error".into());
+                return p;
+            }
+        },
+    };
     p.detected = true;
-    let [x0, y0, x1, y1] = d.bbox_xyxy.map(|v| v as f32);
     let depth = DepthImage {
         depth: &image.depth,
         intrinsics: k,

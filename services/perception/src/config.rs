@@ -1,0 +1,199 @@
+//! Estimator settings. Every struct has a `Default` that is the tuned value and is
+//! `Deserialize` with `#[serde(default)]`, so a TOML file only names what it changes.
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+/// Which algorithm turns the box crop into a grasp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// The paper as written: level camera, pass-through filter, slices, k-means, PCA.
+    Paper,
+    /// Support-plane RANSAC, segmentation, part profile, symmetric fits (the default).
+    #[default]
+    Robust,
+}
+
+impl FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "paper" => Ok(Self::Paper),
+            "robust" => Ok(Self::Robust),
+            other => Err(format!(
+                "unknown method {other:?} (expected \"paper\" or \"robust\")"
+            )),
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Paper => "paper",
+            Self::Robust => "robust",
+        })
+    }
+}
+
+/// Top-level settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct EstimatorConfig {
+    pub method: Method,
+    pub paper: PaperConfig,
+    pub robust: RobustConfig,
+    /// Pixels per frame the buffers are sized for in `GraspEstimator::new` (VGA by default);
+    /// a larger image makes them grow once, never shrink.
+    pub buffer_pixels: usize,
+}
+
+impl Default for EstimatorConfig {
+    fn default() -> Self {
+        Self {
+            method: Method::default(),
+            paper: PaperConfig::default(),
+            robust: RobustConfig::default(),
+            buffer_pixels: 640 * 480,
+        }
+    }
+}
+
+/// The paper's method. Only what the paper leaves open is configurable.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PaperConfig {
+    /// How far the bottom of the pass-through box is raised above the lowest point, to
+    /// drop the floor (the paper raises it "until the floor is gone").
+    pub pass_through_margin_m: f64,
+    /// Slice thickness along the up axis.
+    pub slice_m: f64,
+    /// k-means iteration cap (it converges in a handful on 20-30 slices).
+    pub kmeans_max_iterations: usize,
+    /// Fewer points than this after the pass-through is refused.
+    pub min_points: usize,
+}
+
+impl Default for PaperConfig {
+    fn default() -> Self {
+        Self {
+            pass_through_margin_m: 0.015,
+            slice_m: 0.01,
+            kmeans_max_iterations: 100,
+            min_points: 50,
+        }
+    }
+}
+
+/// The robust method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RobustConfig {
+    /// Target number of depth samples inside the box; the pixel stride is chosen from it.
+    pub max_box_samples: usize,
+    /// Target number of samples in the floor band around and below the box.
+    pub max_band_samples: usize,
+    /// The floor band reaches this fraction of the box height below the box ...
+    pub band_below_frac: f64,
+    /// ... and this fraction of the box width to either side.
+    pub band_side_frac: f64,
+    /// RANSAC hypotheses for the support plane.
+    pub plane_iterations: usize,
+    /// Plane inlier tolerance: `plane_tol_m + plane_tol_per_m2 * z^2` (depth noise grows as z^2).
+    pub plane_tol_m: f64,
+    pub plane_tol_per_m2: f64,
+    /// The support normal must be within this angle of the camera's up (-y).
+    pub max_plane_tilt_deg: f64,
+    /// Points lower than this above the plane are floor (plus the noise allowance below).
+    pub min_height_m: f64,
+    pub min_height_per_m2: f64,
+    /// Points higher than this above the plane cannot be a drill on the floor.
+    pub max_height_m: f64,
+    /// Cell size of the floor-plane occupancy grid used to separate objects.
+    pub grid_cell_m: f64,
+    /// Pieces whose lowest point is higher than this do not stand on the floor ...
+    pub floating_m: f64,
+    /// ... and join the drill when their footprint comes this close to it.
+    pub merge_gap_m: f64,
+    /// Slice thickness of the part profiles (at least two sample rows, see `estimate`).
+    pub profile_slice_m: f64,
+    /// The grip band ends where the mean point of consecutive slices jumps this much.
+    pub band_jump_m: f64,
+    /// A drill whose 80th-percentile point height is below this is lying on its side.
+    pub lying_height_m: f64,
+    /// Assumed ratio of the grip's depth (along the chuck) to its width, used to undo the
+    /// one-sided view of the grip (the camera sees its near half only).
+    pub grip_aspect: f64,
+    /// Half-width of the strip around a candidate chuck line through the grip.
+    pub axis_strip_half_width_m: f64,
+    /// Weight of body points in the strip against free-space violations of the mirror.
+    pub strip_weight: f64,
+    /// Mirror-test cost of a reflection onto a pixel without depth (1 = as bad as seeing
+    /// through it, 0 = no evidence: dropouts are common at edges).
+    pub mirror_no_return: f64,
+    /// Looking within acos(this) of the chuck axis, the mirror test fixes the direction
+    /// instead of the body's cross-sections.
+    pub axial_view_cos: f64,
+    /// Length of the front part of the body whose cross-sections fix the chuck tilt.
+    pub chuck_length_m: f64,
+    /// Body reaching further than this from the grip along the axis is the chuck side;
+    /// nearer is the back of the motor housing.
+    pub tip_reach_m: f64,
+    /// Depth noise the fits allow for, sigma(z) = a + b (z - 0.4)^2 + c z^2 (axial noise
+    /// plus disparity quantisation of a structured-light camera; 0 for an ideal one).
+    pub depth_noise_m: f64,
+    pub depth_noise_per_m2: f64,
+    pub depth_quant_per_m2: f64,
+    /// Fewer drill points than this are refused.
+    pub min_points: usize,
+    /// Seed of the per-frame RANSAC generator (results are deterministic per frame).
+    pub seed: u64,
+}
+
+impl Default for RobustConfig {
+    fn default() -> Self {
+        Self {
+            max_box_samples: 10000,
+            max_band_samples: 900,
+            band_below_frac: 0.5,
+            band_side_frac: 0.3,
+            plane_iterations: 80,
+            plane_tol_m: 0.005,
+            plane_tol_per_m2: 0.004,
+            max_plane_tilt_deg: 50.0,
+            min_height_m: 0.008,
+            min_height_per_m2: 0.003,
+            max_height_m: 0.45,
+            grid_cell_m: 0.015,
+            floating_m: 0.05,
+            merge_gap_m: 0.09,
+            profile_slice_m: 0.005,
+            band_jump_m: 0.015,
+            lying_height_m: 0.12,
+            grip_aspect: 1.45,
+            axis_strip_half_width_m: 0.045,
+            strip_weight: 0.5,
+            axial_view_cos: 0.95,
+            mirror_no_return: 0.5,
+            chuck_length_m: 0.06,
+            tip_reach_m: 0.095,
+            depth_noise_m: 0.0012,
+            depth_noise_per_m2: 0.0019,
+            depth_quant_per_m2: 0.0008,
+            min_points: 150,
+            seed: 0x5eed_d411,
+        }
+    }
+}
+
+impl RobustConfig {
+    /// Expected depth noise (one sigma) at range `z_m`.
+    pub fn depth_sigma_m(&self, z_m: f64) -> f64 {
+        self.depth_noise_m
+            + self.depth_noise_per_m2 * (z_m - 0.4).powi(2)
+            + self.depth_quant_per_m2 * z_m * z_m
+    }
+}

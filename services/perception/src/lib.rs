@@ -1,0 +1,132 @@
+//! Depth image + 2-D drill box → grasp pose for the arm.
+//!
+//! Two methods share one entry point, [`GraspEstimator::estimate`]:
+//! - [`Method::Paper`] reproduces the paper as written (level camera, pass-through filter,
+//!   slices, k-means into battery / handle / chuck, handle centroid, chuck PCA);
+//! - [`Method::Robust`] (default) fits the support plane, isolates the drill from clutter,
+//!   splits it at the grip from its width profile and undoes the one-sided view.
+//!
+//! Frames: everything is in the camera optical frame (REP 103: x right, y down, z forward),
+//! metres and radians. The floor is `n·p + d = 0` with the unit normal `n` pointing up, to
+//! the camera's side (so `d` > 0 is the camera's height above it).
+//!
+//! The crate is pure: no I/O, no logging, no threads. [`GraspEstimator::new`] sizes every
+//! buffer, so `estimate` does not allocate once the first frame of a size has been seen.
+
+mod cloud;
+mod config;
+mod error;
+mod frame;
+mod kmeans;
+pub mod metrics;
+mod paper;
+mod pca;
+mod plane;
+mod robust;
+
+use nalgebra::{Isometry3, Point3, Unit, Vector3};
+use serde::{Deserialize, Serialize};
+use shared_types::CameraIntrinsics;
+
+pub use config::{EstimatorConfig, Method, PaperConfig, RobustConfig};
+pub use error::EstimateError;
+
+/// A registered depth image: `depth[v * width + u]` in raw units of
+/// `intrinsics.depth_scale_m`; 0 means no return.
+#[derive(Debug, Clone, Copy)]
+pub struct DepthImage<'a> {
+    pub depth: &'a [u16],
+    pub intrinsics: &'a CameraIntrinsics,
+}
+
+/// A detector box in pixels, `(x0, y0)` top-left to `(x1, y1)` bottom-right (xyxy, pixel
+/// centres at integer coordinates). It may be loose and may stick out of the image: it is
+/// clipped.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PixelBox {
+    pub x0: f32,
+    pub y0: f32,
+    pub x1: f32,
+    pub y1: f32,
+}
+
+/// How the drill rests on its support.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Posture {
+    /// On its battery, chuck roughly parallel to the floor, grip vertical.
+    Standing,
+    /// On its side: chuck and grip both roughly parallel to the floor.
+    Lying,
+}
+
+/// A grasp for the drill in one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspEstimate {
+    /// The grasp frame expressed in the camera optical frame: origin = grip centre;
+    /// x = chuck direction projected onto the support plane; z = support normal (up);
+    /// y = z × x.
+    pub camera_from_grasp: Isometry3<f64>,
+    /// Grip centre in the camera optical frame, metres (= origin of `camera_from_grasp`).
+    pub position_m: Point3<f64>,
+    /// Estimated 3-D chuck direction (motor body → chuck tip) in the camera optical frame.
+    pub chuck_axis: Unit<Vector3<f64>>,
+    /// Support-plane normal (up, toward the camera side) in the camera optical frame.
+    pub floor_normal: Unit<Vector3<f64>>,
+    /// `d` of the support plane `n·p + d = 0` in the camera frame: the camera's height above it.
+    pub floor_offset_m: f64,
+    pub posture: Posture,
+    /// 0..1: how much the stages that produced this estimate agreed with their models
+    /// (floor support, point count, part contrast, axis evidence). Below ~0.3, distrust.
+    pub confidence: f64,
+    /// Drill points the estimate was computed from.
+    pub points_used: usize,
+}
+
+impl GraspEstimate {
+    /// The grasp frame in the robot base frame, given the camera's pose in that frame.
+    pub fn base_from_grasp(&self, base_from_camera: &Isometry3<f64>) -> Isometry3<f64> {
+        base_from_camera * self.camera_from_grasp
+    }
+}
+
+/// Turns depth + box into a grasp; owns every buffer so estimates do not allocate.
+#[derive(Debug)]
+pub struct GraspEstimator {
+    cfg: EstimatorConfig,
+    paper: paper::PaperBuffers,
+    robust: robust::RobustBuffers,
+}
+
+impl GraspEstimator {
+    /// Validates nothing and allocates the buffers for `cfg.buffer_pixels`-pixel frames.
+    pub fn new(cfg: EstimatorConfig) -> Self {
+        let paper = match cfg.method {
+            Method::Paper => paper::PaperBuffers::with_capacity(cfg.buffer_pixels),
+            Method::Robust => paper::PaperBuffers::with_capacity(0),
+        };
+        let robust = robust::RobustBuffers::new(&cfg.robust);
+        Self { cfg, paper, robust }
+    }
+
+    pub fn config(&self) -> &EstimatorConfig {
+        &self.cfg
+    }
+
+    /// Estimates the grasp of the drill inside `bbox`.
+    ///
+    /// Errors instead of guessing: bad input (wrong depth length, empty / NaN box, box
+    /// outside the image), no depth, no floor, nothing on the floor, parts not separable.
+    pub fn estimate(
+        &mut self,
+        depth: &DepthImage,
+        bbox: PixelBox,
+    ) -> Result<GraspEstimate, EstimateError> {
+        cloud::validate(depth)?;
+        let rect = cloud::clip_box(&bbox, depth.intrinsics)?;
+        match self.cfg.method {
+            Method::Paper => paper::estimate(&self.cfg.paper, &mut self.paper, depth, &rect),
+            Method::Robust => robust::estimate(&self.cfg.robust, &mut self.robust, depth, &rect),
+        }
+    }
+}

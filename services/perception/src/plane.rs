@@ -1,0 +1,203 @@
+//! Support-plane estimation: RANSAC restricted to roughly upward normals, least-squares
+//! refinement, and a preference for the lowest plane (a box top or the drill's own flank
+//! is a plane too, but the drill stands on the one below everything).
+
+use nalgebra::Vector3;
+use rand::Rng;
+use rand_pcg::Pcg32;
+
+use crate::pca::pca3;
+
+/// `normal · p + offset_m = 0`, unit normal toward the camera's side (up).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Plane {
+    pub normal: Vector3<f64>,
+    pub offset_m: f64,
+}
+
+impl Plane {
+    /// Signed height of `p` above the plane (positive on the camera's side).
+    #[inline]
+    pub fn height(&self, p: &Vector3<f32>) -> f64 {
+        self.normal.dot(&p.cast::<f64>()) + self.offset_m
+    }
+
+    /// The plane through three points, oriented toward the camera (origin); `None` if
+    /// degenerate or through the camera.
+    fn through(a: &Vector3<f32>, b: &Vector3<f32>, c: &Vector3<f32>) -> Option<Self> {
+        let (a, b, c) = (a.cast::<f64>(), b.cast::<f64>(), c.cast::<f64>());
+        let n = (b - a).cross(&(c - a));
+        let len = n.norm();
+        // Also catches NaN from degenerate input.
+        if len.is_nan() || len <= 1e-9 {
+            return None;
+        }
+        Self::oriented(n / len, &a)
+    }
+
+    fn oriented(n: Vector3<f64>, on: &Vector3<f64>) -> Option<Self> {
+        let d = -n.dot(on);
+        if d.abs() < 1e-6 {
+            return None;
+        }
+        let s = d.signum();
+        Some(Self {
+            normal: n * s,
+            offset_m: d * s,
+        })
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PlaneParams {
+    pub iterations: usize,
+    pub tol_m: f64,
+    pub tol_per_m2: f64,
+    /// cos of the largest allowed angle between the normal and the camera's up (-y).
+    pub min_up_cos: f64,
+}
+
+impl PlaneParams {
+    #[inline]
+    fn tol(&self, p: &Vector3<f32>) -> f64 {
+        let z = p.z as f64;
+        self.tol_m + self.tol_per_m2 * z * z
+    }
+}
+
+/// Result of [`fit_support_plane`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SupportFit {
+    pub plane: Plane,
+    pub inliers: usize,
+    /// Points clearly below the plane: should be ~0 for the real support.
+    pub below: usize,
+}
+
+/// Finds the support plane among `points`. `mask` is scratch (one flag per point).
+pub(crate) fn fit_support_plane(
+    points: &[Vector3<f32>],
+    params: &PlaneParams,
+    rng: &mut Pcg32,
+    mask: &mut Vec<bool>,
+) -> Option<SupportFit> {
+    mask.clear();
+    mask.resize(points.len(), true);
+    let mut fit = ransac(points, mask, params, rng)?;
+    // A plane with a lot of data under it is a box top or a flank: look below it, twice
+    // at most (floor under a box under a drill is as deep as scenes get).
+    for _ in 0..2 {
+        let mut below = 0usize;
+        for (p, m) in points.iter().zip(mask.iter_mut()) {
+            *m = fit.plane.height(p) < -3.0 * params.tol(p);
+            below += *m as usize;
+        }
+        fit.below = below;
+        if below < 30 || below * 6 < fit.inliers {
+            break;
+        }
+        match ransac(points, mask, params, rng) {
+            Some(lower) if lower.inliers >= 30 => fit = lower,
+            _ => break,
+        }
+    }
+    Some(fit)
+}
+
+/// RANSAC over the points whose `mask` is set, then least-squares refinement.
+fn ransac(
+    points: &[Vector3<f32>],
+    mask: &[bool],
+    params: &PlaneParams,
+    rng: &mut Pcg32,
+) -> Option<SupportFit> {
+    let n = points.len();
+    let active = mask.iter().filter(|m| **m).count();
+    if active < 3 {
+        return None;
+    }
+    // Score hypotheses on a sparse subset; refinement uses everything.
+    let score_step = (active / 500).max(1);
+    let mut best: Option<(Plane, usize)> = None;
+    let pick = |rng: &mut Pcg32| loop {
+        let i = rng.random_range(0..n);
+        if mask[i] {
+            return i;
+        }
+    };
+    for _ in 0..params.iterations {
+        let (i, j, k) = (pick(rng), pick(rng), pick(rng));
+        if i == j || j == k || i == k {
+            continue;
+        }
+        let Some(pl) = Plane::through(&points[i], &points[j], &points[k]) else {
+            continue;
+        };
+        if -pl.normal.y < params.min_up_cos {
+            continue;
+        }
+        let score = points
+            .iter()
+            .zip(mask)
+            .filter(|(_, m)| **m)
+            .step_by(score_step)
+            .filter(|(p, _)| pl.height(p).abs() < params.tol(p))
+            .count();
+        if best.is_none_or(|(_, s)| score > s) {
+            best = Some((pl, score));
+        }
+    }
+    let (mut plane, _) = best?;
+    let mut inliers = 0;
+    for _ in 0..2 {
+        let inl = points
+            .iter()
+            .zip(mask)
+            .filter(|(p, m)| **m && plane.height(p).abs() < params.tol(p))
+            .map(|(p, _)| p);
+        let pca = pca3(inl.clone())?;
+        inliers = inl.count();
+        let refined = Plane::oriented(pca.axes[2], &pca.mean)?;
+        if -refined.normal.y < params.min_up_cos {
+            break;
+        }
+        plane = refined;
+    }
+    Some(SupportFit {
+        plane,
+        inliers,
+        below: 0,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn finds_floor_under_box_top() {
+        // Level camera 0.5 m above the floor (y = +0.5 down), a box top at y = 0.3.
+        let mut pts = Vec::new();
+        for i in 0..40 {
+            for j in 0..40 {
+                let x = -0.4 + i as f32 * 0.02;
+                let z = 0.8 + j as f32 * 0.02;
+                pts.push(Vector3::new(x, 0.5, z));
+                if i < 30 && j < 30 {
+                    pts.push(Vector3::new(x * 0.5, 0.3, z));
+                }
+            }
+        }
+        let params = PlaneParams {
+            iterations: 80,
+            tol_m: 0.005,
+            tol_per_m2: 0.0,
+            min_up_cos: 0.64,
+        };
+        let mut rng = Pcg32::seed_from_u64(1);
+        let fit = fit_support_plane(&pts, &params, &mut rng, &mut Vec::new()).unwrap();
+        assert!((fit.plane.normal - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-6);
+        assert!((fit.plane.offset_m - 0.5).abs() < 1e-6);
+    }
+}

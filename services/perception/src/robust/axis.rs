@@ -1,0 +1,291 @@
+//! The chuck axis of a standing drill from the points above the grip (motor body, chuck,
+//! side handle if any), in plane coordinates (x lateral, y forward, z height).
+//!
+//! 1. Search (with [`super::symmetry`], driven from [`super::standing`]): the axis passes
+//!    over the grip (both lie in the drill's mirror plane), so only lines through the grip
+//!    centre are tried, scored by the body points in a strip along them. A side handle
+//!    sticks out sideways *ahead of* the grip, so a line through the grip along it leaves
+//!    most handle points outside the strip (the paper's PCA has no such anchor and is
+//!    pulled by 20-80°).
+//! 2. Sign: the chuck reaches far from the grip (12-16 cm), the back of the motor housing
+//!    only 5-7 cm. If points are seen on both sides the longer reach is the chuck; seen on
+//!    one side only (looking along the axis), a long reach is the chuck coming toward the
+//!    camera and a short one the back of the housing.
+//! 3. Refinement: circles fitted to cross-sections perpendicular to the axis have their
+//!    centres on it whatever side the camera sees (the visible half of a round section
+//!    fixes its centre; the centroid of visible points does not, and a tapering chuck
+//!    would tilt a PCA line by several degrees).
+
+use nalgebra::Vector2;
+
+use super::Pt;
+use super::sections::{Kasa, robust_line};
+
+/// How many of `pts` (every `stride`-th, scaled back) lie in the strip through `g`
+/// along `d`, each weighted 1 - (offset / half width)^2.
+pub(crate) fn strip_score(
+    pts: &[Pt],
+    stride: usize,
+    g: Vector2<f64>,
+    d: Vector2<f64>,
+    half_width_m: f64,
+) -> f64 {
+    let inv_w2 = 1.0 / (half_width_m * half_width_m);
+    let mut score = 0.0;
+    for p in pts.iter().step_by(stride.max(1)) {
+        let (dx, dy) = (p.x as f64 - g.x, p.y as f64 - g.y);
+        let e = d.x * dy - d.y * dx;
+        score += (1.0 - e * e * inv_w2).max(0.0);
+    }
+    score * stride.max(1) as f64
+}
+
+/// Chooses the sign of `d` so that it points from the grip toward the chuck.
+/// Returns the signed direction and a 0..1 margin of the decision.
+pub(crate) fn resolve_sign(
+    pts: &[Pt],
+    g: Vector2<f64>,
+    d: Vector2<f64>,
+    half_width_m: f64,
+    tip_reach_m: f64,
+) -> (Vector2<f64>, f64) {
+    // 1 cm histogram of the along-axis offset from the grip, so that a stray point does
+    // not set the reach.
+    const BINS: usize = 80;
+    let mut hist = [0u32; BINS];
+    let (mut n_pos, mut n_neg, mut n) = (0usize, 0usize, 0usize);
+    for p in pts {
+        let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
+        let t = q.dot(&d);
+        let e = d.x * q.y - d.y * q.x;
+        if e.abs() > half_width_m {
+            continue;
+        }
+        n += 1;
+        n_pos += (t > 0.02) as usize;
+        n_neg += (t < -0.02) as usize;
+        let b = ((t + 0.4) / 0.01).floor();
+        if (0.0..BINS as f64).contains(&b) {
+            hist[b as usize] += 1;
+        }
+    }
+    let reach = |positive: bool| -> f64 {
+        let occupied = |i: &usize| hist[*i] >= 2;
+        let r = if positive {
+            (BINS / 2..BINS)
+                .rev()
+                .find(occupied)
+                .map(|i| (i + 1) as f64 * 0.01 - 0.4)
+        } else {
+            (0..BINS / 2).find(occupied).map(|i| 0.4 - i as f64 * 0.01)
+        };
+        r.unwrap_or(0.0).max(0.0)
+    };
+    let (e_pos, e_neg) = (reach(true), reach(false));
+    let both = n_pos * 100 >= 15 * n && n_neg * 100 >= 15 * n;
+    let (positive, margin) = if both {
+        (e_pos >= e_neg, (e_pos - e_neg).abs() / 0.05)
+    } else {
+        let on_pos = n_pos >= n_neg;
+        let e = if on_pos { e_pos } else { e_neg };
+        let chuck_seen = e >= tip_reach_m;
+        (on_pos == chuck_seen, (e - tip_reach_m).abs() / 0.03)
+    };
+    (if positive { d } else { -d }, margin.min(1.0))
+}
+
+/// Result of [`refine`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AxisFit {
+    /// Signed horizontal direction (unit, plane x-y).
+    pub dir: Vector2<f64>,
+    /// Tip-up angle of the chuck over the floor, radians (0 if the chuck was not seen).
+    pub tilt_rad: f64,
+    /// Cross-sections whose circle fit was accepted.
+    pub sections: usize,
+    /// Whether the last pass corrected the direction from the sections.
+    pub refined: bool,
+}
+
+const MAX_CORRECTION_RAD: f64 = 0.2;
+/// Standard error of the section line's slope (tan of the angle) above which it is noise.
+const MAX_SLOPE_ERROR: f64 = 0.07;
+
+/// Where the camera is and how densely it samples, for the sections' half-disc model.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CameraGeometry {
+    /// Camera height above the support plane (its foot is the plane origin).
+    pub height_m: f64,
+    /// Distance between samples per metre of range.
+    pub spacing_per_m: f64,
+    /// Depth noise (one sigma) expected at the drill's range.
+    pub depth_sigma_m: f64,
+}
+
+/// Refines the signed direction `d` from the centres of 1 cm cross-sections across it
+/// (two passes), through the grip `g`. `h_ref` is a height near the body (conditioning
+/// only); looking (nearly) along the axis, flat end faces stand in for missing arcs.
+pub(crate) fn refine(
+    pts: &[Pt],
+    g: Vector2<f64>,
+    mut d: Vector2<f64>,
+    h_ref: f64,
+    chuck_length_m: f64,
+    view: Vector2<f64>,
+    camera: &CameraGeometry,
+) -> AxisFit {
+    const BINS: usize = 48;
+    const BIN_M: f64 = 0.01;
+    const T0: f64 = -0.16;
+    let mut tilt = 0.0;
+    let mut sections = 0;
+    let mut refined = false;
+    for _ in 0..2 {
+        refined = false;
+        let mut fits = [Kasa::default(); BINS];
+        let mut e_sum = [0.0f64; BINS];
+        let section = |p: &Pt| {
+            let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
+            let (t, e) = (q.dot(&d), d.x * q.y - d.y * q.x);
+            let b = ((t - T0) / BIN_M).floor();
+            (e.abs() <= 0.06 && (0.0..BINS as f64).contains(&b)).then_some((
+                b as usize,
+                e,
+                p.z as f64 - h_ref,
+            ))
+        };
+        for p in pts {
+            if let Some((b, e, h)) = section(p) {
+                fits[b].add(e, h);
+                e_sum[b] += e;
+            }
+        }
+        // Each section's centre from the half-disc model: the direction to the camera in
+        // the section's plane, the radius from the extent across it (the silhouette), and
+        // the visible points' mean sitting pi/4 of the radius toward the camera. Sturdier
+        // than the algebraic circle's centre, whose radius a not-quite-round half arc
+        // leaves loose.
+        let e_cam = -(d.x * g.y - d.y * g.x);
+        let h_cam = camera.height_m - h_ref;
+        let mut toward = [Vector2::zeros(); BINS];
+        let mut across = [(f64::INFINITY, f64::NEG_INFINITY); BINS];
+        for (i, f) in fits.iter().enumerate() {
+            if f.n >= 8.0 {
+                let (me, mh) = (f.sx / f.n, f.sy / f.n);
+                toward[i] = Vector2::new(e_cam - me, h_cam - mh)
+                    .try_normalize(1e-9)
+                    .unwrap_or(Vector2::x());
+            }
+        }
+        for p in pts {
+            if let Some((b, e, h)) = section(p) {
+                let u = toward[b].y * e - toward[b].x * h;
+                across[b] = (across[b].0.min(u), across[b].1.max(u));
+            }
+        }
+        let half_disc = |i: usize| {
+            let f = &fits[i];
+            let r = 0.5 * (across[i].1 - across[i].0) + 0.5 * camera.spacing_per_m * g.norm();
+            let c = Vector2::new(f.sx / f.n, f.sy / f.n)
+                - toward[i] * (std::f64::consts::FRAC_PI_4 * r);
+            (c.x, c.y, r)
+        };
+        let axial = view.dot(&d).abs() > 0.9;
+        let last_bin = (0..BINS).rev().find(|&i| fits[i].n >= 8.0);
+        let chuck_from = last_bin.map_or(f64::INFINITY, |lb| {
+            T0 + (lb as f64 + 1.0) * BIN_M - chuck_length_m
+        });
+        // Section centres (t, lateral centre, weight, in the chuck region, height).
+        let mut centres = [(0.0, 0.0, 0.0, false, 0.0); BINS];
+        let mut nc = 0;
+        sections = 0;
+        for (i, f) in fits.iter().enumerate() {
+            if f.n < 8.0 {
+                continue;
+            }
+            let t = T0 + (i as f64 + 0.5) * BIN_M;
+            // The algebraic circle only vouches that the section is round.
+            let (cx, cy, r) = half_disc(i);
+            let noise = 2.0 * camera.depth_sigma_m;
+            let round = f.solve().is_some_and(|(_, _, rk, rms)| {
+                (0.008..0.07).contains(&r)
+                    && rms < 0.002 + 0.08 * rk + noise
+                    && (rk - r).abs() < 0.3 * r + 0.002 + noise
+            });
+            centres[nc] = match round {
+                true => {
+                    sections += 1;
+                    // The chuck tapers: seen obliquely, more or less than half of a section
+                    // shows, which shifts the half-disc centre; the algebraic circle is
+                    // exact on a round section whatever arc shows.
+                    let in_chuck = t >= chuck_from;
+                    let kasa = f.solve().filter(|_| in_chuck);
+                    let (cx, cy) = kasa.map_or((cx, cy), |(kx, ky, _, _)| (kx, ky));
+                    (t, cx, 1.0, in_chuck, cy + h_ref)
+                }
+                // An end face seen head-on is symmetric about the axis: use its middle.
+                false if axial => (t, e_sum[i] / f.n, 0.5, false, f64::NAN),
+                false => continue,
+            };
+            nc += 1;
+        }
+        let centres = &centres[..nc];
+        let chuck_iter = || centres.iter().filter(|c| c.3);
+        let n_chuck = chuck_iter().count();
+        let chuck_span = chuck_iter().map(|c| c.0).fold(f64::NEG_INFINITY, f64::max)
+            - chuck_iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
+        // The chuck's sections are true circles (the ground truth's axis is fitted to
+        // them), the motor housing's only roughly round; but a line through the chuck
+        // alone is short and noisy. All sections count, the chuck's double, and the grip
+        // anchor (as good as the grip estimate) only while the chuck is not well seen.
+        let chuck_seen = n_chuck >= 4 && chuck_span >= 0.03;
+        let anchor = if chuck_seen { 0.0 } else { 2.0 };
+        let line = robust_line(centres, anchor, camera.depth_sigma_m);
+        let mut chuck = [(0.0, 0.0); BINS];
+        let mut k = 0;
+        for c in chuck_iter() {
+            chuck[k] = (c.0, c.4);
+            k += 1;
+        }
+        let n_chuck = k;
+        if let Some(p) = line.filter(|p| p[3] < MAX_SLOPE_ERROR) {
+            let delta = p[2].atan();
+            // Seen from the side the search is loose and many sections correct it; a large
+            // correction from a few sections is a side handle's: keep the direction.
+            if delta.abs() > MAX_CORRECTION_RAD && sections < 5 {
+                break;
+            }
+            refined = true;
+            let (s, c) = delta.sin_cos();
+            d = Vector2::new(c * d.x - s * d.y, s * d.x + c * d.y).normalize();
+        }
+        tilt = fit_tilt(&chuck[..n_chuck]);
+    }
+    AxisFit {
+        dir: d,
+        tilt_rad: tilt,
+        sections,
+        refined,
+    }
+}
+
+/// Slope of section-centre height over the chuck length, as an angle; 0 if too few.
+fn fit_tilt(centres: &[(f64, f64)]) -> f64 {
+    if centres.len() < 3 {
+        return 0.0;
+    }
+    let n = centres.len() as f64;
+    let (st, sh) = centres
+        .iter()
+        .fold((0.0, 0.0), |a, c| (a.0 + c.0, a.1 + c.1));
+    let (mt, mh) = (st / n, sh / n);
+    let (mut stt, mut sth) = (0.0, 0.0);
+    for (t, h) in centres {
+        stt += (t - mt) * (t - mt);
+        sth += (t - mt) * (h - mh);
+    }
+    if stt < 4e-4 {
+        return 0.0;
+    }
+    (sth / stt).atan().clamp(-0.5, 0.5)
+}

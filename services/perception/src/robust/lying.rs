@@ -1,0 +1,233 @@
+//! A drill lying on its side: seen from above it is its side view pressed onto the floor —
+//! body and battery are two strips parallel to the chuck, joined by the grip across them.
+//!
+//! Along the grip axis the extent along the chuck is long at the body, long at the
+//! battery and short at the grip: the direction that shows that band most clearly is the
+//! chuck's (across it the profile has no narrow middle). The body's cross-sections across
+//! the chuck are circles lying or standing, so the same circle fits as for a standing
+//! drill then refine the direction.
+
+use nalgebra::{Vector2, Vector3};
+
+use super::axis::{CameraGeometry, refine};
+use super::profile::{Band, MAX_SLICES, Profile, find_band};
+use super::{PartFit, Pt};
+use crate::EstimateError;
+
+pub(crate) fn fit(
+    pts: &[Pt],
+    slice_m: f32,
+    jump_m: f32,
+    profile: &mut Profile,
+    body: &mut Vec<Pt>,
+    cam: &CameraGeometry,
+) -> Result<PartFit, EstimateError> {
+    let n = pts.len() as f64;
+    let centre = pts.iter().fold(Vector2::zeros(), |a, p| {
+        a + Vector2::new(p.x as f64, p.y as f64)
+    }) / n;
+    let view = centre.try_normalize(1e-9).unwrap_or(Vector2::y());
+    // Coarse 6° search for the clearest grip band, then 1° around it.
+    let mut best = (0.0, 0.0f32);
+    for i in 0..30 {
+        let th = i as f64 * 6f64.to_radians();
+        let c = band_contrast(pts, centre, th, slice_m, jump_m, profile);
+        if c > best.1 {
+            best = (th, c);
+        }
+    }
+    if best.1 == 0.0 {
+        return Err(EstimateError::PartsNotSeparable {
+            why: "lying drill: no grip band in any direction",
+        });
+    }
+    let coarse = best.0;
+    for i in -5..=5 {
+        let th = coarse + i as f64 * 1f64.to_radians();
+        let c = band_contrast(pts, centre, th, slice_m, jump_m, profile);
+        if c > best.1 {
+            best = (th, c);
+        }
+    }
+    let d = Vector2::new(best.0.cos(), best.0.sin());
+    let (band, body_above) = profile_along(pts, 1, centre, d, slice_m, jump_m, profile)?;
+
+    // Refine the direction on the body's circular sections, through the body's centroid.
+    let m = Vector2::new(-d.y, d.x);
+    let on_body = |p: &Pt| {
+        let u = rel(p, centre).dot(&m) as f32;
+        if body_above { u > band.hi } else { u < band.lo }
+    };
+    body.clear();
+    body.extend(pts.iter().filter(|p| on_body(p)).copied());
+    if body.len() < 20 {
+        return Err(EstimateError::TooFewPoints {
+            found: body.len(),
+            needed: 20,
+        });
+    }
+    let bn = body.len() as f64;
+    let bc = body.iter().fold(Vector2::zeros(), |a, p| {
+        a + Vector2::new(p.x as f64, p.y as f64)
+    }) / bn;
+    let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / bn;
+    let fit = refine(body, bc, d, h_ref, 0.06, view, cam);
+    let d = if fit.refined { fit.dir } else { d };
+    let (band, body_above) = profile_along(pts, 1, centre, d, slice_m, jump_m, profile)?;
+    grip_and_sign(profile, &band, body_above, centre, d)
+}
+
+/// Grip centre, chuck sign and confidence from the final profile along the grip axis.
+fn grip_and_sign(
+    profile: &Profile,
+    band: &Band,
+    body_above: bool,
+    centre: Vector2<f64>,
+    d: Vector2<f64>,
+) -> Result<PartFit, EstimateError> {
+    let m = Vector2::new(-d.y, d.x);
+    let slices = &profile.slices[..profile.len];
+    let (body, battery) = if body_above {
+        (
+            &slices[(band.last + 2).min(slices.len())..],
+            &slices[..band.first.saturating_sub(1)],
+        )
+    } else {
+        (
+            &slices[..band.first.saturating_sub(1)],
+            &slices[(band.last + 2).min(slices.len())..],
+        )
+    };
+    // Grip centre along the chuck: median of the slice mid-extents (the trigger only
+    // widens a few slices at the body end).
+    let mut mids = [0.0f32; MAX_SLICES];
+    let mut k = 0;
+    for s in &slices[band.first..=band.last] {
+        if s.count >= 3 {
+            mids[k] = 0.5 * (s.s_min + s.s_max);
+            k += 1;
+        }
+    }
+    if k == 0 {
+        return Err(EstimateError::TooFewPoints {
+            found: 0,
+            needed: 3,
+        });
+    }
+    let t_c = median(&mut mids[..k]) as f64;
+    // The drill rests on its side, symmetric about its mid-plane: the grip axis is at half
+    // the battery's thickness.
+    let mut tops = [0.0f32; MAX_SLICES];
+    let mut k = 0;
+    for s in battery.iter().filter(|s| s.count >= 3) {
+        tops[k] = s.r_max;
+        k += 1;
+    }
+    let height = if k > 0 {
+        0.5 * median(&mut tops[..k]) as f64
+    } else {
+        0.035
+    };
+
+    // Sign: the body reaches much further from the grip toward the chuck than backwards.
+    let (mut fwd, mut back) = ([0.0f32; MAX_SLICES], [0.0f32; MAX_SLICES]);
+    let mut k = 0;
+    for s in body.iter().filter(|s| s.count >= 3) {
+        fwd[k] = s.s_max - t_c as f32;
+        back[k] = t_c as f32 - s.s_min;
+        k += 1;
+    }
+    if k == 0 {
+        return Err(EstimateError::OrientationUndetermined {
+            why: "lying drill: body not seen",
+        });
+    }
+    let (reach_f, reach_b) = (median(&mut fwd[..k]), median(&mut back[..k]));
+    let dir = if reach_f >= reach_b { d } else { -d };
+    let u_c = 0.5 * (band.lo + band.hi) as f64;
+    let grip = centre + d * t_c + m * u_c;
+    let sign_margin = ((reach_f - reach_b).abs() as f64 / 0.05).min(1.0);
+    Ok(PartFit {
+        grip: Vector3::new(grip.x, grip.y, height),
+        axis: Vector3::new(dir.x, dir.y, 0.0),
+        contrast: band.contrast() as f64,
+        axis_evidence: 0.5 + 0.5 * sign_margin,
+    })
+}
+
+/// Profile along the grip axis (perpendicular to `d`), width = extent along `d`, and its
+/// grip band; also whether the body (longer along the chuck than the battery) is on the
+/// far side of the band.
+fn profile_along(
+    pts: &[Pt],
+    stride: usize,
+    centre: Vector2<f64>,
+    d: Vector2<f64>,
+    slice_m: f32,
+    jump_m: f32,
+    profile: &mut Profile,
+) -> Result<(Band, bool), EstimateError> {
+    let m = Vector2::new(-d.y, d.x);
+    let u_min = pts
+        .iter()
+        .map(|p| rel(p, centre).dot(&m))
+        .fold(f64::INFINITY, f64::min);
+    profile.reset(u_min as f32 - slice_m, slice_m);
+    for p in pts.iter().step_by(stride.max(1)) {
+        let q = rel(p, centre);
+        profile.add(q.dot(&m) as f32, q.dot(&d) as f32, p.z);
+    }
+    let mut width = [f32::NAN; MAX_SLICES];
+    for (w, s) in width.iter_mut().zip(&profile.slices[..profile.len]) {
+        if s.count >= 3 {
+            *w = s.s_max - s.s_min;
+        }
+    }
+    let band = find_band(profile, &width[..profile.len], 1.3, jump_m)?;
+    let ratio = band.above_width / band.below_width;
+    if !(0.87..1.15).contains(&ratio) {
+        return Ok((band, ratio > 1.0));
+    }
+    // As long as each other: a side handle sticks up from the body of a drill lying on
+    // its side (it rests on the side without one).
+    let top = |r: &[super::profile::Slice]| {
+        r.iter()
+            .filter(|s| s.count >= 3)
+            .map(|s| s.r_max)
+            .fold(0.0f32, f32::max)
+    };
+    let slices = &profile.slices[..profile.len];
+    let (below, above) = (top(&slices[..band.first]), top(&slices[band.last + 1..]));
+    if (above - below).abs() < 0.02 {
+        return Err(EstimateError::PartsNotSeparable {
+            why: "lying drill: body and battery look alike",
+        });
+    }
+    Ok((band, above > below))
+}
+
+/// How clearly the profile across direction `theta` shows a grip band (0 = none).
+fn band_contrast(
+    pts: &[Pt],
+    centre: Vector2<f64>,
+    theta: f64,
+    slice_m: f32,
+    jump_m: f32,
+    profile: &mut Profile,
+) -> f32 {
+    let d = Vector2::new(theta.cos(), theta.sin());
+    match profile_along(pts, 1, centre, d, slice_m, jump_m, profile) {
+        Ok((band, _)) => band.contrast(),
+        Err(_) => 0.0,
+    }
+}
+
+#[inline]
+fn rel(p: &Pt, c: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(p.x as f64 - c.x, p.y as f64 - c.y)
+}
+
+fn median(v: &mut [f32]) -> f32 {
+    let mid = v.len() / 2;
+    *v.select_nth_unstable_by(mid, f32::total_cmp).1
+}

@@ -1,0 +1,279 @@
+//! The robust method.
+//!
+//! 1. Sample the box on a pixel stride (≤ `max_box_samples` points) and the floor band
+//!    around and below it.
+//! 2. Support plane by RANSAC over normals within `max_plane_tilt_deg` of the camera's up,
+//!    preferring the lowest plane; points above it (past a depth-dependent noise margin)
+//!    are the objects.
+//! 3. Connected components of a floor-plane occupancy grid; the drill is the component
+//!    with most points in the middle of the box.
+//! 4. Posture from the height of the drill's points; then [`standing`] or [`lying`].
+//!
+//! Internally points are in plane coordinates (x lateral, y forward away from the camera,
+//! z height above the support), converted back to the camera frame at the end.
+
+mod axis;
+mod lying;
+mod profile;
+mod sections;
+mod segment;
+mod standing;
+mod symmetry;
+
+use nalgebra::{Point3, Unit, Vector3};
+use rand::SeedableRng;
+use rand_pcg::Pcg32;
+
+use crate::cloud::{PixelRect, for_each_point, stride_for};
+use crate::frame::{PlaneBasis, grasp_frame};
+use crate::plane::{PlaneParams, fit_support_plane};
+use crate::{DepthImage, EstimateError, GraspEstimate, Posture, RobustConfig};
+use profile::Profile;
+use segment::Segmenter;
+
+/// A point in plane coordinates: x lateral, y forward, z height (metres).
+pub(crate) type Pt = Vector3<f32>;
+
+/// What a posture-specific fit found, in plane coordinates.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PartFit {
+    pub grip: Vector3<f64>,
+    /// Unit chuck direction.
+    pub axis: Vector3<f64>,
+    /// Neighbour-to-grip width ratio of the part profile.
+    pub contrast: f64,
+    /// 0..1 support of the axis and its sign.
+    pub axis_evidence: f64,
+}
+
+/// Reused storage of the robust method.
+#[derive(Debug)]
+pub(crate) struct RobustBuffers {
+    plane_pts: Vec<Vector3<f32>>,
+    mask: Vec<bool>,
+    box_pts: Vec<Vector3<f32>>,
+    central: Vec<bool>,
+    objects: Vec<Pt>,
+    objects_central: Vec<bool>,
+    heights: Vec<f32>,
+    segmenter: Segmenter,
+    standing: standing::StandingBuffers,
+}
+
+impl RobustBuffers {
+    pub fn new(cfg: &RobustConfig) -> Self {
+        // Strided sampling overshoots its target by at most one row and column.
+        let n = 2 * cfg.max_box_samples + 1024;
+        let m = 2 * cfg.max_band_samples + 1024;
+        Self {
+            plane_pts: Vec::with_capacity(n + m),
+            mask: Vec::with_capacity(n + m),
+            box_pts: Vec::with_capacity(n),
+            central: Vec::with_capacity(n),
+            objects: Vec::with_capacity(n),
+            objects_central: Vec::with_capacity(n),
+            heights: Vec::with_capacity(n),
+            segmenter: Segmenter::new(n),
+            standing: standing::StandingBuffers {
+                profile: Box::new(Profile::new()),
+                grip: Box::new(Profile::new()),
+                body: Vec::with_capacity(n),
+                lower: Vec::with_capacity(n),
+            },
+        }
+    }
+}
+
+pub(crate) fn estimate(
+    cfg: &RobustConfig,
+    buf: &mut RobustBuffers,
+    depth: &DepthImage,
+    rect: &PixelRect,
+) -> Result<GraspEstimate, EstimateError> {
+    let k = depth.intrinsics;
+    // 1. Box samples, flagged when in the middle 40 % of the box (the detector centres
+    // its box on the drill; clutter enters at the edges).
+    let stride = stride_for(rect.area(), cfg.max_box_samples);
+    let (cu, cv) = (
+        (rect.u0 + rect.u1) as f32 * 0.5,
+        (rect.v0 + rect.v1) as f32 * 0.5,
+    );
+    let (hu, hv) = (rect.width() as f32 * 0.2, rect.height() as f32 * 0.2);
+    buf.box_pts.clear();
+    buf.central.clear();
+    for_each_point(depth, rect, stride, |u, v, p| {
+        buf.box_pts.push(p);
+        buf.central
+            .push((u as f32 - cu).abs() <= hu && (v as f32 - cv).abs() <= hv);
+    });
+    if buf.box_pts.is_empty() {
+        return Err(EstimateError::NoValidDepth);
+    }
+
+    // 2. Support plane from the box and a band beside and below it.
+    buf.plane_pts.clear();
+    let step = (buf.box_pts.len() / cfg.max_band_samples.max(1)).max(1);
+    buf.plane_pts.extend(buf.box_pts.iter().step_by(step));
+    let (w, h) = (k.width as usize, k.height as usize);
+    let side = (rect.width() as f64 * cfg.band_side_frac) as usize;
+    let below = (rect.height() as f64 * cfg.band_below_frac) as usize;
+    let band = PixelRect {
+        u0: rect.u0.saturating_sub(side),
+        v0: rect.v0,
+        u1: (rect.u1 + side).min(w),
+        v1: (rect.v1 + below).min(h),
+    };
+    let band_stride = stride_for(band.area() - rect.area(), cfg.max_band_samples);
+    for_each_point(depth, &band, band_stride, |u, v, p| {
+        let inside = u >= rect.u0 && u < rect.u1 && v >= rect.v0 && v < rect.v1;
+        if !inside {
+            buf.plane_pts.push(p);
+        }
+    });
+    let params = PlaneParams {
+        iterations: cfg.plane_iterations,
+        tol_m: cfg.plane_tol_m,
+        tol_per_m2: cfg.plane_tol_per_m2,
+        min_up_cos: cfg.max_plane_tilt_deg.to_radians().cos(),
+    };
+    let mut rng = Pcg32::seed_from_u64(cfg.seed);
+    let support = fit_support_plane(&buf.plane_pts, &params, &mut rng, &mut buf.mask)
+        .filter(|f| f.inliers >= 30)
+        .ok_or(EstimateError::NoSupportPlane)?;
+    let plane = support.plane;
+    let basis =
+        PlaneBasis::new(&plane.normal, plane.offset_m).ok_or(EstimateError::NoSupportPlane)?;
+
+    // Objects: box points above the noise margin and below any drill's height.
+    buf.objects.clear();
+    buf.objects_central.clear();
+    for (p, &c) in buf.box_pts.iter().zip(&buf.central) {
+        let q = basis.coords(&p.cast::<f64>());
+        let z = p.z as f64;
+        let margin = cfg.min_height_m + cfg.min_height_per_m2 * z * z;
+        if q.z > margin && q.z < cfg.max_height_m {
+            buf.objects.push(q.cast::<f32>());
+            buf.objects_central.push(c);
+        }
+    }
+    if buf.objects.len() < 30.max(buf.box_pts.len() / 100) {
+        return Err(EstimateError::NoObjectAbovePlane);
+    }
+
+    // 3. The drill's component.
+    let seed = central_seed(&buf.objects, &buf.objects_central, &mut buf.heights);
+    let merge_cells = (cfg.merge_gap_m / cfg.grid_cell_m).ceil() as i32;
+    buf.segmenter.keep_drill(
+        &mut buf.objects,
+        &buf.objects_central,
+        seed,
+        cfg.grid_cell_m as f32,
+        cfg.floating_m as f32,
+        merge_cells,
+    );
+    let pts = &buf.objects;
+    if pts.len() < cfg.min_points {
+        return Err(EstimateError::TooFewPoints {
+            found: pts.len(),
+            needed: cfg.min_points,
+        });
+    }
+
+    // 4. Posture: a lying drill is as high as it is thick (~8 cm), a standing one ~20 cm.
+    buf.heights.clear();
+    buf.heights.extend(pts.iter().map(|p| p.z));
+    let i80 = buf.heights.len() * 4 / 5;
+    let h80 = *buf.heights.select_nth_unstable_by(i80, f32::total_cmp).1 as f64;
+    let posture = if h80 < cfg.lying_height_m {
+        Posture::Lying
+    } else {
+        Posture::Standing
+    };
+    let fs = symmetry::FreeSpace {
+        depth: depth.depth,
+        k,
+        basis: &basis,
+        tol_m: cfg.plane_tol_m + 0.005,
+        tol_per_m2: 2.0 * cfg.plane_tol_per_m2,
+        no_return: cfg.mirror_no_return,
+    };
+    // Slices must hold a few sample rows, or the grip's narrowest slice is just the
+    // sparsest one.
+    let z_med = median_depth(&buf.box_pts, &mut buf.heights);
+    let slice_m = cfg.profile_slice_m.max(3.0 * stride as f64 * z_med / k.fy);
+    let spacing_per_m = stride as f64 / k.fx;
+    let fit = match posture {
+        Posture::Standing => standing::fit(
+            cfg,
+            pts,
+            &fs,
+            slice_m as f32,
+            spacing_per_m,
+            &mut buf.standing,
+        )?,
+        Posture::Lying => {
+            let cam = axis::CameraGeometry {
+                height_m: plane.offset_m,
+                spacing_per_m,
+                depth_sigma_m: cfg.depth_sigma_m(z_med),
+            };
+            let b = &mut buf.standing;
+            lying::fit(
+                pts,
+                slice_m as f32,
+                cfg.band_jump_m as f32,
+                &mut b.profile,
+                &mut b.body,
+                &cam,
+            )?
+        }
+    };
+
+    let up = Unit::new_unchecked(basis.up);
+    let position = Point3::from(basis.point(&fit.grip));
+    let chuck = Unit::new_normalize(basis.direction(&fit.axis));
+    let camera_from_grasp =
+        grasp_frame(&position, &chuck, &up).ok_or(EstimateError::OrientationUndetermined {
+            why: "chuck axis normal to the floor",
+        })?;
+    let floor_frac = support.inliers as f64 / buf.plane_pts.len().max(1) as f64;
+    let c_floor = ((floor_frac - 0.1) / 0.3).clamp(0.0, 1.0);
+    let c_points = (pts.len() as f64 / (4.0 * cfg.min_points as f64)).min(1.0);
+    let c_parts = ((fit.contrast - 1.3) / 0.7).clamp(0.0, 1.0);
+    let confidence = (c_floor * c_points * c_parts * fit.axis_evidence).powf(0.25);
+    Ok(GraspEstimate {
+        camera_from_grasp,
+        position_m: position,
+        chuck_axis: chuck,
+        floor_normal: up,
+        floor_offset_m: plane.offset_m,
+        posture,
+        confidence,
+        points_used: pts.len(),
+    })
+}
+
+/// Median (lateral, forward) of the points in the middle of the box (all if none are).
+fn central_seed(pts: &[Pt], central: &[bool], scratch: &mut Vec<f32>) -> [f32; 2] {
+    let any = central.iter().any(|c| *c);
+    let mut coord = |axis: usize| {
+        scratch.clear();
+        scratch.extend(
+            pts.iter()
+                .zip(central)
+                .filter(|(_, c)| **c || !any)
+                .map(|(p, _)| p[axis]),
+        );
+        let mid = scratch.len() / 2;
+        *scratch.select_nth_unstable_by(mid, f32::total_cmp).1
+    };
+    [coord(0), coord(1)]
+}
+
+/// Median depth of the box samples (uses `scratch`).
+fn median_depth(pts: &[Vector3<f32>], scratch: &mut Vec<f32>) -> f64 {
+    scratch.clear();
+    scratch.extend(pts.iter().map(|p| p.z));
+    let mid = scratch.len() / 2;
+    *scratch.select_nth_unstable_by(mid, f32::total_cmp).1 as f64
+}

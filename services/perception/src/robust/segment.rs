@@ -1,0 +1,196 @@
+//! Isolating the drill: connected components of an occupancy grid in the support plane.
+//!
+//! Everything above the floor inside the box is projected onto the plane; objects whose
+//! footprints do not touch are separate components. The projection of a connected surface
+//! is connected, so the drill itself is never split (a 3-D grid would cut it at depth
+//! jumps such as chuck face vs. body seen from the front). The drill is the component with
+//! most points in the middle of the detector box.
+
+use nalgebra::Vector3;
+
+/// Grid side in cells (64 × 1.5 cm ≈ 1 m, far more than a drill).
+pub(crate) const GRID: usize = 64;
+const NONE: u32 = u32::MAX;
+
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    count: u32,
+    label: u32,
+}
+
+const EMPTY: Cell = Cell {
+    count: 0,
+    label: NONE,
+};
+
+/// Reused grid storage.
+#[derive(Debug)]
+pub(crate) struct Segmenter {
+    cells: Vec<Cell>,
+    stack: Vec<u32>,
+    votes: Vec<u32>,
+    sizes: Vec<u32>,
+    low: Vec<f32>,
+    extent: Vec<[i32; 4]>,
+    cell_of: Vec<u32>,
+}
+
+impl Segmenter {
+    pub fn new(max_points: usize) -> Self {
+        Self {
+            cells: vec![EMPTY; GRID * GRID],
+            stack: Vec::with_capacity(GRID * GRID),
+            votes: Vec::with_capacity(GRID * GRID),
+            sizes: Vec::with_capacity(GRID * GRID),
+            low: Vec::with_capacity(GRID * GRID),
+            extent: Vec::with_capacity(GRID * GRID),
+            cell_of: Vec::with_capacity(max_points),
+        }
+    }
+
+    /// Keeps in `points` (plane coordinates: lateral, forward, height) only the drill's
+    /// component; `central[i]` says whether point i's pixel is in the middle of the box.
+    /// `seed` is the (lateral, forward) the grid is centred on. Components whose lowest
+    /// point is above `floating_m` and whose cells come within `merge_cells` of the
+    /// chosen one are merged into it. Returns the number of components found.
+    pub fn keep_drill(
+        &mut self,
+        points: &mut Vec<Vector3<f32>>,
+        central: &[bool],
+        seed: [f32; 2],
+        cell_m: f32,
+        floating_m: f32,
+        merge_cells: i32,
+    ) -> usize {
+        self.cells.fill(EMPTY);
+        self.cell_of.clear();
+        let half = (GRID / 2) as f32;
+        for p in points.iter() {
+            let gx = ((p.x - seed[0]) / cell_m + half).floor();
+            let gy = ((p.y - seed[1]) / cell_m + half).floor();
+            if gx < 0.0 || gy < 0.0 || gx >= GRID as f32 || gy >= GRID as f32 {
+                self.cell_of.push(NONE);
+                continue;
+            }
+            let c = gy as usize * GRID + gx as usize;
+            let cell = &mut self.cells[c];
+            cell.count += 1;
+            self.cell_of.push(c as u32);
+        }
+        let n_labels = self.label_components();
+        self.votes.clear();
+        self.votes.resize(n_labels, 0);
+        self.sizes.clear();
+        self.sizes.resize(n_labels, 0);
+        self.low.clear();
+        self.low.resize(n_labels, f32::INFINITY);
+        self.extent.clear();
+        self.extent
+            .resize(n_labels, [i32::MAX, i32::MAX, i32::MIN, i32::MIN]);
+        for ((&c, &ctr), p) in self.cell_of.iter().zip(central).zip(points.iter()) {
+            if c != NONE {
+                let l = self.cells[c as usize].label as usize;
+                self.sizes[l] += 1;
+                self.votes[l] += ctr as u32;
+                self.low[l] = self.low[l].min(p.z);
+                let (x, y) = ((c as usize % GRID) as i32, (c as usize / GRID) as i32);
+                let e = &mut self.extent[l];
+                *e = [e[0].min(x), e[1].min(y), e[2].max(x), e[3].max(y)];
+            }
+        }
+        let Some(best) = (0..n_labels).max_by_key(|&l| (self.votes[l], self.sizes[l])) else {
+            points.clear();
+            return 0;
+        };
+        // Reuse `votes` as the keep flag.
+        let main = self.extent[best];
+        for l in 0..n_labels {
+            let e = self.extent[l];
+            let gap = (e[0] - main[2])
+                .max(main[0] - e[2])
+                .max(e[1] - main[3])
+                .max(main[1] - e[3]);
+            let keep = l == best || (self.low[l] > floating_m && gap <= merge_cells);
+            self.votes[l] = keep as u32;
+        }
+        let mut k = 0;
+        for i in 0..points.len() {
+            let c = self.cell_of[i];
+            if c != NONE && self.votes[self.cells[c as usize].label as usize] == 1 {
+                points[k] = points[i];
+                k += 1;
+            }
+        }
+        points.truncate(k);
+        n_labels
+    }
+
+    /// Flood fill over occupied 8-neighbours.
+    fn label_components(&mut self) -> usize {
+        let mut next = 0u32;
+        for start in 0..GRID * GRID {
+            if self.cells[start].count == 0 || self.cells[start].label != NONE {
+                continue;
+            }
+            self.cells[start].label = next;
+            self.stack.clear();
+            self.stack.push(start as u32);
+            while let Some(c) = self.stack.pop() {
+                let (cx, cy) = ((c as usize) % GRID, (c as usize) / GRID);
+                for dy in -1i32..=1 {
+                    for dx in -1i32..=1 {
+                        let (nx, ny) = (cx as i32 + dx, cy as i32 + dy);
+                        if (dx == 0 && dy == 0)
+                            || nx < 0
+                            || ny < 0
+                            || nx >= GRID as i32
+                            || ny >= GRID as i32
+                        {
+                            continue;
+                        }
+                        let ni = ny as usize * GRID + nx as usize;
+                        let nb = &mut self.cells[ni];
+                        if nb.count == 0 || nb.label != NONE {
+                            continue;
+                        }
+                        nb.label = next;
+                        self.stack.push(ni as u32);
+                    }
+                }
+            }
+            next += 1;
+        }
+        next as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keeps_central_component() {
+        let mut pts = Vec::new();
+        let mut central = Vec::new();
+        for i in 0..20 {
+            for j in 0..5 {
+                // drill-like blob around (0, 1)
+                pts.push(Vector3::new(i as f32 * 0.004, 1.0 + j as f32 * 0.004, 0.1));
+                central.push(true);
+                // distractor 20 cm to the right
+                pts.push(Vector3::new(0.2 + i as f32 * 0.004, 1.0, 0.05));
+                central.push(false);
+            }
+        }
+        let mut seg = Segmenter::new(1000);
+        // a floating piece 6 cm in front of the drill (a chuck face seen head-on)
+        for i in 0..5 {
+            pts.push(Vector3::new(0.03 + i as f32 * 0.004, 0.93, 0.2));
+            central.push(true);
+        }
+        let n = seg.keep_drill(&mut pts, &central, [0.04, 1.0], 0.015, 0.05, 6);
+        assert_eq!(n, 3);
+        assert_eq!(pts.len(), 105);
+        assert!(pts.iter().all(|p| p.x < 0.1));
+    }
+}

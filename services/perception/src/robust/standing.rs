@@ -1,0 +1,371 @@
+//! A drill standing on its battery: grip band from the height profile, chuck axis from the
+//! body above it, grip centre from the visible half of the grip's cross-sections.
+
+use nalgebra::{Vector2, Vector3};
+
+use super::axis::{AxisFit, CameraGeometry, refine, resolve_sign, strip_score};
+use super::profile::{Band, MAX_SLICES, Profile, find_band};
+use super::symmetry::FreeSpace;
+use super::{PartFit, Pt};
+use crate::{EstimateError, RobustConfig};
+
+/// Reused storage of the standing fit.
+#[derive(Debug)]
+pub(crate) struct StandingBuffers {
+    pub profile: Box<Profile>,
+    pub grip: Box<Profile>,
+    pub body: Vec<Pt>,
+    pub lower: Vec<Pt>,
+}
+
+pub(crate) fn fit(
+    cfg: &RobustConfig,
+    pts: &[Pt],
+    fs: &FreeSpace,
+    slice_m: f32,
+    spacing_per_m: f64,
+    bufs: &mut StandingBuffers,
+) -> Result<PartFit, EstimateError> {
+    let StandingBuffers {
+        profile,
+        grip,
+        body,
+        lower,
+    } = bufs;
+    // Horizontal viewing direction (from the camera's foot, the plane origin) and lateral.
+    let mean = pts.iter().fold(Vector2::zeros(), |a, p| {
+        a + Vector2::new(p.x as f64, p.y as f64)
+    }) / pts.len() as f64;
+    let view = mean.try_normalize(1e-9).unwrap_or(Vector2::y());
+    let lat = Vector2::new(view.y, -view.x);
+
+    profile.reset(0.0, slice_m);
+    for p in pts {
+        let q = Vector2::new(p.x as f64, p.y as f64);
+        profile.add(p.z, q.dot(&lat) as f32, q.dot(&view) as f32);
+    }
+    // Width = the larger of the lateral and depth extents: one of them is long for the
+    // battery and the body from any side, and both are short for the grip.
+    let mut width = [f32::NAN; MAX_SLICES];
+    for (w, s) in width.iter_mut().zip(&profile.slices[..profile.len]) {
+        if s.count >= 3 {
+            *w = (s.s_max - s.s_min).max(s.r_max - s.r_min);
+        }
+    }
+    let band = find_band(profile, &width[..profile.len], 1.3, cfg.band_jump_m as f32)?;
+
+    let shape = GripShape {
+        aspect: cfg.grip_aspect,
+        spacing_per_m,
+    };
+    let g0 = grip_centre(profile, &band, view, lat, None, &shape).ok_or(
+        EstimateError::TooFewPoints {
+            found: 0,
+            needed: 4,
+        },
+    )?;
+    body.clear();
+    body.extend(pts.iter().filter(|p| p.z > band.hi).copied());
+    lower.clear();
+    lower.extend(pts.iter().filter(|p| p.z <= band.hi).copied());
+    if body.len() < 20 {
+        return Err(EstimateError::TooFewPoints {
+            found: body.len(),
+            needed: 20,
+        });
+    }
+    let range_m = g0.norm().hypot(fs.basis.origin.norm());
+    let cam = CameraGeometry {
+        height_m: fs.basis.origin.norm(),
+        spacing_per_m,
+        depth_sigma_m: cfg.depth_sigma_m(range_m),
+    };
+    let ctx = AxisContext {
+        cfg,
+        fs,
+        body,
+        lower,
+        view,
+        h_ref: band.hi as f64 + 0.04,
+        cam,
+    };
+    let (d1, strip_frac, sign_margin) = ctx.coarse(g0);
+    // The grip correction depends on the view angle to the axis: once the axis is known,
+    // redo it with the trigger cut; then the axis through the corrected grip.
+    let grip_with =
+        |d: Vector2<f64>| grip_centre_cut(pts, &band, view, lat, d, g0, &shape, grip).unwrap_or(g0);
+    let (g, fit) = ctx.direction(g0, d1, grip_with);
+
+    let (c, s) = (fit.tilt_rad.cos(), fit.tilt_rad.sin());
+    Ok(PartFit {
+        grip: Vector3::new(g.x, g.y, 0.5 * (band.lo + band.hi) as f64),
+        axis: Vector3::new(fit.dir.x * c, fit.dir.y * c, s),
+        contrast: band.contrast() as f64,
+        axis_evidence: (0.5 * strip_frac + 0.5 * (fit.sections as f64 / 6.0).min(1.0))
+            * (0.5 + 0.5 * sign_margin),
+    })
+}
+
+/// What the chuck-direction stages share.
+struct AxisContext<'a> {
+    cfg: &'a RobustConfig,
+    fs: &'a FreeSpace<'a>,
+    body: &'a [Pt],
+    lower: &'a [Pt],
+    view: Vector2<f64>,
+    h_ref: f64,
+    cam: CameraGeometry,
+}
+
+impl AxisContext<'_> {
+    /// Strip score of the body along `d` through `g` (sparse sample).
+    fn strip(&self, g: Vector2<f64>, d: Vector2<f64>) -> f64 {
+        let stride = (self.body.len() / 160).max(1);
+        strip_score(self.body, stride, g, d, self.cfg.axis_strip_half_width_m)
+    }
+
+    /// Mirror-plane search over `steps` angles from `start`: free space of the mirrored
+    /// battery and grip (no side handle down there) against the body in the strip.
+    fn search(
+        &self,
+        g: Vector2<f64>,
+        start: f64,
+        step: f64,
+        steps: usize,
+        sample: usize,
+    ) -> Vector2<f64> {
+        let w = self.cfg.strip_weight;
+        self.fs
+            .search(self.lower, g, start, step, steps, sample, |d| {
+                w * self.strip(g, d)
+            })
+            .0
+    }
+
+    /// Coarse signed direction through the grip `g0`, the body's share in its strip and
+    /// the sign's margin. 4° on a sparse sample, then 1° around the best: it only has to
+    /// land within reach of the refinement, and it is the costliest step (a depth look-up
+    /// per point).
+    fn coarse(&self, g0: Vector2<f64>) -> (Vector2<f64>, f64, f64) {
+        let d = self.search(g0, 0.0, 4f64.to_radians(), 45, 160);
+        let d = self.search(g0, angle(d) - 4f64.to_radians(), 1f64.to_radians(), 9, 300);
+        let strip_frac = (self.strip(g0, d) / self.body.len() as f64).clamp(0.0, 1.0);
+        let half_w = self.cfg.axis_strip_half_width_m;
+        let (d, margin) = resolve_sign(self.body, g0, d, half_w, self.cfg.tip_reach_m);
+        (d, strip_frac, margin)
+    }
+
+    /// Fine mirror search ±`half_deg` around `around`, signed like `sign`.
+    fn fine(
+        &self,
+        g: Vector2<f64>,
+        around: Vector2<f64>,
+        half_deg: f64,
+        step_deg: f64,
+        sign: Vector2<f64>,
+    ) -> Vector2<f64> {
+        let steps = (2.0 * half_deg / step_deg).round() as usize + 1;
+        let d = self.search(
+            g,
+            angle(around) - half_deg.to_radians(),
+            step_deg.to_radians(),
+            steps,
+            300,
+        );
+        if d.dot(&sign) >= 0.0 { d } else { -d }
+    }
+
+    /// Final direction and grip from the coarse `d1`. Seen from near the axis, sections
+    /// are end faces and rings that say little about the direction while the mirror test
+    /// is at its sharpest: search it finely. Otherwise the cross-sections decide (the
+    /// coarse search is loose from the side).
+    fn direction(
+        &self,
+        g0: Vector2<f64>,
+        d1: Vector2<f64>,
+        mut grip_with: impl FnMut(Vector2<f64>) -> Vector2<f64>,
+    ) -> (Vector2<f64>, AxisFit) {
+        let refine_at = |g, d| {
+            refine(
+                self.body,
+                g,
+                d,
+                self.h_ref,
+                self.cfg.chuck_length_m,
+                self.view,
+                &self.cam,
+            )
+        };
+        let mut axial = self.view.dot(&d1).abs() > self.cfg.axial_view_cos;
+        if axial {
+            // The coarse search can be 20-30° off: an "axial" view whose sections clearly
+            // say otherwise (many of them, far from end-on) was an oblique one.
+            let probe = refine_at(g0, d1);
+            axial =
+                !(probe.refined && probe.sections >= 15 && self.view.dot(&probe.dir).abs() < 0.82);
+        }
+        if axial {
+            let d = self.fine(g0, d1, 10.0, 1.0, d1);
+            let g = grip_with(d);
+            let d = self.fine(g, d, 1.0, 0.25, d1);
+            return (
+                g,
+                AxisFit {
+                    dir: d,
+                    tilt_rad: 0.0,
+                    sections: 0,
+                    refined: false,
+                },
+            );
+        }
+        let fit1 = refine_at(g0, d1);
+        let g = grip_with(fit1.dir);
+        let mut fit2 = refine_at(g, fit1.dir);
+        if !fit2.refined {
+            fit2.dir = self.fine(g, fit2.dir, 3.0, 0.25, d1);
+        }
+        (g, fit2)
+    }
+}
+
+fn angle(d: Vector2<f64>) -> f64 {
+    d.y.atan2(d.x)
+}
+
+/// Centre of the grip's cross-sections (plane x-y), averaged over the slices inside the
+/// band, each corrected for the camera seeing only its near half.
+///
+/// A section is modelled as an ellipse with semi-axes a (along the chuck) = `aspect` × b.
+/// Pixels sample the visible half uniformly across the view, so the visible points'
+/// lateral mean is the centre's and their depth mean lies π/4 of the half-chord along the
+/// view in front of it. The lateral half-extent W gives b once the angle to the axis is
+/// known; without an axis the section is taken as round.
+fn grip_centre(
+    profile: &Profile,
+    band: &Band,
+    view: Vector2<f64>,
+    lat: Vector2<f64>,
+    axis: Option<Vector2<f64>>,
+    shape: &GripShape,
+) -> Option<Vector2<f64>> {
+    let (cos_phi, sin_phi, k) = match axis {
+        Some(d) => {
+            let c = view.dot(&d);
+            (c, (1.0 - c * c).max(0.0).sqrt(), shape.aspect)
+        }
+        None => (1.0, 0.0, 1.0),
+    };
+    let mut centres = [(Vector2::zeros(), 0.0); MAX_SLICES];
+    let mut n = 0usize;
+    for s in &profile.slices[band.first..=band.last] {
+        if s.count < 4 {
+            continue;
+        }
+        // The outermost samples sit up to a sample spacing inside the silhouette.
+        let w = 0.5 * (s.s_max - s.s_min) as f64 + 0.5 * shape.spacing_per_m * s.mean_r();
+        let b = w / (k * k * sin_phi * sin_phi + cos_phi * cos_phi).sqrt();
+        let a = k * b;
+        let rho = 1.0 / (cos_phi * cos_phi / (a * a) + sin_phi * sin_phi / (b * b)).sqrt();
+        let rc = s.mean_r() + std::f64::consts::FRAC_PI_4 * rho;
+        centres[n] = (lat * s.mean_s() + view * rc, s.count as f64);
+        n += 1;
+    }
+    robust_mean(&centres[..n], 0.01)
+}
+
+/// How the grip's cross-section is modelled and sampled.
+#[derive(Debug, Clone, Copy)]
+struct GripShape {
+    /// Depth along the chuck over width across it.
+    aspect: f64,
+    /// Lateral distance between samples per metre of range (stride / focal length).
+    spacing_per_m: f64,
+}
+
+/// Weighted mean of the centres within `gate_m` of the component-wise median: the slices
+/// at the band's ends can hold a piece of the body or battery instead of grip, and sparse
+/// slices (partly hidden) are less sure.
+fn robust_mean(c: &[(Vector2<f64>, f64)], gate_m: f64) -> Option<Vector2<f64>> {
+    if c.is_empty() {
+        return None;
+    }
+    let mut xs = [0.0f64; MAX_SLICES];
+    let mut ys = [0.0f64; MAX_SLICES];
+    for (i, (v, _)) in c.iter().enumerate() {
+        xs[i] = v.x;
+        ys[i] = v.y;
+    }
+    let mid = c.len() / 2;
+    let mx = *xs[..c.len()].select_nth_unstable_by(mid, f64::total_cmp).1;
+    let my = *ys[..c.len()].select_nth_unstable_by(mid, f64::total_cmp).1;
+    let med = Vector2::new(mx, my);
+    let (sum, w) = c
+        .iter()
+        .filter(|(v, _)| (v - med).norm() <= gate_m)
+        .fold((Vector2::zeros(), 0.0), |(s, w), (v, k)| {
+            (s + v * *k, w + k)
+        });
+    Some(if w > 0.0 { sum / w } else { med })
+}
+
+/// [`grip_centre`] with the axis known and the trigger removed the way the ground truth
+/// removes it: the grip's front edge (along the chuck) is followed over the lower part of
+/// the band, where there is no trigger, and everything in front of its extrapolation is
+/// cut. Where the front is hidden (seen from behind) the visible front is the silhouette
+/// in every slice and nothing is cut.
+#[allow(clippy::too_many_arguments)]
+fn grip_centre_cut(
+    pts: &[Pt],
+    band: &Band,
+    view: Vector2<f64>,
+    lat: Vector2<f64>,
+    d: Vector2<f64>,
+    g0: Vector2<f64>,
+    shape: &GripShape,
+    grip: &mut Profile,
+) -> Option<Vector2<f64>> {
+    let slice = (band.hi - band.lo) / (band.last + 1 - band.first) as f32;
+    let (lo, hi) = (band.lo + 0.5 * slice, band.hi - 0.5 * slice);
+    let n_sl = band.last + 1 - band.first;
+    let mut front = [f32::NEG_INFINITY; MAX_SLICES];
+    let along = |p: &Pt| ((p.x as f64 - g0.x) * d.x + (p.y as f64 - g0.y) * d.y) as f32;
+    let idx = |z: f32| (((z - lo) / slice).floor() as isize).clamp(0, n_sl as isize - 1) as usize;
+    for p in pts.iter().filter(|p| p.z >= lo && p.z < hi) {
+        let i = idx(p.z);
+        front[i] = front[i].max(along(p));
+    }
+    // Front line t = a + b z over the lower 45 % of the band.
+    let n_fit = ((n_sl as f32 * 0.45) as usize).max(3).min(n_sl);
+    let (mut n, mut sz, mut st, mut szz, mut szt) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
+    for (i, &f) in front[..n_fit].iter().enumerate() {
+        if f.is_finite() {
+            let z = (lo + (i as f32 + 0.5) * slice) as f64;
+            n += 1.0;
+            sz += z;
+            st += f as f64;
+            szz += z * z;
+            szt += z * f as f64;
+        }
+    }
+    let var = szz - sz * sz / n.max(1.0);
+    let cut = (n >= 3.0 && var > 1e-9).then(|| {
+        let b = (szt - sz * st / n) / var;
+        ((st - b * sz) / n, b)
+    });
+    grip.reset(lo, slice);
+    for p in pts.iter().filter(|p| p.z >= lo && p.z < hi) {
+        if let Some((a, b)) = cut
+            && along(p) as f64 > a + b * p.z as f64 + 0.003
+        {
+            continue;
+        }
+        let q = Vector2::new(p.x as f64, p.y as f64);
+        grip.add(p.z, q.dot(&lat) as f32, q.dot(&view) as f32);
+    }
+    let whole = Band {
+        first: 0,
+        last: grip.len.max(1) - 1,
+        ..*band
+    };
+    grip_centre(grip, &whole, view, lat, Some(d), shape)
+}
