@@ -144,7 +144,8 @@ fn main() {
             .map(DrillSpec::File),
     );
     println!("== paper scenario (ideal depth), box grown by {grow}");
-    for spec in &drills {
+    let skip_paper = std::env::var("NO_PAPER").is_ok();
+    for spec in drills.iter().filter(|_| !skip_paper) {
         let scenes = scenario::paper(std::slice::from_ref(spec), NoiseModel::Ideal, k)
             .expect("paper scenes");
         let mut stats: Vec<Stats> = methods.iter().map(|_| Stats::default()).collect();
@@ -176,8 +177,15 @@ fn main() {
     }
 
     println!("== random scenario: {random_frames} frames (structured light, distractors, lying)");
+    // SEED and NOISE (ideal | structured-light) vary the random set (default 7, structured light).
+    let env_seed = std::env::var("SEED").ok().and_then(|s| s.parse().ok());
+    let noise: NoiseModel = std::env::var("NOISE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(NoiseModel::StructuredLight);
     let rs = RandomScenes::new(RandomOptions {
-        seed: 7,
+        seed: env_seed.unwrap_or(7),
+        noise,
         ..Default::default()
     })
     .expect("random scenes");
@@ -236,8 +244,18 @@ fn main() {
 fn serde_json_params(t: &GroundTruth) -> String {
     let p = &t.params;
     let g = |k: &str| p.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
+    // Angle between the horizontal view (camera to grip) and the chuck: 0 = chuck away.
+    let view_deg = t.drill.as_ref().map_or(f64::NAN, |d| {
+        let n = Vector3::from(t.floor_normal);
+        let flat = |v: Vector3<f64>| v - n * n.dot(&v);
+        let (a, b) = (
+            flat(Vector3::from(d.grasp_position_m)),
+            flat(Vector3::from(d.chuck_axis)),
+        );
+        a.angle(&b).to_degrees()
+    });
     format!(
-        "d {:.2} yaw {:.0} h {:.2} pitch {:.0} distr {}",
+        "view {view_deg:3.0} d {:.2} yaw {:.0} h {:.2} pitch {:.0} distr {}",
         g("distance_m"),
         g("yaw_deg"),
         g("camera_height_m"),

@@ -15,6 +15,7 @@
 mod axis;
 mod lying;
 mod profile;
+mod ridge;
 mod sections;
 mod segment;
 mod standing;

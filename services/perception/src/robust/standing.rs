@@ -5,6 +5,7 @@ use nalgebra::{Vector2, Vector3};
 
 use super::axis::{AxisFit, CameraGeometry, refine, resolve_sign, strip_score};
 use super::profile::{Band, MAX_SLICES, Profile, find_band};
+use super::ridge::fuse;
 use super::symmetry::FreeSpace;
 use super::{PartFit, Pt};
 use crate::{EstimateError, RobustConfig};
@@ -95,14 +96,24 @@ pub(crate) fn fit(
     let grip_with =
         |d: Vector2<f64>| grip_centre_cut(pts, &band, view, lat, d, g0, &shape, grip).unwrap_or(g0);
     let (g, fit) = ctx.direction(g0, d1, grip_with);
-
+    let ridge = super::ridge::ridge(body, g, fit.dir, cam.depth_sigma_m);
+    // A camera below the body's top sees its crest only as a limb, which leans toward it
+    // by an amount that follows the body's radius: trust the ridge less.
+    let top_m = body.iter().map(|p| p.z).fold(f32::NEG_INFINITY, f32::max) as f64;
+    let ridge_floor = if cam.height_m < top_m + 0.05 {
+        0.02
+    } else {
+        0.01
+    };
+    let (dir, agreement) = fuse(&fit, ridge.as_ref(), ridge_floor);
     let (c, s) = (fit.tilt_rad.cos(), fit.tilt_rad.sin());
     Ok(PartFit {
         grip: Vector3::new(g.x, g.y, 0.5 * (band.lo + band.hi) as f64),
-        axis: Vector3::new(fit.dir.x * c, fit.dir.y * c, s),
+        axis: Vector3::new(dir.x * c, dir.y * c, s),
         contrast: band.contrast() as f64,
         axis_evidence: (0.5 * strip_frac + 0.5 * (fit.sections as f64 / 6.0).min(1.0))
-            * (0.5 + 0.5 * sign_margin),
+            * (0.5 + 0.5 * sign_margin)
+            * (0.5 + 0.5 * agreement),
     })
 }
 
