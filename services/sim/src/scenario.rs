@@ -121,7 +121,7 @@ impl Default for RandomOptions {
             pitch_down_deg: (0.0, 35.0),
             roll_deg: (-5.0, 5.0),
             max_distractors: 4,
-            lying_probability: 0.1,
+            lying_probability: 0.0,
             empty_probability: 0.0,
             allow_occlusion: false,
             allow_cut_by_border: false,

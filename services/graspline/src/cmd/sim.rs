@@ -44,6 +44,10 @@ pub struct ScenarioArgs {
     /// Where mesh drills are found (default: $GRASPLINE_DRILLS_DIR or ../shared/data/drills).
     #[arg(long)]
     pub drills_dir: Option<PathBuf>,
+    /// Fraction of random/train scenes whose drill lies on its side (default 0 for random,
+    /// 0.1 for train).
+    #[arg(long)]
+    pub lying: Option<f64>,
 }
 
 impl ScenarioArgs {
@@ -135,6 +139,7 @@ impl SceneSource {
                     drills: args.drill_specs()?,
                     mesh_drills_dir: Some(args.drills_dir()),
                     noise: args.noise.unwrap_or(NoiseModel::StructuredLight),
+                    lying_probability: args.lying.unwrap_or(if train { 0.1 } else { 0.0 }),
                     allow_occlusion: train,
                     allow_cut_by_border: train,
                     empty_probability: if train { 0.1 } else { 0.0 },
