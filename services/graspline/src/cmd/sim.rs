@@ -114,7 +114,7 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
 /// The scenes a `sim` or `eval` run goes through, in order.
 pub enum SceneSource {
     Fixed(Vec<Scene>),
-    Random { scenes: RandomScenes, count: usize },
+    Random { scenes: Box<RandomScenes>, count: usize },
 }
 
 impl SceneSource {
@@ -146,7 +146,7 @@ impl SceneSource {
                     ..RandomOptions::default()
                 };
                 Self::Random {
-                    scenes: RandomScenes::new(opts)?,
+                    scenes: Box::new(RandomScenes::new(opts)?),
                     count: args.count.unwrap_or(100),
                 }
             }

@@ -1,0 +1,46 @@
+//! Shared by the integration tests: fixture paths, test frames, and the runtime check.
+
+#![allow(dead_code)] // each test binary uses a different part
+
+use std::path::PathBuf;
+
+use graspline_detector::{Detection, runtime};
+
+pub fn fixture(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures")
+        .join(name)
+}
+
+/// Whether the ONNX Runtime library is installed; prints why a test is skipped if not.
+/// scripts/test.sh runs scripts/setup.sh first, so under it these tests always run.
+pub fn runtime_or_skip() -> bool {
+    match runtime::locate(None) {
+        Ok(_) => true,
+        Err(e) => {
+            eprintln!("note: skipped, {e}");
+            false
+        }
+    }
+}
+
+/// A `w`x`h` frame of one colour.
+pub fn uniform(w: u32, h: u32, rgb: [u8; 3]) -> Vec<u8> {
+    rgb.repeat((w * h) as usize)
+}
+
+/// `(bbox, score)` of each detection.
+pub fn summary(d: &[Detection]) -> Vec<([f32; 4], f32)> {
+    d.iter().map(|d| (d.bbox, d.score)).collect()
+}
+
+/// Boxes to 0.01 px; scores to 1e-3, because ONNX Runtime's float32 ReduceMean over a few
+/// hundred thousand pixels is itself only good to a few 1e-4.
+#[track_caller]
+pub fn assert_close(got: &[([f32; 4], f32)], want: &[([f32; 4], f32)]) {
+    let ok = got.len() == want.len()
+        && got.iter().zip(want).all(|((gb, gs), (wb, ws))| {
+            (gs - ws).abs() < 1e-3 && gb.iter().zip(wb).all(|(g, w)| (g - w).abs() < 1e-2)
+        });
+    assert!(ok, "got {got:?}\nwant {want:?}");
+}

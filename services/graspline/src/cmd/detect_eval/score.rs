@@ -1,0 +1,267 @@
+//! Scoring detections against ground truth: pure, so it is tested without a model.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use graspline_detector::{Detection, iou};
+use serde::Serialize;
+use serde_json::{Map, Value};
+
+/// A detection matches the drill at this IoU or more (the usual PASCAL VOC / COCO AP50 rule).
+pub const MATCH_IOU: f64 = 0.5;
+
+/// One frame's outcome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameScore {
+    /// The top-scored detection (the box the grasp stage would use) matches the drill with a
+    /// score at or above the threshold.
+    pub detected: bool,
+    /// IoU of the top-scored detection with the drill (`None`: no drill or no detection).
+    pub iou: Option<f64>,
+    /// Score of the top-scored detection.
+    pub score: Option<f64>,
+    /// Detections (at or above the threshold) that do not match the drill; every detection on
+    /// a drill-free frame.
+    pub false_positives: usize,
+}
+
+/// Scores the detections of one frame (best first, as the detector returns them) against the
+/// drill's ground-truth box (`None` on a drill-free frame).
+pub fn score_frame(truth: Option<[f64; 4]>, dets: &[Detection], threshold: f32) -> FrameScore {
+    let kept: Vec<&Detection> = dets.iter().filter(|d| d.score >= threshold).collect();
+    let Some(gt) = truth else {
+        return FrameScore {
+            detected: false,
+            iou: None,
+            score: kept.first().map(|d| f64::from(d.score)),
+            false_positives: kept.len(),
+        };
+    };
+    let gt = gt.map(|v| v as f32);
+    let overlap = |d: &Detection| f64::from(iou(&d.bbox, &gt));
+    let top = kept.first();
+    let top_iou = top.map(|d| overlap(d));
+    FrameScore {
+        detected: top_iou.is_some_and(|v| v >= MATCH_IOU),
+        iou: top_iou,
+        score: top.map(|d| f64::from(d.score)),
+        false_positives: kept.iter().filter(|d| overlap(d) < MATCH_IOU).count(),
+    }
+}
+
+/// One evaluated frame, as written to the JSON report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Pattern {
+    /// The drill's name, `none` on a drill-free frame.
+    pub drill: String,
+    #[serde(flatten)]
+    pub params: Map<String, Value>,
+    pub detected: bool,
+    pub iou: Option<f64>,
+    pub score: Option<f64>,
+    pub false_positives: usize,
+    pub detect_ms: f64,
+}
+
+impl Pattern {
+    pub fn has_drill(&self) -> bool {
+        self.drill != NO_DRILL
+    }
+}
+
+pub const NO_DRILL: &str = "none";
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct DrillStats {
+    pub detected: usize,
+    pub total: usize,
+    /// Mean IoU of the detected frames.
+    pub mean_iou: Option<f64>,
+    /// Lowest score among the detected frames: the margin above the threshold.
+    pub min_score: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub frames: usize,
+    pub drill_frames: usize,
+    pub empty_frames: usize,
+    pub detected: usize,
+    /// Detected drill frames / drill frames.
+    pub recall: f64,
+    pub mean_iou: Option<f64>,
+    pub min_score: Option<f64>,
+    pub false_positives: usize,
+    /// False positives over all frames, drill-free ones included.
+    pub false_positives_per_frame: f64,
+    /// Drill-free frames with at least one detection.
+    pub empty_frames_with_detection: usize,
+    pub detect_ms_median: Option<f64>,
+    pub detect_ms_p95: Option<f64>,
+    pub per_drill: BTreeMap<String, DrillStats>,
+}
+
+fn stats<'a>(it: impl Iterator<Item = &'a Pattern>) -> DrillStats {
+    let mut s = DrillStats::default();
+    let mut iou_sum = 0.0;
+    for p in it {
+        s.total += 1;
+        if p.detected {
+            s.detected += 1;
+            iou_sum += p.iou.unwrap_or(0.0);
+            let score = p.score.unwrap_or(0.0);
+            s.min_score = Some(s.min_score.map_or(score, |m: f64| m.min(score)));
+        }
+    }
+    s.mean_iou = (s.detected > 0).then(|| iou_sum / s.detected as f64);
+    s
+}
+
+pub fn summarize(patterns: &[Pattern]) -> Summary {
+    let names: BTreeSet<&str> = patterns
+        .iter()
+        .filter(|p| p.has_drill())
+        .map(|p| p.drill.as_str())
+        .collect();
+    let per_drill = names
+        .into_iter()
+        .map(|name| {
+            let s = stats(patterns.iter().filter(|p| p.drill == name));
+            (name.to_string(), s)
+        })
+        .collect();
+    let all = stats(patterns.iter().filter(|p| p.has_drill()));
+    let false_positives: usize = patterns.iter().map(|p| p.false_positives).sum();
+    let empty: Vec<&Pattern> = patterns.iter().filter(|p| !p.has_drill()).collect();
+    let mut ms: Vec<f64> = patterns.iter().map(|p| p.detect_ms).collect();
+    ms.sort_by(f64::total_cmp);
+    Summary {
+        frames: patterns.len(),
+        drill_frames: all.total,
+        empty_frames: empty.len(),
+        detected: all.detected,
+        recall: if all.total > 0 {
+            all.detected as f64 / all.total as f64
+        } else {
+            0.0
+        },
+        mean_iou: all.mean_iou,
+        min_score: all.min_score,
+        false_positives,
+        false_positives_per_frame: if patterns.is_empty() {
+            0.0
+        } else {
+            false_positives as f64 / patterns.len() as f64
+        },
+        empty_frames_with_detection: empty.iter().filter(|p| p.false_positives > 0).count(),
+        detect_ms_median: crate::cmd::eval::percentile(&ms, 0.5),
+        detect_ms_p95: crate::cmd::eval::percentile(&ms, 0.95),
+        per_drill,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn det(bbox: [f32; 4], score: f32) -> Detection {
+        Detection {
+            bbox,
+            score,
+            class_id: 0,
+        }
+    }
+
+    const GT: [f64; 4] = [100.0, 100.0, 200.0, 200.0];
+
+    #[test]
+    fn top_detection_on_the_drill_is_a_hit() {
+        let d = [
+            det([105.0, 100.0, 205.0, 200.0], 0.95), // IoU 0.905
+            det([400.0, 10.0, 450.0, 60.0], 0.9),    // a distractor
+        ];
+        let s = score_frame(Some(GT), &d, 0.8);
+        assert!(s.detected);
+        assert!((s.iou.unwrap() - 95.0 / 105.0).abs() < 1e-6);
+        assert_eq!(s.score, Some(0.949999988079071));
+        assert_eq!(s.false_positives, 1);
+    }
+
+    #[test]
+    fn a_distractor_scored_above_the_drill_is_a_miss() {
+        let d = [
+            det([400.0, 10.0, 450.0, 60.0], 0.97),
+            det([100.0, 100.0, 200.0, 200.0], 0.9),
+        ];
+        let s = score_frame(Some(GT), &d, 0.8);
+        assert!(!s.detected);
+        assert_eq!(s.iou, Some(0.0));
+        assert_eq!(s.false_positives, 1);
+    }
+
+    #[test]
+    fn threshold_and_iou_rules() {
+        // Below the threshold: ignored entirely.
+        let s = score_frame(Some(GT), &[det([100.0, 100.0, 200.0, 200.0], 0.79)], 0.8);
+        assert_eq!((s.detected, s.iou, s.false_positives), (false, None, 0));
+        // IoU just under 0.5: a miss and a false positive.
+        let s = score_frame(Some(GT), &[det([100.0, 100.0, 149.0, 200.0], 0.9)], 0.8);
+        assert!(!s.detected);
+        assert_eq!(s.false_positives, 1);
+        // Exactly 0.5 counts.
+        let s = score_frame(Some(GT), &[det([100.0, 100.0, 150.0, 200.0], 0.9)], 0.8);
+        assert!(s.detected);
+    }
+
+    #[test]
+    fn every_detection_on_a_drill_free_frame_is_false() {
+        let d = [
+            det([0.0, 0.0, 10.0, 10.0], 0.9),
+            det([20.0, 0.0, 30.0, 10.0], 0.85),
+        ];
+        let s = score_frame(None, &d, 0.8);
+        assert_eq!((s.detected, s.false_positives), (false, 2));
+        assert_eq!(score_frame(None, &[], 0.8).false_positives, 0);
+    }
+
+    fn pattern(drill: &str, detected: bool, iou: f64, score: f64, fp: usize) -> Pattern {
+        Pattern {
+            drill: drill.into(),
+            params: Map::new(),
+            detected,
+            iou: Some(iou),
+            score: Some(score),
+            false_positives: fp,
+            detect_ms: 5.0,
+        }
+    }
+
+    #[test]
+    fn summary_per_drill_and_overall() {
+        let p = [
+            pattern("a", true, 0.9, 0.95, 0),
+            pattern("a", true, 0.7, 0.85, 1),
+            pattern("b", false, 0.1, 0.9, 1),
+            pattern(NO_DRILL, false, 0.0, 0.9, 2),
+            pattern(NO_DRILL, false, 0.0, 0.0, 0),
+        ];
+        let s = summarize(&p);
+        assert_eq!((s.frames, s.drill_frames, s.empty_frames), (5, 3, 2));
+        assert!((s.recall - 2.0 / 3.0).abs() < 1e-12);
+        assert!((s.mean_iou.unwrap() - 0.8).abs() < 1e-12);
+        assert_eq!(s.min_score, Some(0.85));
+        assert_eq!(s.false_positives, 4);
+        assert!((s.false_positives_per_frame - 0.8).abs() < 1e-12);
+        assert_eq!(s.empty_frames_with_detection, 1);
+        assert_eq!(s.per_drill["a"].detected, 2);
+        assert_eq!(
+            s.per_drill["b"],
+            DrillStats {
+                detected: 0,
+                total: 1,
+                mean_iou: None,
+                min_score: None
+            }
+        );
+        assert!(!s.per_drill.contains_key(NO_DRILL));
+    }
+}
