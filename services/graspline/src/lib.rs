@@ -7,7 +7,9 @@ mod cmd;
 
 use clap::{Parser, Subcommand};
 
+pub use cmd::bench::BenchArgs;
 pub use cmd::eval::EvalArgs;
+pub use cmd::run::RunArgs;
 pub use cmd::sim::SimArgs;
 
 #[derive(Debug, Parser)]
@@ -27,12 +29,23 @@ pub enum Command {
     Sim(SimArgs),
     /// Grasp accuracy by the paper's equations, beside the paper's Tables 3-6.
     Eval(EvalArgs),
+    /// Drill detector recall, IoU and false positives against ground-truth boxes.
+    DetectEval(cmd::detect_eval::DetectEvalArgs),
+    /// The streaming pipeline: camera-ingest, detector, grasp-estimator and arm-controller
+    /// as supervised processes over iceoryx2 shared memory. No arguments: the demo.
+    Run(RunArgs),
+    /// The pipeline on pre-rendered synthetic frames, with latency percentiles, CPU and
+    /// memory per process, and a Unix-socket baseline, written as JSON.
+    Bench(BenchArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Sim(args) => cmd::sim::run(&args),
         Command::Eval(args) => cmd::eval::run(&args),
+        Command::Run(args) => cmd::run::run(&args),
+        Command::Bench(args) => cmd::bench::run(&args),
+        Command::DetectEval(args) => cmd::detect_eval::run(&args),
     }
 }
 

@@ -75,7 +75,11 @@ pub fn depth_image(renderer: &Renderer, model: NoiseModel, rng: &mut impl Rng, o
     match model {
         NoiseModel::Ideal => {
             for (o, &z) in out.iter_mut().zip(depth) {
-                *o = if z <= IDEAL_MAX_RANGE_M { to_units(z, scale) } else { 0 };
+                *o = if z <= IDEAL_MAX_RANGE_M {
+                    to_units(z, scale)
+                } else {
+                    0
+                };
             }
         }
         NoiseModel::StructuredLight => {

@@ -1,3 +1,6 @@
+pub mod bench;
+pub mod detect_eval;
 pub mod eval;
+pub mod run;
 pub mod sim;
 pub mod tables;

@@ -1,0 +1,163 @@
+//! Latency histograms per stage and end to end, from the stamps that travel with each pose.
+
+use std::fmt::Write as _;
+
+use hdrhistogram::Histogram;
+use serde::{Deserialize, Serialize};
+use shared_types::messages::StageStamps;
+
+use graspline_transport::clock::us_between;
+
+/// The stages, in pipeline order: name and the two stamps that bound it (the last one's
+/// end is the arrival at the arm controller).
+pub const STAGES: [&str; 8] = [
+    "ingest",
+    "frame_hop",
+    "detect",
+    "detections_hop",
+    "estimate",
+    "pose_hop",
+    "frame_hop_estimator",
+    "e2e",
+];
+
+/// What a stage's duration was for one pose, microseconds (`None`: a stamp is missing).
+fn durations(s: &StageStamps, received_ns: u64) -> [Option<u64>; 8] {
+    let d = |a: u64, b: u64| (a != 0 && b != 0 && b >= a).then(|| us_between(a, b));
+    [
+        d(s.capture_ns, s.ingest_sent_ns),
+        d(s.ingest_sent_ns, s.detector_received_ns),
+        d(s.detector_received_ns, s.detector_sent_ns),
+        d(s.detector_sent_ns, s.estimator_detections_ns),
+        d(s.estimator_detections_ns, s.estimator_sent_ns),
+        d(s.estimator_sent_ns, received_ns),
+        d(s.ingest_sent_ns, s.estimator_frame_ns),
+        d(s.capture_ns, received_ns),
+    ]
+}
+
+/// Percentiles of one histogram, microseconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Percentiles {
+    pub count: u64,
+    pub p50: u64,
+    pub p90: u64,
+    pub p99: u64,
+    pub p999: u64,
+    pub max: u64,
+}
+
+impl Percentiles {
+    pub fn of(h: &Histogram<u64>) -> Self {
+        if h.is_empty() {
+            return Self::default();
+        }
+        Self {
+            count: h.len(),
+            p50: h.value_at_quantile(0.50),
+            p90: h.value_at_quantile(0.90),
+            p99: h.value_at_quantile(0.99),
+            p999: h.value_at_quantile(0.999),
+            max: h.max(),
+        }
+    }
+}
+
+/// One histogram per stage; 1 µs to 60 s at 3 significant digits (allocated once).
+pub struct Latencies {
+    hists: Vec<Histogram<u64>>,
+}
+
+impl Default for Latencies {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Latencies {
+    pub fn new() -> Self {
+        Self {
+            hists: STAGES
+                .iter()
+                .map(|_| Histogram::new_with_bounds(1, 60_000_000, 3).expect("valid bounds"))
+                .collect(),
+        }
+    }
+
+    pub fn record(&mut self, stamps: &StageStamps, received_ns: u64) {
+        for (h, d) in self.hists.iter_mut().zip(durations(stamps, received_ns)) {
+            if let Some(us) = d {
+                h.saturating_record(us.max(1));
+            }
+        }
+    }
+
+    pub fn get(&self, stage: &str) -> Percentiles {
+        STAGES
+            .iter()
+            .position(|s| *s == stage)
+            .map_or_else(Percentiles::default, |i| Percentiles::of(&self.hists[i]))
+    }
+
+    pub fn all(&self) -> Vec<(&'static str, Percentiles)> {
+        STAGES
+            .iter()
+            .zip(&self.hists)
+            .map(|(s, h)| (*s, Percentiles::of(h)))
+            .collect()
+    }
+
+    /// The percentile table, as printed every few seconds and at exit.
+    pub fn table(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "{:<20} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8}",
+            "stage (us)", "count", "p50", "p90", "p99", "p99.9", "max"
+        );
+        for (name, p) in self.all() {
+            let _ = writeln!(
+                out,
+                "{:<20} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8}",
+                name, p.count, p.p50, p.p90, p.p99, p.p999, p.max
+            );
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn records_each_stage_from_its_stamps() {
+        let mut l = Latencies::new();
+        let s = StageStamps {
+            capture_ns: 1_000_000,
+            ingest_sent_ns: 1_200_000,
+            detector_received_ns: 1_300_000,
+            detector_sent_ns: 4_300_000,
+            estimator_frame_ns: 1_310_000,
+            estimator_detections_ns: 4_400_000,
+            estimator_sent_ns: 7_400_000,
+        };
+        l.record(&s, 7_500_000);
+        assert_eq!(l.get("ingest").p50, 200);
+        // 3 significant digits: values come back within 0.1 %.
+        assert!((2997..=3003).contains(&l.get("detect").max));
+        assert_eq!(l.get("e2e").count, 1);
+        assert!((6495..=6505).contains(&l.get("e2e").p50));
+        // A pose with missing stamps records only what it has.
+        l.record(
+            &StageStamps {
+                capture_ns: 5,
+                ..Default::default()
+            },
+            1_005_005,
+        );
+        assert_eq!(l.get("e2e").count, 2);
+        assert_eq!(l.get("detect").count, 1);
+        assert!(l.table().contains("frame_hop"));
+    }
+}

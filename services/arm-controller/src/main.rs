@@ -1,0 +1,75 @@
+//! `arm-controller`: receives grasp poses, reports latency, forwards fresh grasps.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Parser;
+use graspline_arm_controller::{ArmConfig, RunOptions, run};
+use graspline_transport::Node;
+use graspline_transport::process::{self, CommonArgs, ConfigFile};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "arm-controller",
+    version,
+    about = "Receives grasp poses, keeps latency histograms, forwards fresh grasps"
+)]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// Write every received pose as a JSON line here.
+    #[arg(long)]
+    poses_out: Option<PathBuf>,
+    /// Stop after the pose of this many frames.
+    #[arg(long)]
+    frames: Option<u64>,
+    /// Overrides `[arm] max_pose_age_ms`.
+    #[arg(long)]
+    max_pose_age_ms: Option<f64>,
+    /// Overrides `[arm] report_interval_s`.
+    #[arg(long)]
+    report_interval_s: Option<f64>,
+    /// Overrides `[arm] print_pose_interval_s`.
+    #[arg(long)]
+    print_pose_interval_s: Option<f64>,
+}
+
+fn main_run(args: Args) -> anyhow::Result<()> {
+    let file = ConfigFile::load(args.common.config.as_deref())?;
+    let transport = file.transport(&args.common)?;
+    let mut cfg: ArmConfig = file.section("arm")?;
+    if let Some(v) = args.max_pose_age_ms {
+        cfg.max_pose_age_ms = v;
+    }
+    if let Some(v) = args.report_interval_s {
+        cfg.report_interval_s = v;
+    }
+    if let Some(v) = args.print_pose_interval_s {
+        cfg.print_pose_interval_s = v;
+    }
+    let node = Node::new(&transport, "arm-controller")?;
+    let stats = run(
+        &node,
+        &cfg,
+        &RunOptions {
+            poses_out: args.poses_out.as_deref(),
+            frames: args.frames,
+        },
+    )?;
+    if let Some(path) = &args.common.stats_out {
+        process::write_json(path, &stats).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    process::init_tracing();
+    match main_run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!("{e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

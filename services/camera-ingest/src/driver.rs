@@ -1,0 +1,231 @@
+//! The driver protocol: how a depth-camera driver process hands frames to camera-ingest.
+//!
+//! camera-ingest starts the driver with `sh -c "exec CMD"` (so `CMD` may carry arguments), in
+//! its own process group, with this
+//! environment:
+//!
+//! | variable | meaning |
+//! |---|---|
+//! | `GRASPLINE_INSTANCE` | the iceoryx2 instance: file prefix `gl_<instance>_` |
+//! | `GRASPLINE_IOX2_ROOT` | iceoryx2 root directory; the instance's records are in `<root>/<instance>/` |
+//! | `GRASPLINE_DRIVER_SERVICE` | `graspline/driver/frames` |
+//! | `GRASPLINE_FPS` | the configured frame rate (a hint) |
+//! | `GRASPLINE_CONFIG` | the pipeline's TOML file, when there is one |
+//!
+//! The driver opens (or creates) the publish-subscribe service `GRASPLINE_DRIVER_SERVICE`
+//! with payload `[u8]` (type name `u8`), user header `graspline.RgbdFrame.v1`
+//! ([`RgbdFrame`], `#[repr(C)]`), payload alignment 64, history 0, subscriber buffer 1,
+//! 1 subscriber, 1 borrowed sample, at most 2 publishers, safe overflow, and the attribute
+//! `graspline.layout = 1`; and the event service of the same name. For each frame it loans
+//! a slice of [`FrameLayout::for_size`] bytes, fills the header (`layout_version`,
+//! `rgb_format = 1` (RGB8), `depth_format = 2` (depth16), `source_seq` = its own counter,
+//! `capture_time_ns` = exposure time on `CLOCK_MONOTONIC`, intrinsics, plane offsets and
+//! lengths, `truth.valid = 0` unless it is a simulator), writes RGB8 at offset 0 and
+//! depth16 at the next 64-byte boundary, sends, and notifies the event service. Drivers in
+//! C, C++ or Python do this with iceoryx2's bindings; `sim-camera` is the reference in Rust.
+//!
+//! camera-ingest validates each header, copies the frame once into its own frame service
+//! (taking the newest if the driver got ahead, and counting the rest), and republishes it
+//! under its own `frame_id`. The driver lives as long as camera-ingest: its process group
+//! gets SIGTERM when camera-ingest stops, and `PR_SET_PDEATHSIG` if camera-ingest dies; when the driver exits,
+//! camera-ingest exits with an error (the supervisor then restarts both).
+//!
+//! [`FrameLayout::for_size`]: shared_types::messages::FrameLayout::for_size
+
+use std::os::unix::process::CommandExt;
+use std::process::{Child, Command};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use graspline_transport::{
+    CallbackProgression, Node, TransportError, WaitSetRunResult, service, waitset,
+};
+use shared_types::messages::{FrameLayout, RgbdFrame};
+
+use crate::{
+    FrameInput, Ingest, IngestStats, Planes, RunOptions, StepError, drain_listener, log_summary,
+};
+
+/// A running driver process; stopped when dropped.
+pub struct DriverProcess {
+    child: Child,
+}
+
+impl DriverProcess {
+    pub fn spawn(cmd: &str, opts: &RunOptions) -> std::io::Result<Self> {
+        let mut c = Command::new("sh");
+        // `exec`: the driver replaces the shell, so signals and PR_SET_PDEATHSIG reach it;
+        // its own process group: stopping it also stops whatever it started.
+        c.arg("-c")
+            .arg(format!("exec {cmd}"))
+            .process_group(0)
+            .env("GRASPLINE_INSTANCE", &opts.transport.instance)
+            .env("GRASPLINE_IOX2_ROOT", &opts.transport.root_dir)
+            .env("GRASPLINE_DRIVER_SERVICE", service::DRIVER_FRAMES)
+            .env("GRASPLINE_FPS", opts.camera.fps.to_string());
+        if let Some(p) = &opts.config_path {
+            c.env("GRASPLINE_CONFIG", p);
+        } else {
+            c.env_remove("GRASPLINE_CONFIG");
+        }
+        // SAFETY: prctl is async-signal-safe; nothing else runs between fork and exec.
+        unsafe {
+            c.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+                Ok(())
+            });
+        }
+        Ok(Self { child: c.spawn()? })
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// `Some(status)` once the driver has exited.
+    pub fn exited(&mut self) -> Option<std::process::ExitStatus> {
+        self.child.try_wait().ok().flatten()
+    }
+
+    /// SIGTERM, then SIGKILL after `grace`.
+    pub fn stop(&mut self, grace: Duration) {
+        if self.exited().is_some() {
+            return;
+        }
+        // SAFETY: the pid is our own child, not yet reaped, and leads its process group.
+        unsafe { libc::kill(-(self.child.id() as i32), libc::SIGTERM) };
+        let t0 = Instant::now();
+        while t0.elapsed() < grace {
+            if self.exited().is_some() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        // SAFETY: as above.
+        unsafe { libc::kill(-(self.child.id() as i32), libc::SIGKILL) };
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for DriverProcess {
+    fn drop(&mut self) {
+        self.stop(Duration::from_secs(2));
+    }
+}
+
+/// Checks a driver frame's header and plane layout.
+fn check_driver_frame(h: &RgbdFrame, payload_len: usize) -> Result<(), String> {
+    let l = h.validate(payload_len).map_err(|e| e.to_string())?;
+    let canonical = FrameLayout::for_size(h.width(), h.height());
+    if l.rgb_offset_bytes != canonical.rgb_offset_bytes
+        || l.depth_offset_bytes != canonical.depth_offset_bytes
+        || payload_len != canonical.total_bytes
+    {
+        return Err(format!(
+            "planes not in the canonical layout (depth at {} of {payload_len} bytes, expected {} of {})",
+            l.depth_offset_bytes, canonical.depth_offset_bytes, canonical.total_bytes
+        ));
+    }
+    Ok(())
+}
+
+pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<IngestStats> {
+    let frames_in = node.frame_subscriber(service::DRIVER_FRAMES)?;
+    let mut driver =
+        DriverProcess::spawn(cmd, opts).with_context(|| format!("starting driver `{cmd}`"))?;
+    tracing::info!(pid = driver.pid(), cmd, "driver started");
+    let ws = waitset()?;
+    let wake = |e: graspline_transport::iceoryx2::waitset::WaitSetAttachmentError| {
+        TransportError::WaitSet(e.to_string())
+    };
+    let frame_guard = ws.attach_notification(frames_in.listener()).map_err(wake)?;
+    let health = ws
+        .attach_interval(Duration::from_millis(250))
+        .map_err(wake)?;
+    let mut ingest: Option<Ingest> = None;
+    let mut stats_before = IngestStats::default();
+    let mut driver_seq = graspline_transport::SeqTracker::default();
+    let result = loop {
+        let sent = ingest.as_ref().map_or(0, |i| i.stats.frames_sent);
+        if opts.max_frames.is_some_and(|n| sent >= n) {
+            break Ok(());
+        }
+        let (mut frame_event, mut tick) = (false, false);
+        let r = ws
+            .wait_and_process_once(|id| {
+                frame_event |= id.has_event_from(&frame_guard);
+                tick |= id.has_event_from(&health);
+                CallbackProgression::Continue
+            })
+            .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+        if matches!(
+            r,
+            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
+        ) {
+            break Ok(());
+        }
+        if tick && let Some(status) = driver.exited() {
+            break Err(anyhow::anyhow!("driver `{cmd}` exited ({status})"));
+        }
+        if !frame_event {
+            continue;
+        }
+        drain_listener(frames_in.listener());
+        // Newest wins; frames the driver got ahead by show up as gaps in `source_seq`.
+        let Some((sample, _)) = frames_in.receive_newest()? else {
+            continue;
+        };
+        let h = *sample.user_header();
+        driver_seq.observe(h.source_seq);
+        if let Err(why) = check_driver_frame(&h, sample.payload().len()) {
+            stats_before.bad_driver_frames += 1;
+            if stats_before.bad_driver_frames.is_power_of_two() {
+                tracing::warn!(
+                    count = stats_before.bad_driver_frames,
+                    "driver frame refused: {why}"
+                );
+            }
+            continue;
+        }
+        if ingest.is_none() {
+            // The frame service is sized by the first frame: a VGA driver maps VGA samples.
+            let i = Ingest::new(node, &h.intrinsics, opts.camera.intrinsics)?;
+            if opts.camera.wait_for_subscribers_s > 0.0 {
+                i.wait_for_subscribers(
+                    opts.transport.frame_subscribers,
+                    Duration::from_secs_f64(opts.camera.wait_for_subscribers_s),
+                );
+            }
+            ingest = Some(i);
+            tracing::info!(
+                width = h.width(),
+                height = h.height(),
+                "streaming driver frames"
+            );
+            // Frames the driver sent while we waited are stale: take the next one.
+            continue;
+        }
+        let i = ingest.as_mut().expect("created above");
+        let input = FrameInput {
+            intrinsics: h.intrinsics,
+            capture_time_ns: h.capture_time_ns,
+            source_seq: h.source_seq,
+            truth: h.truth,
+            planes: Planes::Payload(sample.payload()),
+        };
+        match i.step(input) {
+            Ok(_) => {}
+            Err(StepError::Transport(e)) => break Err(e.into()),
+            Err(e) => {
+                stats_before.bad_driver_frames += 1;
+                tracing::warn!("driver frame refused: {e}");
+            }
+        }
+    };
+    driver.stop(Duration::from_secs(2));
+    let mut stats = ingest.map(|i| i.stats).unwrap_or_default();
+    stats.driver_frames_skipped = driver_seq.skipped;
+    stats.bad_driver_frames = stats_before.bad_driver_frames;
+    log_summary(&stats);
+    result.map(|()| stats)
+}

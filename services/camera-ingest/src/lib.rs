@@ -1,0 +1,366 @@
+//! `camera-ingest`: the one writer of the frame service.
+//!
+//! Each frame is written exactly once, straight into a loaned shared-memory sample
+//! ([`Ingest::step`]: `loan` → write the planes in place → `send`, counting frames that reached
+//! no subscriber), and then read in place by every later stage. For simulated sources the
+//! frame's ground truth also goes out, just before the frame, on the small `truth` service.
+//!
+//! Sources ([`SourceSpec`]):
+//! - `sim`: the built-in synthetic camera; a scenario set is rendered once at start and cycled,
+//!   paced by a WaitSet interval at `fps`.
+//! - `dir:PATH`: a frame directory (`graspline sim --out`), decoded frame by frame at `fps`.
+//! - `driver:CMD`: an external camera driver process, started here with `sh -c CMD`; it
+//!   publishes raw frames on the driver service (see [`driver`] for the protocol) and
+//!   camera-ingest republishes each one, so the rest of the pipeline never depends on the
+//!   driver's process. `sim-camera` is the reference driver.
+
+pub mod driver;
+mod source;
+
+use std::time::{Duration, Instant};
+
+use graspline_transport::{
+    CallbackProgression, FramePublisher, MsgPublisher, Node, TransportConfig, TransportError,
+    WaitSetRunResult, clock, drain, service, waitset,
+};
+use serde::{Deserialize, Serialize};
+use shared_types::CameraIntrinsics;
+use shared_types::messages::{FrameError, FrameTruth, RgbdFrame};
+
+pub use graspline_sim_camera::{Scenario, SimOptions};
+pub use source::{SourceError, SourceSpec, TimedSource};
+
+/// The `[camera]` section of the configuration file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CameraConfig {
+    /// `sim`, `dir:PATH` or `driver:CMD` (see [`SourceSpec`]).
+    pub source: String,
+    /// Frames per second of `sim` and `dir:` sources (a driver sets its own rate; it gets
+    /// this value in `$GRASPLINE_FPS`).
+    pub fps: f64,
+    /// The synthetic camera's scenes.
+    pub sim: SimOptions,
+    /// Replay a frame directory from the start when it ends (otherwise stop).
+    pub dir_loop: bool,
+    /// The camera's calibration, replacing the intrinsics a source reports (e.g. a driver
+    /// that only knows the factory values). Its width and height must match the frames.
+    pub intrinsics: Option<CameraIntrinsics>,
+    /// Before the first frame, wait up to this long for `[transport] frame_subscribers`
+    /// subscribers (detector, grasp estimator), so that no frame goes to nobody. 0: don't.
+    pub wait_for_subscribers_s: f64,
+}
+
+impl Default for CameraConfig {
+    fn default() -> Self {
+        Self {
+            source: "sim".into(),
+            fps: 30.0,
+            sim: SimOptions::default(),
+            dir_loop: true,
+            intrinsics: None,
+            wait_for_subscribers_s: 5.0,
+        }
+    }
+}
+
+/// Counters written at exit (`--stats-out`).
+#[derive(Debug, Default, Clone, Serialize)]
+pub struct IngestStats {
+    pub frames_sent: u64,
+    /// Frames whose `send` reached no subscriber.
+    pub undelivered: u64,
+    pub truth_sent: u64,
+    /// Frames a source could not produce (unreadable file, ...).
+    pub source_errors: u64,
+    /// Driver frames replaced by a newer one before camera-ingest took them.
+    pub driver_frames_skipped: u64,
+    /// Driver frames refused (layout version, size, planes).
+    pub bad_driver_frames: u64,
+}
+
+/// Why a frame could not be published.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StepError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    /// The frame's header or planes do not match its size.
+    #[error("bad frame: {0}")]
+    Frame(#[from] FrameError),
+    /// The frame's size differs from the one the publisher was created for.
+    #[error("frame size {width}x{height} differs from the stream's {stream_width}x{stream_height}")]
+    SizeChanged {
+        width: u32,
+        height: u32,
+        stream_width: u32,
+        stream_height: u32,
+    },
+}
+
+/// The planes of one frame.
+pub enum Planes<'a> {
+    /// Separate RGB8 and depth16 buffers (simulator, frame directory).
+    Separate { rgb: &'a [u8], depth: &'a [u16] },
+    /// A whole payload in [`shared_types::messages::FrameLayout`] order (a driver's sample).
+    Payload(&'a [u8]),
+}
+
+/// One frame as a source hands it over.
+pub struct FrameInput<'a> {
+    pub intrinsics: CameraIntrinsics,
+    pub capture_time_ns: u64,
+    pub source_seq: u64,
+    pub truth: FrameTruth,
+    pub planes: Planes<'a>,
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy)]
+pub struct StepReport {
+    pub frame_id: u64,
+    pub delivered: usize,
+}
+
+/// The stage: owns the frame and truth publishers.
+pub struct Ingest {
+    calibration: Option<CameraIntrinsics>,
+    frames: FramePublisher,
+    truth: MsgPublisher<FrameTruth>,
+    size: (u32, u32),
+    next_id: u64,
+    pub stats: IngestStats,
+}
+
+impl Ingest {
+    /// Creates the publishers for frames of `intrinsics`' size (all shared memory is mapped
+    /// here). `calibration`, when given, replaces every frame's intrinsics.
+    pub fn new(
+        node: &Node,
+        intrinsics: &CameraIntrinsics,
+        calibration: Option<CameraIntrinsics>,
+    ) -> Result<Self, TransportError> {
+        if let Some(c) = calibration
+            && (c.width, c.height) != (intrinsics.width, intrinsics.height)
+        {
+            return Err(TransportError::Config(format!(
+                "[camera] intrinsics are for {}x{} but the source delivers {}x{}",
+                c.width, c.height, intrinsics.width, intrinsics.height
+            )));
+        }
+        let frames = node.frame_publisher(service::FRAMES, intrinsics.width, intrinsics.height)?;
+        let truth = node.publisher::<FrameTruth>(service::TRUTH)?;
+        tracing::info!(
+            width = intrinsics.width,
+            height = intrinsics.height,
+            frame_bytes = frames.max_bytes(),
+            shm_bytes = node
+                .config()
+                .frame_segment_bytes(intrinsics.width, intrinsics.height),
+            "frame service ready"
+        );
+        Ok(Self {
+            calibration,
+            frames,
+            truth,
+            size: (intrinsics.width, intrinsics.height),
+            next_id: 0,
+            stats: IngestStats::default(),
+        })
+    }
+
+    /// Waits up to `timeout` until `count` subscribers are registered on the frame service,
+    /// then a little longer for them to connect. Returns whether they all came.
+    pub fn wait_for_subscribers(&self, count: usize, timeout: Duration) -> bool {
+        let t0 = Instant::now();
+        while self.frames.subscriber_count() < count {
+            if t0.elapsed() >= timeout {
+                tracing::warn!(
+                    have = self.frames.subscriber_count(),
+                    want = count,
+                    "starting without all frame subscribers"
+                );
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        // They connect when the notifier-created event wakes them.
+        std::thread::sleep(Duration::from_millis(150));
+        true
+    }
+
+    /// Publishes one frame: loan, write both planes in place, send, notify; then its truth.
+    pub fn step(&mut self, input: FrameInput<'_>) -> Result<StepReport, StepError> {
+        let mut k = input.intrinsics;
+        if (k.width, k.height) != self.size {
+            return Err(StepError::SizeChanged {
+                width: k.width,
+                height: k.height,
+                stream_width: self.size.0,
+                stream_height: self.size.1,
+            });
+        }
+        if let Some(c) = self.calibration {
+            k = c;
+        }
+        let frame_id = self.next_id;
+        let span = tracing::info_span!("frame", id = frame_id);
+        let _entered = span.enter();
+        let mut header = RgbdFrame::new(k);
+        header.frame_id = frame_id;
+        header.source_seq = input.source_seq;
+        header.capture_time_ns = input.capture_time_ns;
+        header.truth = input.truth;
+        header.truth.frame_id = frame_id;
+        let mut loan = self.frames.loan(&header)?;
+        match input.planes {
+            Planes::Separate { rgb, depth } => {
+                let l = loan.layout();
+                if rgb.len() != l.rgb_len_bytes || depth.len() * 2 != l.depth_len_bytes {
+                    return Err(StepError::Frame(FrameError::Planes {
+                        payload_bytes: rgb.len() + depth.len() * 2,
+                    }));
+                }
+                loan.write_planes(rgb, depth);
+            }
+            Planes::Payload(p) => {
+                if p.len() != loan.layout().total_bytes {
+                    return Err(StepError::Frame(FrameError::Planes {
+                        payload_bytes: p.len(),
+                    }));
+                }
+                loan.write_payload(p);
+            }
+        }
+        // Truth first: on two cores the frame's consumers may preempt this process right
+        // after the frame is sent, and the arm controller must have the truth before the pose.
+        if header.truth.valid != 0 {
+            self.truth.send(&header.truth)?;
+            self.stats.truth_sent += 1;
+        }
+        let delivered = self.frames.send(loan)?;
+        self.next_id += 1;
+        self.stats.frames_sent += 1;
+        if delivered == 0 {
+            self.stats.undelivered += 1;
+        }
+        tracing::trace!(delivered, "frame sent");
+        Ok(StepReport {
+            frame_id,
+            delivered,
+        })
+    }
+}
+
+/// Everything `run` needs.
+pub struct RunOptions {
+    pub transport: TransportConfig,
+    pub camera: CameraConfig,
+    pub source: SourceSpec,
+    /// Stop after this many frames.
+    pub max_frames: Option<u64>,
+    /// Passed to a driver process (`$GRASPLINE_CONFIG`).
+    pub config_path: Option<std::path::PathBuf>,
+}
+
+/// Runs camera-ingest until SIGINT / SIGTERM, the end of the source, or `max_frames`.
+pub fn run(opts: &RunOptions) -> anyhow::Result<IngestStats> {
+    let node = Node::new(&opts.transport, "camera-ingest")?;
+    match &opts.source {
+        SourceSpec::Driver(cmd) => driver::run(&node, opts, cmd),
+        timed => {
+            let mut src = TimedSource::open(timed, &opts.camera)?;
+            run_timed(&node, opts, &mut src)
+        }
+    }
+}
+
+fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::Result<IngestStats> {
+    let k = src.intrinsics();
+    let mut ingest = Ingest::new(node, &k, opts.camera.intrinsics)?;
+    let ws = waitset()?;
+    let fps = opts.camera.fps.clamp(0.1, 1000.0);
+    let tick = ws
+        .attach_interval(Duration::from_secs_f64(1.0 / fps))
+        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+    if opts.camera.wait_for_subscribers_s > 0.0 {
+        ingest.wait_for_subscribers(
+            opts.transport.frame_subscribers,
+            Duration::from_secs_f64(opts.camera.wait_for_subscribers_s),
+        );
+    }
+    tracing::info!(source = %opts.source, fps, "streaming");
+    loop {
+        if opts
+            .max_frames
+            .is_some_and(|n| ingest.stats.frames_sent >= n)
+        {
+            break;
+        }
+        let mut ticked = false;
+        let r = ws
+            .wait_and_process_once(|id| {
+                ticked |= id.has_event_from(&tick);
+                CallbackProgression::Continue
+            })
+            .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+        if matches!(
+            r,
+            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
+        ) {
+            break;
+        }
+        if !ticked {
+            continue;
+        }
+        match src.next_frame() {
+            Ok(Some(f)) => {
+                let input = FrameInput {
+                    intrinsics: k,
+                    capture_time_ns: clock::monotonic_ns(),
+                    source_seq: f.seq,
+                    truth: f.truth,
+                    planes: Planes::Separate {
+                        rgb: f.rgb,
+                        depth: f.depth,
+                    },
+                };
+                if let Err(e) = ingest.step(input) {
+                    match e {
+                        StepError::Transport(e) => return Err(e.into()),
+                        e => {
+                            ingest.stats.source_errors += 1;
+                            tracing::warn!("frame dropped: {e}");
+                        }
+                    }
+                }
+            }
+            Ok(None) => {
+                tracing::info!("source ended");
+                break;
+            }
+            Err(e) => {
+                ingest.stats.source_errors += 1;
+                tracing::warn!("source: {e}");
+            }
+        }
+    }
+    log_summary(&ingest.stats);
+    Ok(ingest.stats.clone())
+}
+
+fn log_summary(s: &IngestStats) {
+    tracing::info!(
+        sent = s.frames_sent,
+        undelivered = s.undelivered,
+        source_errors = s.source_errors,
+        driver_skipped = s.driver_frames_skipped,
+        bad_driver_frames = s.bad_driver_frames,
+        "camera-ingest stopped"
+    );
+}
+
+/// Used by the driver loop.
+pub(crate) fn drain_listener(l: &graspline_transport::Listener<graspline_transport::Ipc>) {
+    drain(l);
+}

@@ -1,0 +1,61 @@
+//! `detector`: the pipeline's detection process (see `node.rs`).
+
+mod node;
+
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Parser;
+use graspline_detector::DetectorConfig;
+use graspline_transport::Node;
+use graspline_transport::process::{self, CommonArgs, ConfigFile};
+use node::{BoxMode, DetectorNode, NodeConfig};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "detector",
+    version,
+    about = "Finds drills in each frame and publishes their boxes"
+)]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// Overrides `[detector_node] boxes`: `model` (default) or `oracle` (synthetic camera only).
+    #[arg(long, value_enum)]
+    boxes: Option<BoxMode>,
+    /// Overrides `[detector] model_path`.
+    #[arg(long)]
+    model: Option<std::path::PathBuf>,
+}
+
+fn main_run(args: Args) -> anyhow::Result<()> {
+    let file = ConfigFile::load(args.common.config.as_deref())?;
+    let transport = file.transport(&args.common)?;
+    let mut node_cfg: NodeConfig = file.section("detector_node")?;
+    if let Some(b) = args.boxes {
+        node_cfg.boxes = b;
+    }
+    let mut det_cfg: DetectorConfig = file.section("detector")?;
+    if let Some(m) = args.model {
+        det_cfg.model_path = m;
+    }
+    let mut stage = DetectorNode::new(&node_cfg, &det_cfg).context("loading the detector")?;
+    let node = Node::new(&transport, "detector")?;
+    node::run(&node, &mut stage)?;
+    if let Some(path) = &args.common.stats_out {
+        process::write_json(path, &stage.stats)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    process::init_tracing();
+    match main_run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!("{e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

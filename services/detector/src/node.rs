@@ -1,0 +1,202 @@
+//! The `detector` process: frames in (read in place from shared memory), boxes out.
+//!
+//! Box sources ([`BoxMode`]):
+//! - `model` (the default, the product): the trained ONNX model through [`OrtDetector`].
+//! - `oracle`: the simulator's ground-truth box of the drill, score 1. Clearly labelled in
+//!   every message (`source = oracle`) and refused for frames without *simulator* ground
+//!   truth, so it can only run on the synthetic camera: tests and demos where the model or
+//!   the ONNX Runtime library is not available.
+
+use graspline_detector::{Detector, DetectorConfig, LoadError, OrtDetector, RgbView};
+use graspline_transport::{
+    CallbackProgression, FrameSubscriber, MsgPublisher, Node, SeqTracker, TransportError,
+    WaitSetRunResult, clock, drain, service, waitset,
+};
+use serde::{Deserialize, Serialize};
+use shared_types::messages::{BoxSource, Detection, Detections, RgbdFrame, StageStamps};
+
+/// Where the boxes come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum BoxMode {
+    /// The trained detector model.
+    #[default]
+    Model,
+    /// Ground-truth boxes of the synthetic camera (tests/demos without a model).
+    Oracle,
+}
+
+/// The `[detector_node]` section (the model itself is configured in `[detector]`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NodeConfig {
+    pub boxes: BoxMode,
+}
+
+/// Counters written at exit.
+#[derive(Debug, Default, Clone, Serialize)]
+pub struct NodeStats {
+    pub frames_received: u64,
+    /// Frames replaced by a newer one before the detector took them (gaps in `frame_id`).
+    pub frames_skipped: u64,
+    pub detections_sent: u64,
+    /// Frames with no box.
+    pub empty: u64,
+    /// Frames the detector could not process (counted and skipped).
+    pub errors: u64,
+    /// Detections whose `send` reached no subscriber.
+    pub undelivered: u64,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StepError {
+    #[error("bad frame: {0}")]
+    Frame(#[from] shared_types::messages::FrameError),
+    #[error(transparent)]
+    Detect(#[from] graspline_detector::DetectError),
+    /// Oracle boxes asked for on a frame without simulator ground truth.
+    #[error("oracle boxes need simulator ground truth; frame {0} has none (use --boxes model)")]
+    NoSimulatorTruth(u64),
+}
+
+enum Backend {
+    Model(Box<OrtDetector>),
+    Oracle,
+}
+
+/// The stage.
+pub struct DetectorNode {
+    backend: Backend,
+    pub stats: NodeStats,
+}
+
+impl DetectorNode {
+    /// Loads the model (model mode); all buffers are allocated here.
+    pub fn new(node_cfg: &NodeConfig, det_cfg: &DetectorConfig) -> Result<Self, LoadError> {
+        let backend = match node_cfg.boxes {
+            BoxMode::Model => Backend::Model(Box::new(OrtDetector::new(det_cfg.clone())?)),
+            BoxMode::Oracle => {
+                tracing::warn!(
+                    "ORACLE BOXES: detections are the simulator's ground truth, not a model"
+                );
+                Backend::Oracle
+            }
+        };
+        Ok(Self {
+            backend,
+            stats: NodeStats::default(),
+        })
+    }
+
+    pub fn source(&self) -> BoxSource {
+        match self.backend {
+            Backend::Model(_) => BoxSource::MODEL,
+            Backend::Oracle => BoxSource::ORACLE,
+        }
+    }
+
+    /// Finds the drill boxes of one frame into `out` (best first).
+    pub fn step(
+        &mut self,
+        frame: &RgbdFrame,
+        payload: &[u8],
+        out: &mut Detections,
+    ) -> Result<(), StepError> {
+        match &mut self.backend {
+            Backend::Model(det) => {
+                let rgb = frame.rgb(payload)?;
+                let found = det.detect(&RgbView::packed(rgb, frame.width(), frame.height()))?;
+                for d in found {
+                    if !out.push(Detection {
+                        bbox_xyxy_px: d.bbox,
+                        score: d.score,
+                        class_id: d.class_id,
+                    }) {
+                        break;
+                    }
+                }
+            }
+            Backend::Oracle => {
+                let t = &frame.truth;
+                if t.valid == 0 || t.simulated == 0 {
+                    return Err(StepError::NoSimulatorTruth(frame.frame_id));
+                }
+                if t.has_drill != 0 {
+                    out.push(Detection {
+                        bbox_xyxy_px: t.bbox_xyxy_px,
+                        score: 1.0,
+                        class_id: 0,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs the stage until SIGINT / SIGTERM.
+pub fn run(node: &Node, stage: &mut DetectorNode) -> Result<(), TransportError> {
+    let frames: FrameSubscriber = node.frame_subscriber(service::FRAMES)?;
+    let detections: MsgPublisher<Detections> = node.publisher(service::DETECTIONS)?;
+    let ws = waitset()?;
+    let _guard = ws
+        .attach_notification(frames.listener())
+        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+    let mut seq = SeqTracker::default();
+    tracing::info!(boxes = stage.source().name(), "detector ready");
+    loop {
+        let r = ws
+            .wait_and_process_once(|_| CallbackProgression::Continue)
+            .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+        if matches!(
+            r,
+            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
+        ) {
+            break;
+        }
+        drain(frames.listener());
+        // Newest wins: a frame that was overwritten while we worked shows up as a gap.
+        let Some((sample, _)) = frames.receive_newest()? else {
+            continue;
+        };
+        let received_ns = clock::monotonic_ns();
+        let h = sample.user_header();
+        let span = tracing::info_span!("frame", id = h.frame_id);
+        let _entered = span.enter();
+        stage.stats.frames_received += 1;
+        stage.stats.frames_skipped += seq.observe(h.frame_id);
+        let stamps = StageStamps {
+            capture_ns: h.capture_time_ns,
+            ingest_sent_ns: h.publish_time_ns,
+            detector_received_ns: received_ns,
+            ..StageStamps::default()
+        };
+        let mut out = Detections::new(h.frame_id, stage.source(), stamps);
+        if let Err(e) = stage.step(h, sample.payload(), &mut out) {
+            stage.stats.errors += 1;
+            if stage.stats.errors.is_power_of_two() {
+                tracing::warn!(count = stage.stats.errors, "frame not detected: {e}");
+            }
+            // An empty message still lets the estimator release the frame.
+            out.count = 0;
+        }
+        drop(sample);
+        stage.stats.empty += u64::from(out.count == 0);
+        tracing::debug!(boxes = out.count, "detections");
+        out.stamps.detector_sent_ns = clock::monotonic_ns();
+        if detections.send(&out)? == 0 {
+            stage.stats.undelivered += 1;
+        }
+        stage.stats.detections_sent += 1;
+    }
+    let s = &stage.stats;
+    tracing::info!(
+        frames = s.frames_received,
+        skipped = s.frames_skipped,
+        empty = s.empty,
+        errors = s.errors,
+        "detector stopped"
+    );
+    Ok(())
+}

@@ -1,0 +1,44 @@
+//! `grasp-estimator`: frames + detections in, grasp poses out.
+
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Parser;
+use graspline_grasp_estimator::{EstimatorStageConfig, RobotConfig, run};
+use graspline_transport::Node;
+use graspline_transport::process::{self, CommonArgs, ConfigFile};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "grasp-estimator",
+    version,
+    about = "Joins frames and detections, publishes grasp poses"
+)]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+}
+
+fn main_run(args: Args) -> anyhow::Result<()> {
+    let file = ConfigFile::load(args.common.config.as_deref())?;
+    let transport = file.transport(&args.common)?;
+    let cfg: EstimatorStageConfig = file.section("estimator")?;
+    let robot: RobotConfig = file.section("robot")?;
+    let node = Node::new(&transport, "grasp-estimator")?;
+    let stats = run(&node, &cfg, &robot)?;
+    if let Some(path) = &args.common.stats_out {
+        process::write_json(path, &stats).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    process::init_tracing();
+    match main_run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!("{e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

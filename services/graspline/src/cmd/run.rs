@@ -1,0 +1,556 @@
+//! `graspline run`: the streaming pipeline, its four processes started and supervised here.
+//!
+//! The stage binaries (`camera-ingest`, `detector`, `grasp-estimator`, `arm-controller`) are
+//! found next to the `graspline` executable. They start consumers first (arm-controller,
+//! grasp-estimator, detector, then camera-ingest), so no first message goes to nobody; a
+//! stage that dies is restarted (dead iceoryx2 nodes cleaned first) unless it crash-loops;
+//! SIGINT / SIGTERM or the end of `--frames` stops them in pipeline order, and the
+//! instance's iceoryx2 files are removed at the end.
+
+use std::ffi::OsString;
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use clap::{Args, ValueEnum};
+use graspline_transport::iceoryx2::node::NodeState;
+use graspline_transport::process::ConfigFile;
+use graspline_transport::{Ipc, Node, TransportConfig};
+
+/// Where the detector's boxes come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Boxes {
+    /// The trained model when its file exists, otherwise (synthetic camera only) oracle
+    /// boxes, announced on screen.
+    Auto,
+    /// The trained detector model (ONNX Runtime).
+    Model,
+    /// The simulator's ground-truth boxes: only with the synthetic camera.
+    Oracle,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// `sim` (synthetic camera), `dir:PATH` (frame directory) or `driver:CMD` (a camera
+    /// driver process; see deploy/README.md). Default: `[camera] source` or `sim`.
+    #[arg(long)]
+    pub source: Option<String>,
+    /// Frames per second of the sim and dir sources.
+    #[arg(long)]
+    pub fps: Option<f64>,
+    /// Stop after this many frames (default: until Ctrl-C).
+    #[arg(long)]
+    pub frames: Option<u64>,
+    /// Write every received pose as a JSON line.
+    #[arg(long)]
+    pub poses_out: Option<PathBuf>,
+    /// The pipeline's configuration (deploy/graspline.toml documents every key).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    #[arg(long, value_enum, default_value = "auto")]
+    pub boxes: Boxes,
+    /// iceoryx2 instance (default: `[transport] instance`); pipelines with different
+    /// instances do not see each other.
+    #[arg(long)]
+    pub instance: Option<String>,
+    /// Where the stage binaries are (default: next to this executable).
+    #[arg(long)]
+    pub bin_dir: Option<PathBuf>,
+    /// Seconds between latency tables (default: `[arm] report_interval_s`).
+    #[arg(long)]
+    pub report_interval_s: Option<f64>,
+    /// Seconds between pose lines on screen (0: none).
+    #[arg(long, default_value_t = 1.0)]
+    pub print_pose_interval_s: f64,
+}
+
+/// The four stages, in start order.
+pub const STAGES: [&str; 4] = [
+    "arm-controller",
+    "grasp-estimator",
+    "detector",
+    "camera-ingest",
+];
+
+/// One stage's command line.
+#[derive(Debug, Clone)]
+pub struct StageSpec {
+    pub name: &'static str,
+    pub program: PathBuf,
+    pub args: Vec<OsString>,
+    /// Its stdout goes to ours (the arm controller's table and poses); others are silent.
+    pub stdout: StdoutMode,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StdoutMode {
+    Inherit,
+    Null,
+    Piped,
+}
+
+struct Running {
+    spec: StageSpec,
+    child: Child,
+    restarts: Vec<Instant>,
+    /// Exited on its own with success (camera-ingest at the end of `--frames`).
+    finished: bool,
+}
+
+/// Starts, watches and stops the stage processes of one pipeline instance.
+pub struct Supervisor {
+    node: Node,
+    transport: TransportConfig,
+    running: Vec<Running>,
+}
+
+/// What the supervisor loop ended with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// SIGINT / SIGTERM.
+    Interrupted,
+    /// The arm controller received the last frame's pose (`--frames`).
+    Finished,
+    /// The source ended and the last poses drained.
+    SourceEnded,
+}
+
+const MAX_RESTARTS: usize = 5;
+const RESTART_WINDOW: Duration = Duration::from_secs(30);
+
+impl Supervisor {
+    /// Refuses to start when the instance has live nodes; cleans dead ones.
+    pub fn new(transport: &TransportConfig) -> anyhow::Result<Self> {
+        let config = transport.iceoryx_config()?;
+        let mut alive = Vec::new();
+        let mut dead = 0;
+        let _ = graspline_transport::iceoryx2::node::Node::<Ipc>::list(&config, |state| {
+            match state {
+                NodeState::Alive(_) => alive.push(()),
+                NodeState::Dead(_) => dead += 1,
+                _ => {}
+            }
+            graspline_transport::CallbackProgression::Continue
+        });
+        if !alive.is_empty() {
+            bail!(
+                "iceoryx2 instance {:?} is in use by {} live node(s): another pipeline runs; stop it or pass --instance",
+                transport.instance,
+                alive.len()
+            );
+        }
+        let node = Node::new(transport, "supervisor")?;
+        let (cleaned, failed) = node.cleanup_dead_nodes();
+        if dead > 0 || cleaned > 0 {
+            tracing::info!(
+                dead,
+                cleaned,
+                failed,
+                "cleaned up dead iceoryx2 nodes of earlier runs"
+            );
+        }
+        Ok(Self {
+            node,
+            transport: transport.clone(),
+            running: Vec::new(),
+        })
+    }
+
+    fn spawn(spec: &StageSpec) -> anyhow::Result<Child> {
+        let mut c = Command::new(&spec.program);
+        c.args(&spec.args)
+            .stdin(Stdio::null())
+            .stdout(match spec.stdout {
+                StdoutMode::Inherit => Stdio::inherit(),
+                StdoutMode::Null => Stdio::null(),
+                StdoutMode::Piped => Stdio::piped(),
+            });
+        // SAFETY: prctl is async-signal-safe; nothing else runs between fork and exec.
+        unsafe {
+            c.pre_exec(|| {
+                // A stage never outlives its supervisor.
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+                Ok(())
+            });
+        }
+        c.spawn()
+            .with_context(|| format!("starting {} ({})", spec.name, spec.program.display()))
+    }
+
+    /// Starts a stage; returns its stdout when piped.
+    pub fn start(&mut self, spec: StageSpec) -> anyhow::Result<Option<std::process::ChildStdout>> {
+        let mut child = Self::spawn(&spec)?;
+        tracing::info!(stage = spec.name, pid = child.id(), "started");
+        let out = child.stdout.take();
+        self.running.push(Running {
+            spec,
+            child,
+            restarts: Vec::new(),
+            finished: false,
+        });
+        Ok(out)
+    }
+
+    pub fn pids(&self) -> Vec<(&'static str, u32)> {
+        self.running
+            .iter()
+            .map(|r| (r.spec.name, r.child.id()))
+            .collect()
+    }
+
+    fn find(&mut self, name: &str) -> Option<&mut Running> {
+        self.running.iter_mut().find(|r| r.spec.name == name)
+    }
+
+    /// Whether `name` has exited (and with what).
+    pub fn exited(&mut self, name: &str) -> Option<ExitStatus> {
+        self.find(name)?.child.try_wait().ok().flatten()
+    }
+
+    /// Watches the stages until a stop condition; restarts a stage that died.
+    /// `poll` is called about every 100 ms (progress, sampling).
+    pub fn supervise(
+        &mut self,
+        frames_mode: bool,
+        mut poll: impl FnMut(&mut Self),
+    ) -> anyhow::Result<Outcome> {
+        let mut drain_until: Option<Instant> = None;
+        loop {
+            if self.node.inner().wait(Duration::from_millis(100)).is_err() {
+                return Ok(Outcome::Interrupted);
+            }
+            poll(self);
+            if let Some(t) = drain_until
+                && Instant::now() >= t
+            {
+                return Ok(Outcome::SourceEnded);
+            }
+            for i in 0..self.running.len() {
+                let r = &mut self.running[i];
+                if r.finished {
+                    continue;
+                }
+                let Some(status) = r.child.try_wait().ok().flatten() else {
+                    continue;
+                };
+                let name = r.spec.name;
+                if self.node.inner().wait(Duration::ZERO).is_err() {
+                    // Ctrl-C reached the stages too (one process group): not a crash.
+                    return Ok(Outcome::Interrupted);
+                }
+                if status.success() && name == "arm-controller" && frames_mode {
+                    r.finished = true;
+                    return Ok(Outcome::Finished);
+                }
+                if status.success() && name == "camera-ingest" {
+                    // End of --frames or of the source: give the last poses time to arrive.
+                    r.finished = true;
+                    tracing::info!("camera-ingest finished; draining");
+                    drain_until = Some(Instant::now() + Duration::from_secs(3));
+                    continue;
+                }
+                let now = Instant::now();
+                r.restarts
+                    .retain(|t| now.duration_since(*t) < RESTART_WINDOW);
+                if r.restarts.len() >= MAX_RESTARTS {
+                    bail!(
+                        "{name} keeps dying ({status}, {MAX_RESTARTS} restarts in {}s): giving up",
+                        RESTART_WINDOW.as_secs()
+                    );
+                }
+                tracing::warn!(stage = name, %status, "stage died; restarting");
+                let (cleaned, _) = self.node.cleanup_dead_nodes();
+                tracing::info!(cleaned, "dead iceoryx2 nodes cleaned");
+                std::thread::sleep(Duration::from_millis(200 * (1 + r.restarts.len() as u64)));
+                let r = &mut self.running[i];
+                r.child = Self::spawn(&r.spec)?;
+                r.restarts.push(now);
+            }
+        }
+    }
+
+    /// Stops the stages in pipeline order (source first, arm controller last), SIGTERM then
+    /// SIGKILL after `grace`; returns each one's exit status.
+    pub fn stop_all(&mut self, grace: Duration) -> Vec<(&'static str, Option<ExitStatus>)> {
+        let mut out = Vec::new();
+        for r in self.running.iter_mut().rev() {
+            let status = stop_child(&mut r.child, grace);
+            out.push((r.spec.name, status));
+        }
+        self.running.clear();
+        out
+    }
+
+    /// Removes what iceoryx2 leaves of this instance once every node is gone: the
+    /// global-management file in /dev/shm and the empty record directories.
+    pub fn finish(self) {
+        let transport = self.transport;
+        drop(self.node);
+        remove_instance_files(&transport);
+    }
+}
+
+/// SIGTERM, wait up to `grace`, then SIGKILL.
+pub fn stop_child(child: &mut Child, grace: Duration) -> Option<ExitStatus> {
+    if let Ok(Some(s)) = child.try_wait() {
+        return Some(s);
+    }
+    // SAFETY: our own child, not reaped yet.
+    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    let t0 = Instant::now();
+    while t0.elapsed() < grace {
+        if let Ok(Some(s)) = child.try_wait() {
+            return Some(s);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    tracing::warn!(pid = child.id(), "did not stop in time: SIGKILL");
+    let _ = child.kill();
+    child.wait().ok()
+}
+
+/// Deletes the instance's leftover iceoryx2 files when no node of it is alive.
+pub fn remove_instance_files(transport: &TransportConfig) {
+    let Ok(config) = transport.iceoryx_config() else {
+        return;
+    };
+    let mut nodes = 0;
+    let _ = graspline_transport::iceoryx2::node::Node::<Ipc>::list(&config, |_| {
+        nodes += 1;
+        graspline_transport::CallbackProgression::Continue
+    });
+    if nodes > 0 {
+        tracing::debug!(nodes, "instance still has nodes; its files stay");
+        return;
+    }
+    let prefix = format!("gl_{}_", transport.instance);
+    for e in std::fs::read_dir("/dev/shm")
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        if name.starts_with(&prefix) && name.ends_with("global_mgmt") {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+    let dir = PathBuf::from(transport.instance_dir());
+    for sub in ["services", "nodes"] {
+        let _ = std::fs::remove_dir(dir.join(sub));
+    }
+    let _ = std::fs::remove_dir(&dir);
+}
+
+/// The directory of the stage binaries.
+pub fn bin_dir(explicit: Option<&Path>) -> anyhow::Result<PathBuf> {
+    if let Some(d) = explicit {
+        return Ok(d.into());
+    }
+    let exe = std::env::current_exe().context("locating the graspline executable")?;
+    Ok(exe
+        .parent()
+        .context("the graspline executable has no directory")?
+        .to_path_buf())
+}
+
+/// Resolves `--boxes auto` and refuses oracle boxes for non-simulated sources.
+pub fn resolve_boxes(
+    boxes: Boxes,
+    source: &str,
+    file: &ConfigFile,
+) -> anyhow::Result<&'static str> {
+    let simulated = source == "sim"
+        || source
+            .strip_prefix("driver:")
+            .and_then(|c| c.split_whitespace().next())
+            .is_some_and(|p| p.ends_with("sim-camera"));
+    let model_path: PathBuf = file
+        .section::<toml::Table>("detector")?
+        .get("model_path")
+        .and_then(|v| v.as_str())
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("services/detector/models/drill_detector.onnx"));
+    match boxes {
+        Boxes::Model => Ok("model"),
+        Boxes::Oracle if simulated => Ok("oracle"),
+        Boxes::Oracle => bail!(
+            "--boxes oracle takes the simulator's ground truth: only for `--source sim` (or the sim-camera driver)"
+        ),
+        Boxes::Auto if model_path.is_file() => Ok("model"),
+        Boxes::Auto if simulated => {
+            eprintln!(
+                "note: no detector model at {} -- using ORACLE boxes (the simulator's ground truth) instead; --boxes model forces the model",
+                model_path.display()
+            );
+            Ok("oracle")
+        }
+        Boxes::Auto => bail!(
+            "no detector model at {} (set [detector] model_path); oracle boxes need the synthetic camera",
+            model_path.display()
+        ),
+    }
+}
+
+/// Everything that decides the four command lines.
+pub struct PipelinePlan {
+    pub transport: TransportConfig,
+    pub source: String,
+    pub boxes: &'static str,
+    pub fps: Option<f64>,
+    pub frames: Option<u64>,
+    pub config: Option<PathBuf>,
+    pub bin_dir: PathBuf,
+    pub poses_out: Option<PathBuf>,
+    /// `--stats-out` files go here as `<stage>.json`.
+    pub stats_dir: Option<PathBuf>,
+    pub report_interval_s: Option<f64>,
+    pub print_pose_interval_s: f64,
+    pub arm_stdout: StdoutMode,
+    /// Whether the arm controller stops by itself after `frames` poses.
+    pub arm_stops_at_frames: bool,
+}
+
+impl PipelinePlan {
+    pub fn specs(&self) -> anyhow::Result<Vec<StageSpec>> {
+        let mut specs = Vec::new();
+        for name in STAGES {
+            let program = self.bin_dir.join(name);
+            if !program.is_file() {
+                bail!(
+                    "{} not found: build the stage binaries (cargo build --release) or pass --bin-dir",
+                    program.display()
+                );
+            }
+            let mut args: Vec<OsString> = vec![
+                "--instance".into(),
+                self.transport.instance.clone().into(),
+                "--iox2-root".into(),
+                self.transport.root_dir.clone().into(),
+            ];
+            if let Some(c) = &self.config {
+                args.extend(["--config".into(), c.clone().into_os_string()]);
+            }
+            if let Some(d) = &self.stats_dir {
+                args.extend([
+                    "--stats-out".into(),
+                    d.join(format!("{name}.json")).into_os_string(),
+                ]);
+            }
+            let mut stdout = StdoutMode::Null;
+            match name {
+                "camera-ingest" => {
+                    args.extend(["--source".into(), self.source.clone().into()]);
+                    if let Some(f) = self.fps {
+                        args.extend(["--fps".into(), f.to_string().into()]);
+                    }
+                    if let Some(n) = self.frames {
+                        args.extend(["--frames".into(), n.to_string().into()]);
+                    }
+                }
+                "detector" => args.extend(["--boxes".into(), self.boxes.into()]),
+                "arm-controller" => {
+                    stdout = self.arm_stdout;
+                    if let Some(p) = &self.poses_out {
+                        args.extend(["--poses-out".into(), p.clone().into_os_string()]);
+                    }
+                    if let (Some(n), true) = (self.frames, self.arm_stops_at_frames) {
+                        args.extend(["--frames".into(), n.to_string().into()]);
+                    }
+                    if let Some(r) = self.report_interval_s {
+                        args.extend(["--report-interval-s".into(), r.to_string().into()]);
+                    }
+                    args.extend([
+                        "--print-pose-interval-s".into(),
+                        self.print_pose_interval_s.to_string().into(),
+                    ]);
+                }
+                _ => {}
+            }
+            specs.push(StageSpec {
+                name,
+                program,
+                args,
+                stdout,
+            });
+        }
+        Ok(specs)
+    }
+}
+
+/// Starts the stages of `plan` in order; returns the supervisor and the arm's stdout when piped.
+pub fn start_pipeline(
+    plan: &PipelinePlan,
+) -> anyhow::Result<(Supervisor, Option<std::process::ChildStdout>)> {
+    let specs = plan.specs()?;
+    let mut sup = Supervisor::new(&plan.transport)?;
+    let mut arm_out = None;
+    for spec in specs {
+        let is_arm = spec.name == "arm-controller";
+        let out = sup.start(spec)?;
+        if is_arm {
+            arm_out = out;
+        }
+        // Each one creates its subscribers before the next creates the publishers.
+        std::thread::sleep(Duration::from_millis(150));
+    }
+    Ok((sup, arm_out))
+}
+
+pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+    let file = ConfigFile::load(args.config.as_deref())?;
+    let common = graspline_transport::process::CommonArgs {
+        instance: args.instance.clone(),
+        iox2_root: std::env::var("GRASPLINE_IOX2_ROOT").ok(),
+        ..Default::default()
+    };
+    let transport = file.transport(&common)?;
+    let source = match &args.source {
+        Some(s) => s.clone(),
+        None => file
+            .section::<toml::Table>("camera")?
+            .get("source")
+            .and_then(|v| v.as_str())
+            .unwrap_or("sim")
+            .to_string(),
+    };
+    let boxes = resolve_boxes(args.boxes, &source, &file)?;
+    let plan = PipelinePlan {
+        transport,
+        source: source.clone(),
+        boxes,
+        fps: args.fps,
+        frames: args.frames,
+        config: args.config.clone(),
+        bin_dir: bin_dir(args.bin_dir.as_deref())?,
+        poses_out: args.poses_out.clone(),
+        stats_dir: None,
+        report_interval_s: args.report_interval_s,
+        print_pose_interval_s: args.print_pose_interval_s,
+        arm_stdout: StdoutMode::Inherit,
+        arm_stops_at_frames: true,
+    };
+    eprintln!(
+        "graspline run: source {source}, boxes {boxes}, instance {} (Ctrl-C stops)",
+        plan.transport.instance
+    );
+    let (mut sup, _) = start_pipeline(&plan)?;
+    let outcome = sup.supervise(args.frames.is_some(), |_| {});
+    let statuses = sup.stop_all(Duration::from_secs(3));
+    sup.finish();
+    let outcome = outcome?;
+    tracing::info!(?outcome, "pipeline stopped");
+    let failed: Vec<_> = statuses
+        .iter()
+        .filter(|(_, s)| !s.is_some_and(|s| s.success() || s.signal().is_some()))
+        .map(|(n, s)| format!("{n} ({s:?})"))
+        .collect();
+    if !failed.is_empty() && outcome != Outcome::Interrupted {
+        bail!("stages failed: {}", failed.join(", "));
+    }
+    Ok(())
+}
+
+use std::os::unix::process::ExitStatusExt as _;

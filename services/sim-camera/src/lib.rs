@@ -1,0 +1,223 @@
+//! Synthetic frames for the streaming pipeline.
+//!
+//! [`SimFrames`] renders a scenario set once (the paper's patterns or seeded random scenes)
+//! and keeps the frames in memory, so that cycling them costs nothing but the copy into
+//! shared memory: the benchmark measures the pipeline, not the renderer.
+//!
+//! The `sim-camera` binary is the reference driver of the driver protocol (see
+//! [`graspline_transport::service::DRIVER_FRAMES`] and `deploy/README.md`): it publishes
+//! these frames as a real camera driver would.
+
+use std::time::Instant;
+
+use graspline_framedir::GroundTruth;
+use graspline_sim::scenario::{self, RandomOptions, RandomScenes};
+use graspline_sim::{NoiseModel, Simulator};
+use serde::{Deserialize, Serialize};
+use shared_types::CameraIntrinsics;
+use shared_types::messages::{FrameTruth, LAYOUT_VERSION};
+
+/// Which scenes to render.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Scenario {
+    /// The paper's 32 patterns (drills A and B, 0.6 / 0.8 m, 8 yaws), ideal depth.
+    #[default]
+    Paper,
+    /// Seeded random scenes with structured-light noise.
+    Random,
+}
+
+/// What [`SimFrames::render`] renders.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimOptions {
+    pub scenario: Scenario,
+    /// Frames to render (the paper set has 32; fewer takes the first ones).
+    pub frames: usize,
+    /// Seed of the random set.
+    pub seed: u64,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            scenario: Scenario::Paper,
+            frames: 32,
+            seed: 0,
+        }
+    }
+}
+
+/// One rendered frame, ready to be copied into a sample.
+pub struct PreparedFrame {
+    pub rgb: Vec<u8>,
+    pub depth: Vec<u16>,
+    /// `frame_id` is filled in by the publisher.
+    pub truth: FrameTruth,
+}
+
+/// Pre-rendered frames of one camera.
+pub struct SimFrames {
+    pub intrinsics: CameraIntrinsics,
+    pub frames: Vec<PreparedFrame>,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimFramesError {
+    #[error(transparent)]
+    Scenario(#[from] scenario::ScenarioError),
+    #[error("no frames to render (frames = 0)")]
+    Empty,
+}
+
+impl SimFrames {
+    pub fn render(opts: &SimOptions) -> Result<Self, SimFramesError> {
+        if opts.frames == 0 {
+            return Err(SimFramesError::Empty);
+        }
+        let k = CameraIntrinsics::default();
+        let t0 = Instant::now();
+        let scenes = match opts.scenario {
+            Scenario::Paper => {
+                let mut s = scenario::paper(&[], NoiseModel::Ideal, k)?;
+                s.truncate(opts.frames);
+                s
+            }
+            Scenario::Random => {
+                let set = RandomScenes::new(RandomOptions {
+                    seed: opts.seed,
+                    intrinsics: k,
+                    ..RandomOptions::default()
+                })?;
+                (0..opts.frames)
+                    .map(|i| set.scene(i))
+                    .collect::<Result<Vec<_>, _>>()?
+            }
+        };
+        let mut sim = Simulator::new(k);
+        let frames = scenes
+            .iter()
+            .map(|scene| {
+                let f = sim.render(scene);
+                PreparedFrame {
+                    truth: truth_message(&f.truth, true),
+                    rgb: f.image.rgb,
+                    depth: f.image.depth,
+                }
+            })
+            .collect();
+        tracing::info!(
+            frames = scenes.len(),
+            scenario = ?opts.scenario,
+            ms = t0.elapsed().as_millis() as u64,
+            "rendered synthetic frames"
+        );
+        Ok(Self {
+            intrinsics: k,
+            frames,
+        })
+    }
+}
+
+/// The ground truth of a frame directory or simulator frame as it travels in messages;
+/// `simulated` says which of the two it is.
+pub fn truth_message(gt: &GroundTruth, simulated: bool) -> FrameTruth {
+    let mut t = FrameTruth {
+        layout_version: LAYOUT_VERSION,
+        valid: 1,
+        simulated: simulated.into(),
+        floor_normal: gt.floor_normal,
+        floor_offset_m: gt.floor_offset_m,
+        ..FrameTruth::NONE
+    };
+    if let Some(d) = &gt.drill {
+        t.has_drill = 1;
+        t.bbox_xyxy_px = d.bbox_xyxy.map(|v| v as f32);
+        t.grasp_position_m = d.grasp_position_m;
+        t.chuck_axis = d.chuck_axis;
+    }
+    t
+}
+
+/// The reference driver: publishes pre-rendered frames on the driver service at `fps`
+/// until SIGINT / SIGTERM or `max_frames`.
+pub mod driver {
+    use std::time::Duration;
+
+    use graspline_transport::{
+        CallbackProgression, Node, TransportConfig, TransportError, WaitSetRunResult, clock,
+        service, waitset,
+    };
+    use shared_types::messages::RgbdFrame;
+
+    use super::SimFrames;
+
+    /// Counters written at exit.
+    #[derive(Debug, Default, Clone, serde::Serialize)]
+    pub struct DriverStats {
+        pub frames_sent: u64,
+        /// Frames that reached no subscriber (camera-ingest not connected yet).
+        pub undelivered: u64,
+    }
+
+    pub fn run(
+        transport: &TransportConfig,
+        frames: &SimFrames,
+        fps: f64,
+        max_frames: Option<u64>,
+    ) -> Result<DriverStats, TransportError> {
+        let node = Node::new(transport, "sim-camera")?;
+        let k = frames.intrinsics;
+        let publisher = node.frame_publisher(service::DRIVER_FRAMES, k.width, k.height)?;
+        let ws = waitset()?;
+        let period = Duration::from_secs_f64(1.0 / fps.max(0.1));
+        let tick = ws
+            .attach_interval(period)
+            .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+        let mut stats = DriverStats::default();
+        let mut header = RgbdFrame::new(k);
+        tracing::info!(fps, frames = frames.frames.len(), "sim-camera publishing");
+        loop {
+            if max_frames.is_some_and(|n| stats.frames_sent >= n) {
+                break;
+            }
+            let mut ticked = false;
+            let r = ws
+                .wait_and_process_once(|id| {
+                    ticked |= id.has_event_from(&tick);
+                    CallbackProgression::Continue
+                })
+                .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+            if matches!(
+                r,
+                WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
+            ) {
+                break;
+            }
+            if !ticked {
+                continue;
+            }
+            let seq = stats.frames_sent;
+            let f = &frames.frames[(seq % frames.frames.len() as u64) as usize];
+            header.source_seq = seq;
+            header.frame_id = seq;
+            header.capture_time_ns = clock::monotonic_ns();
+            header.truth = f.truth;
+            header.truth.frame_id = seq;
+            let mut loan = publisher.loan(&header)?;
+            loan.write_planes(&f.rgb, &f.depth);
+            if publisher.send(loan)? == 0 {
+                stats.undelivered += 1;
+            }
+            stats.frames_sent += 1;
+        }
+        tracing::info!(
+            sent = stats.frames_sent,
+            undelivered = stats.undelivered,
+            "sim-camera stopped"
+        );
+        Ok(stats)
+    }
+}

@@ -1,0 +1,21 @@
+//! The pipeline's clock: `CLOCK_MONOTONIC`, the same in every process of the machine.
+
+/// Now on `CLOCK_MONOTONIC`, nanoseconds.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid out-pointer; CLOCK_MONOTONIC always exists on Linux.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    debug_assert_eq!(rc, 0);
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// `later - earlier` in microseconds, 0 when either stamp is missing or out of order.
+pub fn us_between(earlier_ns: u64, later_ns: u64) -> u64 {
+    if earlier_ns == 0 || later_ns == 0 {
+        return 0;
+    }
+    later_ns.saturating_sub(earlier_ns) / 1000
+}

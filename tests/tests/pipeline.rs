@@ -1,0 +1,383 @@
+//! The streaming pipeline as processes: `graspline run` starts camera-ingest (synthetic
+//! camera, the paper's 32 scenes cycled), detector, grasp-estimator and arm-controller over
+//! iceoryx2, and the poses the arm controller wrote are checked against ground truth.
+//!
+//! Each test has its own iceoryx2 instance, a hard timeout, and checks that nothing of its
+//! instance is left in /dev/shm. The stage binaries come from this build's target
+//! directory (`cargo test --workspace` builds them; they are built here if missing).
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+const BINS: [&str; 6] = [
+    "graspline",
+    "sim-camera",
+    "camera-ingest",
+    "detector",
+    "grasp-estimator",
+    "arm-controller",
+];
+
+/// target/<profile>/, where the workspace's binaries are.
+fn bin_dir() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    // target/<profile>/deps/pipeline-<hash>
+    let dir = exe.parent().unwrap().parent().unwrap().to_path_buf();
+    if BINS.iter().any(|b| !dir.join(b).is_file()) {
+        let profile = dir.file_name().unwrap().to_string_lossy().to_string();
+        let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+        c.args(["build", "--bins"]);
+        for p in [
+            "graspline",
+            "graspline-sim-camera",
+            "graspline-camera-ingest",
+            "graspline-detector",
+            "graspline-grasp-estimator",
+            "graspline-arm-controller",
+        ] {
+            c.args(["-p", p]);
+        }
+        if profile == "release" {
+            c.arg("--release");
+        }
+        let ok = c.status().map(|s| s.success()).unwrap_or(false);
+        assert!(ok, "building the stage binaries failed");
+    }
+    dir
+}
+
+fn wait_with_timeout(child: &mut Child, timeout: Duration) -> std::process::ExitStatus {
+    let t0 = Instant::now();
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s;
+        }
+        if t0.elapsed() > timeout {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("pipeline did not finish within {timeout:?}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn shm_leftovers(instance: &str) -> Vec<String> {
+    let prefix = format!("gl_{instance}_");
+    std::fs::read_dir("/dev/shm")
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n.starts_with(&prefix))
+        .collect()
+}
+
+fn read_poses(path: &Path) -> Vec<Value> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+fn run_pipeline(instance: &str, boxes: &str, frames: u64, poses: &Path, root: &Path) -> Child {
+    run_source(instance, "sim", boxes, frames, poses, root)
+}
+
+fn run_source(
+    instance: &str,
+    source: &str,
+    boxes: &str,
+    frames: u64,
+    poses: &Path,
+    root: &Path,
+) -> Child {
+    Command::new(bin_dir().join("graspline"))
+        .args(["run", "--source", source, "--fps", "30", "--frames"])
+        .arg(frames.to_string())
+        .args([
+            "--boxes",
+            boxes,
+            "--instance",
+            instance,
+            "--print-pose-interval-s",
+            "0",
+        ])
+        .args(["--report-interval-s", "0", "--poses-out"])
+        .arg(poses)
+        .env("GRASPLINE_IOX2_ROOT", root)
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+/// Oracle boxes (the simulator's ground truth) isolate the streaming path from the
+/// detector model: every frame must come back as a pose, each within 2 cm and 10 degrees.
+#[test]
+fn pipeline_poses_match_ground_truth_with_oracle_boxes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-pipe-{}", std::process::id());
+    let poses_path = tmp.path().join("poses.jsonl");
+    let frames = 64;
+    let mut child = run_pipeline(&instance, "oracle", frames, &poses_path, tmp.path());
+    let status = wait_with_timeout(&mut child, Duration::from_secs(50));
+    assert!(status.success(), "graspline run: {status}");
+
+    let poses = read_poses(&poses_path);
+    // Newest wins under load, so a frame may be skipped on a busy machine, but not many.
+    assert!(
+        poses.len() as u64 >= frames * 9 / 10,
+        "{} poses for {frames} frames",
+        poses.len()
+    );
+    let mut last = None;
+    let mut ok = 0;
+    for p in &poses {
+        let id = p["frame_id"].as_u64().unwrap();
+        assert!(last.is_none_or(|l| id > l), "frame ids in order");
+        last = Some(id);
+        assert!(p["e2e_latency_us"].as_u64().unwrap() > 0);
+        if p["status"] != "ok" {
+            continue;
+        }
+        ok += 1;
+        let e_pos = p["position_error_m"]
+            .as_f64()
+            .expect("ground truth travelled");
+        assert!(e_pos < 0.02, "frame {id}: position error {e_pos} m");
+        let e_ori = p["orientation_error_deg"].as_f64().unwrap().abs();
+        assert!(e_ori < 10.0, "frame {id}: orientation error {e_ori} deg");
+        let pos = p["position_m"].as_array().unwrap();
+        assert_eq!(pos.len(), 3);
+    }
+    assert!(
+        ok * 10 >= poses.len() * 9,
+        "{ok} of {} poses ok",
+        poses.len()
+    );
+    assert!(last.unwrap() + 1 >= frames * 9 / 10);
+    assert!(
+        shm_leftovers(&instance).is_empty(),
+        "{:?}",
+        shm_leftovers(&instance)
+    );
+}
+
+/// The real detector on the same frames, when the model and ONNX Runtime are present.
+#[test]
+fn pipeline_with_the_detector_model() {
+    let model = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../services/detector/models/drill_detector.onnx");
+    let runtime_ok = std::env::var_os("ORT_DYLIB_PATH").is_some_and(|p| Path::new(&p).is_file())
+        || Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../third_party/onnxruntime/libonnxruntime.so.1.32.0")
+            .is_file();
+    if !model.is_file() || !runtime_ok {
+        eprintln!(
+            "note: no detector model or ONNX Runtime here; the model pipeline test is skipped"
+        );
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-model-{}", std::process::id());
+    let poses_path = tmp.path().join("poses.jsonl");
+    let cfg = tmp.path().join("graspline.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "[detector]\nmodel_path = {:?}\n",
+            model.canonicalize().unwrap()
+        ),
+    )
+    .unwrap();
+    let mut child = Command::new(bin_dir().join("graspline"))
+        .args([
+            "run", "--source", "sim", "--fps", "15", "--frames", "32", "--boxes", "model",
+        ])
+        .args([
+            "--instance",
+            &instance,
+            "--print-pose-interval-s",
+            "0",
+            "--report-interval-s",
+            "0",
+        ])
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--poses-out")
+        .arg(&poses_path)
+        .env("GRASPLINE_IOX2_ROOT", tmp.path())
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let status = wait_with_timeout(&mut child, Duration::from_secs(50));
+    assert!(status.success(), "graspline run: {status}");
+    let poses = read_poses(&poses_path);
+    assert!(poses.len() >= 28, "{} poses", poses.len());
+    let ok: Vec<&Value> = poses.iter().filter(|p| p["status"] == "ok").collect();
+    // The detector may miss a pattern; what it finds must lead to good grasps.
+    assert!(
+        ok.len() * 4 >= poses.len() * 3,
+        "{} of {} ok",
+        ok.len(),
+        poses.len()
+    );
+    let good = ok
+        .iter()
+        .filter(|p| p["position_error_m"].as_f64().is_some_and(|e| e < 0.02))
+        .count();
+    assert!(
+        good * 10 >= ok.len() * 9,
+        "{good} of {} within 2 cm",
+        ok.len()
+    );
+    assert!(shm_leftovers(&instance).is_empty());
+}
+
+/// The driver protocol: `sim-camera` as an external driver process; it is stopped with
+/// camera-ingest and leaves nothing behind.
+#[test]
+fn pipeline_from_the_reference_driver_process() {
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-driver-{}", std::process::id());
+    let poses_path = tmp.path().join("poses.jsonl");
+    let source = format!("driver:{} --fps 30", bin_dir().join("sim-camera").display());
+    let frames = 40;
+    let mut child = run_source(
+        &instance,
+        &source,
+        "oracle",
+        frames,
+        &poses_path,
+        tmp.path(),
+    );
+    let status = wait_with_timeout(&mut child, Duration::from_secs(50));
+    assert!(status.success(), "graspline run: {status}");
+    let poses = read_poses(&poses_path);
+    assert!(
+        poses.len() as u64 >= frames * 9 / 10,
+        "{} poses",
+        poses.len()
+    );
+    let ok = poses.iter().filter(|p| p["status"] == "ok").count();
+    assert!(ok * 10 >= poses.len() * 9);
+    assert!(
+        poses
+            .iter()
+            .all(|p| p["status"] != "ok" || p["position_error_m"].as_f64().unwrap() < 0.02)
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(
+        shm_leftovers(&instance).is_empty(),
+        "{:?}",
+        shm_leftovers(&instance)
+    );
+}
+
+/// A stage that dies is restarted and the stream goes on.
+#[test]
+fn supervisor_restarts_a_killed_stage() {
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-restart-{}", std::process::id());
+    let poses_path = tmp.path().join("poses.jsonl");
+    let frames = 150;
+    let mut child = run_pipeline(&instance, "oracle", frames, &poses_path, tmp.path());
+    // Find the detector among the supervisor's children once poses flow.
+    let t0 = Instant::now();
+    let detector = loop {
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "no detector process"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+        let lines = std::fs::read_to_string(&poses_path)
+            .map(|s| s.lines().count())
+            .unwrap_or(0);
+        if lines < 20 {
+            continue;
+        }
+        if let Some(pid) = child_named(child.id(), "detector") {
+            break pid;
+        }
+    };
+    // SAFETY: a pid we just read from /proc; at worst the signal misses.
+    unsafe { libc::kill(detector as i32, libc::SIGKILL) };
+    let status = wait_with_timeout(&mut child, Duration::from_secs(50));
+    assert!(status.success(), "graspline run: {status}");
+    let poses = read_poses(&poses_path);
+    let last = poses.last().unwrap()["frame_id"].as_u64().unwrap();
+    assert!(
+        last + 10 >= frames,
+        "the stream went on after the restart (last frame {last})"
+    );
+    assert!(poses.len() as u64 >= frames / 2, "{} poses", poses.len());
+    assert!(
+        shm_leftovers(&instance).is_empty(),
+        "{:?}",
+        shm_leftovers(&instance)
+    );
+}
+
+fn child_named(parent: u32, name: &str) -> Option<u32> {
+    for e in std::fs::read_dir("/proc").ok()?.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+            continue;
+        };
+        let (Some(open), Some(close)) = (stat.find('('), stat.rfind(')')) else {
+            continue;
+        };
+        let comm = &stat[open + 1..close];
+        let ppid: u32 = stat[close + 2..]
+            .split_whitespace()
+            .nth(1)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0);
+        if comm == name && ppid == parent {
+            return Some(pid);
+        }
+    }
+    None
+}
+
+/// `deploy/graspline.toml` is what every process reads: each section parses into its
+/// process's settings, and its documented values are the built-in defaults.
+#[test]
+fn deploy_config_parses_and_shows_the_defaults() {
+    use graspline_transport::process::ConfigFile;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/graspline.toml");
+    let file = ConfigFile::load(Some(&path)).unwrap();
+    let t = file.transport(&Default::default()).unwrap();
+    assert_eq!(t, graspline_transport::TransportConfig::default());
+    let cam: graspline_camera_ingest::CameraConfig = file.section("camera").unwrap();
+    assert_eq!(cam, graspline_camera_ingest::CameraConfig::default());
+    let est: graspline_grasp_estimator::EstimatorStageConfig = file.section("estimator").unwrap();
+    assert_eq!(
+        est,
+        graspline_grasp_estimator::EstimatorStageConfig::default()
+    );
+    let robot: graspline_grasp_estimator::RobotConfig = file.section("robot").unwrap();
+    assert_eq!(robot, graspline_grasp_estimator::RobotConfig::default());
+    let arm: graspline_arm_controller::ArmConfig = file.section("arm").unwrap();
+    assert_eq!(arm, graspline_arm_controller::ArmConfig::default());
+    let det: graspline_detector::DetectorConfig = file.section("detector").unwrap();
+    let defaults = graspline_detector::DetectorConfig::default();
+    // Only the install location differs from the in-repository default.
+    assert_eq!(
+        graspline_detector::DetectorConfig {
+            model_path: defaults.model_path.clone(),
+            ..det
+        },
+        defaults
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    let table: toml::Table = text.parse().unwrap();
+    assert_eq!(table["detector_node"]["boxes"].as_str(), Some("model"));
+}
