@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
-# The README's demo: renders the paper's 32 scenes and a preview sheet of every drill.
+# The README's demo: the streaming pipeline on the synthetic camera (poses and the latency
+# table on screen, 20 s at 30 fps), then a preview sheet of every drill.
+# Extra arguments go to `graspline run` (see `graspline run --help`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # The detector's ONNX Runtime library (fetched once into third_party/, see setup.sh).
 scripts/setup.sh
 export ORT_DYLIB_PATH="${ORT_DYLIB_PATH:-$PWD/third_party/onnxruntime/libonnxruntime.so.1.32.0}"
 export GRASPLINE_DRILLS_DIR="${GRASPLINE_DRILLS_DIR:-$(cd .. && pwd)/shared/data/drills}"
-cargo build --release --locked -p graspline
+cargo build --release --locked --workspace --bins
 mkdir -p out
-./target/release/graspline sim --scenario paper --out out/paper
+./target/release/graspline run --frames 600 --poses-out out/poses.jsonl "$@"
 ./target/release/graspline sim --preview out/preview.png
-echo "frames in out/paper, contact sheet in out/preview.png"
+echo "poses in out/poses.jsonl, contact sheet of the simulator's drills in out/preview.png"
