@@ -114,7 +114,10 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
 /// The scenes a `sim` or `eval` run goes through, in order.
 pub enum SceneSource {
     Fixed(Vec<Scene>),
-    Random { scenes: Box<RandomScenes>, count: usize },
+    Random {
+        scenes: Box<RandomScenes>,
+        count: usize,
+    },
 }
 
 impl SceneSource {
