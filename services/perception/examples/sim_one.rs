@@ -1,5 +1,6 @@
 //! One sim frame, for debugging: `sim_one DRILL DIST YAW` (paper scenario; DRILL = a, b or
-//! a drill.toml path) or `sim_one random INDEX` (the random set of sim_accuracy, seed 7).
+//! a drill.toml path) or `sim_one random INDEX` (the random set of `graspline eval`: env
+//! SEED, default 7, and LYING, the lying probability, default 0).
 use graspline_perception::{DepthImage, EstimatorConfig, GraspEstimator, PixelBox, metrics};
 use graspline_sim::drill::DrillSpec;
 use graspline_sim::{NoiseModel, Simulator, scenario};
@@ -10,8 +11,10 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     let k = CameraIntrinsics::default();
     let scene = if a[1] == "random" {
+        let env = |k: &str| std::env::var(k).ok().and_then(|s| s.parse().ok());
         let rs = scenario::RandomScenes::new(scenario::RandomOptions {
-            seed: 7,
+            seed: env("SEED").unwrap_or(7.0) as u64,
+            lying_probability: env("LYING").unwrap_or(0.0),
             ..Default::default()
         })
         .unwrap();

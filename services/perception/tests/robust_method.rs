@@ -304,3 +304,32 @@ fn known_limitations() {
         );
     }
 }
+
+/// A tall box behind the drill fills the middle of the detector box through the gap under
+/// the body: whatever is kept, the estimate must be the drill's or an error, never the
+/// background's grip.
+#[test]
+fn background_through_the_gaps_is_never_the_drill() {
+    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    for drill in [DrillSpec::A, DrillSpec::B] {
+        for yaw in [90.0, 270.0] {
+            let sc = Scene {
+                camera_height_m: 0.35,
+                pitch_down_deg: None,
+                distractors: vec![Prim::cuboid([1.15, 0.0, 0.2], [0.08, 0.3, 0.2])],
+                ..Scene::paper(drill, 0.8, yaw)
+            };
+            let f = render(&sc);
+            let img = DepthImage {
+                depth: &f.depth,
+                intrinsics: &f.intrinsics,
+            };
+            if let Ok(g) = est.estimate(&img, f.loose_bbox(0.05)) {
+                let pos = metrics::position_error_m(&g.position_m, &f.grip_center);
+                let ori =
+                    metrics::orientation_error_deg(&g.chuck_axis, &f.chuck_axis, &f.floor_normal);
+                assert!(pos < 0.02 && ori < 10.0, "yaw {yaw}: {pos} m, {ori} deg");
+            }
+        }
+    }
+}

@@ -42,10 +42,16 @@ pub(crate) fn strip_score(
 
 /// Chooses the sign of `d` so that it points from the grip toward the chuck.
 /// Returns the signed direction and a 0..1 margin of the decision.
+///
+/// The end of the body nearer the camera is always in view, while the far end hides
+/// behind the body (the chuck is thinner than the housing it sits on): seen within 60° of
+/// the axis, only the near end's reach is trusted. From the side both ends are in view and
+/// the longer reach is the chuck.
 pub(crate) fn resolve_sign(
     pts: &[Pt],
     g: Vector2<f64>,
     d: Vector2<f64>,
+    view: Vector2<f64>,
     half_width_m: f64,
     tip_reach_m: f64,
 ) -> (Vector2<f64>, f64) {
@@ -82,8 +88,27 @@ pub(crate) fn resolve_sign(
         r.unwrap_or(0.0).max(0.0)
     };
     let (e_pos, e_neg) = (reach(true), reach(false));
-    let both = n_pos * 100 >= 15 * n && n_neg * 100 >= 15 * n;
-    let (positive, margin) = if both {
+    let along_view = d.dot(&view);
+    let (positive, margin) = if along_view.abs() > 0.5 {
+        // +d leads away from the camera when it has a positive component along the view.
+        let near_is_pos = along_view < 0.0;
+        let (near, far) = if near_is_pos {
+            (e_pos, e_neg)
+        } else {
+            (e_neg, e_pos)
+        };
+        // The far reach is a lower bound (occlusion only shortens it): clearly longer
+        // than the near one, it is the chuck. Otherwise the near end decides alone, with a
+        // threshold raised by the histogram's rounding (up to a bin) and the depth noise
+        // on an end face seen head-on.
+        let near_tip_m = tip_reach_m + 0.015;
+        if far >= near + 0.02 {
+            (!near_is_pos, (far - near - 0.01) / 0.03)
+        } else {
+            let chuck_near = near >= near_tip_m;
+            (near_is_pos == chuck_near, (near - near_tip_m).abs() / 0.03)
+        }
+    } else if n_pos * 100 >= 15 * n && n_neg * 100 >= 15 * n {
         (e_pos >= e_neg, (e_pos - e_neg).abs() / 0.05)
     } else {
         let on_pos = n_pos >= n_neg;
@@ -288,4 +313,35 @@ fn fit_tilt(centres: &[(f64, f64)]) -> f64 {
         return 0.0;
     }
     (sth / stt).atan().clamp(-0.5, 0.5)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Seen from behind and above: a dense back face 7.5 cm behind the grip, and the top
+    /// of the body running away from the camera, its chuck hidden behind the housing so
+    /// that it seems to end as near as the back. The far side is the chuck.
+    #[test]
+    fn sign_from_behind_trusts_the_near_end() {
+        let mut pts = Vec::new();
+        for i in 0..300 {
+            // Back face, with depth noise along the view.
+            let t = -0.075 - 0.004 * ((i % 7) as f32 - 3.0) / 3.0;
+            pts.push(Pt::new(0.01 * ((i % 5) as f32 - 2.0), t, 0.2));
+        }
+        for i in 0..80 {
+            pts.push(Pt::new(0.0, -0.06 + 0.15 * i as f32 / 80.0, 0.23));
+        }
+        let (g, view) = (Vector2::zeros(), Vector2::y());
+        // +y leads away from the camera; either starting sign must end pointing away.
+        for d in [Vector2::y(), -Vector2::y()] {
+            let (s, _) = resolve_sign(&pts, g, d, view, 0.045, 0.095);
+            assert!(s.y > 0.9, "from {d:?}: {s:?}");
+        }
+        // Seen from the front, the chuck's end comes toward the camera, reaching far.
+        let flipped: Vec<Pt> = pts.iter().map(|p| Pt::new(p.x, -1.9 * p.y, p.z)).collect();
+        let (s, _) = resolve_sign(&flipped, g, Vector2::y(), -view, 0.045, 0.095);
+        assert!(s.y > 0.9, "{s:?}");
+    }
 }

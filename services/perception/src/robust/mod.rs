@@ -57,6 +57,7 @@ pub(crate) struct RobustBuffers {
     objects: Vec<Pt>,
     objects_central: Vec<bool>,
     heights: Vec<f32>,
+    central_fwd: Vec<f32>,
     segmenter: Segmenter,
     standing: standing::StandingBuffers,
 }
@@ -74,6 +75,7 @@ impl RobustBuffers {
             objects: Vec::with_capacity(n),
             objects_central: Vec::with_capacity(n),
             heights: Vec::with_capacity(n),
+            central_fwd: Vec::with_capacity(n),
             segmenter: Segmenter::new(n),
             standing: standing::StandingBuffers {
                 profile: Box::new(Profile::new()),
@@ -163,6 +165,14 @@ pub(crate) fn estimate(
 
     // 3. The drill's component.
     let seed = central_seed(&buf.objects, &buf.objects_central, &mut buf.heights);
+    buf.central_fwd.clear();
+    buf.central_fwd.extend(
+        buf.objects
+            .iter()
+            .zip(&buf.objects_central)
+            .filter(|(_, c)| **c)
+            .map(|(p, _)| p.y),
+    );
     let merge_cells = (cfg.merge_gap_m / cfg.grid_cell_m).ceil() as i32;
     buf.segmenter.keep_drill(
         &mut buf.objects,
@@ -177,6 +187,21 @@ pub(crate) fn estimate(
         return Err(EstimateError::TooFewPoints {
             found: pts.len(),
             needed: cfg.min_points,
+        });
+    }
+
+    // The detector boxes the front-most object: if much of the middle of the box is
+    // nearer the camera than the component kept, that component is the background seen
+    // through a gap in the drill (under the body, say), or the drill is hidden.
+    let front_m = pts.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+    let nearer = buf
+        .central_fwd
+        .iter()
+        .filter(|&&y| y < front_m - FRONT_GAP_M)
+        .count();
+    if nearer * 5 > buf.central_fwd.len() {
+        return Err(EstimateError::PartsNotSeparable {
+            why: "drill not the front object in the box",
         });
     }
 
@@ -230,6 +255,8 @@ pub(crate) fn estimate(
         }
     };
 
+    check_footprint(pts, &fit.grip)?;
+
     let up = Unit::new_unchecked(basis.up);
     let position = Point3::from(basis.point(&fit.grip));
     let chuck = Unit::new_normalize(basis.direction(&fit.axis));
@@ -252,6 +279,32 @@ pub(crate) fn estimate(
         confidence,
         points_used: pts.len(),
     })
+}
+
+/// How far in front of the kept component a point counts as another object before it.
+const FRONT_GAP_M: f32 = 0.03;
+
+/// Most the grip centre may lie from the nearest drill point, horizontally: it is inside
+/// the grip, whose visible surface is at most a grip's depth (~5 cm) away.
+const MAX_GRIP_OFFSET_M: f32 = 0.04;
+
+/// Refuses a grip centre that is not on the drill: a fit that went wrong somewhere (a
+/// wrong posture, a part taken for another) lands it off the cloud, and the arm would
+/// reach into empty space.
+fn check_footprint(pts: &[Pt], grip: &Vector3<f64>) -> Result<(), EstimateError> {
+    let g = grip.cast::<f32>();
+    let top = pts.iter().map(|p| p.z).fold(0.0f32, f32::max);
+    let near = pts
+        .iter()
+        .map(|p| (p.x - g.x).powi(2) + (p.y - g.y).powi(2))
+        .fold(f32::INFINITY, f32::min)
+        .sqrt();
+    if near > MAX_GRIP_OFFSET_M || !(0.0..=top).contains(&g.z) {
+        return Err(EstimateError::PartsNotSeparable {
+            why: "grip centre off the drill",
+        });
+    }
+    Ok(())
 }
 
 /// Median (lateral, forward) of the points in the middle of the box (all if none are).

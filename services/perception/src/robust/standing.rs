@@ -19,6 +19,10 @@ pub(crate) struct StandingBuffers {
     pub lower: Vec<Pt>,
 }
 
+/// Highest battery top (grip band foot) accepted, as a fraction of the drill's height:
+/// 0.18-0.35 on the meshes, up to 0.45 on the randomised procedural drills.
+const MAX_GRIP_FOOT_FRAC: f64 = 0.48;
+
 pub(crate) fn fit(
     cfg: &RobustConfig,
     pts: &[Pt],
@@ -75,6 +79,15 @@ pub(crate) fn fit(
             needed: 20,
         });
     }
+    // The ground truth's grip starts at the battery top, below 45 % of the drill's height
+    // on every drill we know; a band starting higher is a narrow piece of the body (a
+    // motor housing seen end-on) and everything derived from it would be wrong.
+    let top_m = body.iter().map(|p| p.z).fold(f32::NEG_INFINITY, f32::max) as f64;
+    if band.lo as f64 > MAX_GRIP_FOOT_FRAC * top_m {
+        return Err(EstimateError::PartsNotSeparable {
+            why: "grip band too high on the drill",
+        });
+    }
     let range_m = g0.norm().hypot(fs.basis.origin.norm());
     let cam = CameraGeometry {
         height_m: fs.basis.origin.norm(),
@@ -99,13 +112,17 @@ pub(crate) fn fit(
     let ridge = super::ridge::ridge(body, g, fit.dir, cam.depth_sigma_m);
     // A camera below the body's top sees its crest only as a limb, which leans toward it
     // by an amount that follows the body's radius: trust the ridge less.
-    let top_m = body.iter().map(|p| p.z).fold(f32::NEG_INFINITY, f32::max) as f64;
     let ridge_floor = if cam.height_m < top_m + 0.05 {
         0.02
     } else {
         0.01
     };
     let (dir, agreement) = fuse(&fit, ridge.as_ref(), ridge_floor);
+    // The coarse line can be tens of degrees off; its sign is judged again on the final
+    // line, whose view angle decides which end is the trustworthy near one.
+    let half_w = cfg.axis_strip_half_width_m;
+    let (signed, _) = resolve_sign(body, g, dir, view, half_w, cfg.tip_reach_m);
+    let dir = if signed.dot(&dir) >= 0.0 { dir } else { -dir };
     let (c, s) = (fit.tilt_rad.cos(), fit.tilt_rad.sin());
     Ok(PartFit {
         grip: Vector3::new(g.x, g.y, 0.5 * (band.lo + band.hi) as f64),
@@ -162,7 +179,7 @@ impl AxisContext<'_> {
         let d = self.search(g0, angle(d) - 4f64.to_radians(), 1f64.to_radians(), 9, 300);
         let strip_frac = (self.strip(g0, d) / self.body.len() as f64).clamp(0.0, 1.0);
         let half_w = self.cfg.axis_strip_half_width_m;
-        let (d, margin) = resolve_sign(self.body, g0, d, half_w, self.cfg.tip_reach_m);
+        let (d, margin) = resolve_sign(self.body, g0, d, self.view, half_w, self.cfg.tip_reach_m);
         (d, strip_frac, margin)
     }
 
