@@ -20,8 +20,8 @@ mod source;
 use std::time::{Duration, Instant};
 
 use graspline_transport::{
-    CallbackProgression, FramePublisher, MsgPublisher, Node, TransportConfig, TransportError,
-    WaitSetRunResult, clock, drain, service, waitset,
+    FramePublisher, MsgPublisher, Node, Tick, TransportConfig, TransportError, clock, drain,
+    service, wait_tick, waitset,
 };
 use serde::{Deserialize, Serialize};
 use shared_types::CameraIntrinsics;
@@ -297,21 +297,10 @@ fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::R
         {
             break;
         }
-        let mut ticked = false;
-        let r = ws
-            .wait_and_process_once(|id| {
-                ticked |= id.has_event_from(&tick);
-                CallbackProgression::Continue
-            })
-            .map_err(|e| TransportError::WaitSet(e.to_string()))?;
-        if matches!(
-            r,
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-        ) {
-            break;
-        }
-        if !ticked {
-            continue;
+        match wait_tick(&ws, &tick)? {
+            Tick::Stop => break,
+            Tick::Other => continue,
+            Tick::Due => {}
         }
         match src.next_frame() {
             Ok(Some(f)) => {

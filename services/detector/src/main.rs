@@ -50,12 +50,5 @@ fn main_run(args: Args) -> anyhow::Result<()> {
 }
 
 fn main() -> ExitCode {
-    process::init_tracing();
-    match main_run(Args::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!("{e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    process::run_main(|| main_run(Args::parse()))
 }

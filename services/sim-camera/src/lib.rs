@@ -147,8 +147,7 @@ pub mod driver {
     use std::time::Duration;
 
     use graspline_transport::{
-        CallbackProgression, Node, TransportConfig, TransportError, WaitSetRunResult, clock,
-        service, waitset,
+        Node, Tick, TransportConfig, TransportError, clock, service, wait_tick, waitset,
     };
     use shared_types::messages::RgbdFrame;
 
@@ -183,21 +182,10 @@ pub mod driver {
             if max_frames.is_some_and(|n| stats.frames_sent >= n) {
                 break;
             }
-            let mut ticked = false;
-            let r = ws
-                .wait_and_process_once(|id| {
-                    ticked |= id.has_event_from(&tick);
-                    CallbackProgression::Continue
-                })
-                .map_err(|e| TransportError::WaitSet(e.to_string()))?;
-            if matches!(
-                r,
-                WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-            ) {
-                break;
-            }
-            if !ticked {
-                continue;
+            match wait_tick(&ws, &tick)? {
+                Tick::Stop => break,
+                Tick::Other => continue,
+                Tick::Due => {}
             }
             let seq = stats.frames_sent;
             let f = &frames.frames[(seq % frames.frames.len() as u64) as usize];

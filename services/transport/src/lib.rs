@@ -37,7 +37,7 @@ pub use config::{TransportConfig, service};
 pub use error::TransportError;
 pub use ports::{
     FrameLoan, FramePublisher, FrameSample, FrameSubscriber, MsgPublisher, MsgSample,
-    MsgSubscriber, Node, drain, waitset,
+    MsgSubscriber, Node, Tick, drain, wait_tick, waitset,
 };
 pub use seq::SeqTracker;
 

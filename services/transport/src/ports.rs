@@ -9,6 +9,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::sample_mut_uninit::SampleMutUninit;
+use iceoryx2::waitset::{WaitSetGuard, WaitSetRunResult};
 use shared_types::messages::{FrameLayout, LAYOUT_ATTRIBUTE, LAYOUT_VERSION, RgbdFrame};
 
 use crate::{Ipc, TransportConfig, TransportError, clock, service};
@@ -31,6 +32,36 @@ pub fn waitset() -> Result<WaitSet<Ipc>, TransportError> {
 /// each wake-up, or the WaitSet wakes again at once.
 pub fn drain(listener: &Listener<Ipc>) -> u64 {
     listener.try_wait(|_| {}).unwrap_or(0)
+}
+
+/// What one wait on a WaitSet with an interval attached gave.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tick {
+    /// The interval elapsed.
+    Due,
+    /// Something else woke the WaitSet.
+    Other,
+    /// SIGINT / SIGTERM: stop.
+    Stop,
+}
+
+/// Waits for the next wake-up of a WaitSet driven by the interval `tick`.
+pub fn wait_tick(
+    ws: &WaitSet<Ipc>,
+    tick: &WaitSetGuard<'_, '_, Ipc>,
+) -> Result<Tick, TransportError> {
+    let mut due = false;
+    let r = ws
+        .wait_and_process_once(|id| {
+            due |= id.has_event_from(tick);
+            CallbackProgression::Continue
+        })
+        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+    Ok(match r {
+        WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => Tick::Stop,
+        _ if due => Tick::Due,
+        _ => Tick::Other,
+    })
 }
 
 /// Event id a notifier emits when it is created (data events use id 0).

@@ -116,6 +116,21 @@ impl ConfigFile {
     }
 }
 
+/// A stage's `main`: logging set up first, then `main_run`; an error is logged with its
+/// causes (`{:#}`) and gives exit status 1.
+pub fn run_main<E: std::fmt::Display>(
+    main_run: impl FnOnce() -> Result<(), E>,
+) -> std::process::ExitCode {
+    init_tracing();
+    match main_run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!("{e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
 /// Logs to stderr; `RUST_LOG` sets the level (default `info`: start, stop and periodic
 /// summaries only; per-frame events are `debug` and `trace`). iceoryx2's own log goes
 /// through `tracing` too.
