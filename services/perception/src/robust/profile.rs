@@ -132,6 +132,36 @@ pub(crate) fn find_band(
     min_contrast: f32,
     jump_m: f32,
 ) -> Result<Band, EstimateError> {
+    find_band_in(profile, width, min_contrast, jump_m, CoreSearch::DEFAULT)
+}
+
+/// Where [`find_band_in`] looks for the grip core and how populated a core slice must be.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CoreSearch {
+    /// Range of the core as fractions of the object's length.
+    pub from: f32,
+    pub to: f32,
+    /// A core slice holds at least 1 / `sparse_div` of the typical slice's points.
+    pub sparse_div: u32,
+}
+
+impl CoreSearch {
+    pub const DEFAULT: Self = Self {
+        from: 0.15,
+        to: 0.75,
+        sparse_div: 2,
+    };
+}
+
+/// [`find_band`] with the core searched as `core` says.
+pub(crate) fn find_band_in(
+    profile: &Profile,
+    width: &[f32],
+    min_contrast: f32,
+    jump_m: f32,
+    core: CoreSearch,
+) -> Result<Band, EstimateError> {
+    let search = core;
     let n = width.len().min(profile.len);
     let valid: &dyn Fn(usize) -> bool = &|i: usize| width[i].is_finite();
     let first = (0..n).find(|&i| valid(i));
@@ -164,8 +194,8 @@ pub(crate) fn find_band(
     }
     // The ground truth looks for the grip core in 15-75 % of the height; so do we.
     let span = (last - first) as f32;
-    let c0 = first + (0.15 * span).round() as usize;
-    let c1 = first + (0.75 * span).round() as usize;
+    let c0 = first + (search.from * span).round() as usize;
+    let c1 = first + (search.to * span).round() as usize;
     // A slice the camera sees only part of (under the body's overhang, say) is sparse
     // and looks narrow: the core must be a well-populated slice.
     let mut counts = [0u32; MAX_SLICES];
@@ -180,7 +210,7 @@ pub(crate) fn find_band(
         });
     }
     let typical = *counts[..nc].select_nth_unstable(nc / 2).1;
-    let dense = |i: usize| 2 * profile.slices[i].count >= typical;
+    let dense = |i: usize| search.sparse_div * profile.slices[i].count >= typical;
     let core = (c0..=c1)
         .filter(|&i| smooth[i].is_finite() && dense(i))
         .min_by(|&a, &b| smooth[a].total_cmp(&smooth[b]))

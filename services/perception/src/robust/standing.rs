@@ -4,7 +4,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::axis::{AxisFit, CameraGeometry, refine, resolve_sign, strip_score};
-use super::profile::{Band, MAX_SLICES, Profile, find_band};
+use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band, find_band_in};
 use super::ridge::fuse;
 use super::symmetry::FreeSpace;
 use super::{PartFit, Pt};
@@ -57,11 +57,12 @@ pub(crate) fn fit(
             *w = (s.s_max - s.s_min).max(s.r_max - s.r_min);
         }
     }
-    let band = find_band(profile, &width[..profile.len], 1.3, cfg.band_jump_m as f32)?;
+    let (band, fallback) = band_of(profile, &width[..profile.len], cfg.band_jump_m as f32, pts)?;
 
     let shape = GripShape {
         aspect: cfg.grip_aspect,
         spacing_per_m,
+        drop_slivers: fallback,
     };
     let g0 = grip_centre(profile, &band, view, lat, None, &shape).ok_or(
         EstimateError::TooFewPoints {
@@ -132,6 +133,33 @@ pub(crate) fn fit(
             * (0.5 + 0.5 * sign_margin)
             * (0.5 + 0.5 * agreement),
     })
+}
+
+/// The grip band; where the first search fails or lands too high on the drill (seen from
+/// above, the grip under the body's overhang is sparse and a narrow piece of the body can
+/// look like it), search again for a core where the battery tops are on all our drills,
+/// 15-45 % of the height, accepting sparser slices.
+fn band_of(
+    profile: &Profile,
+    width: &[f32],
+    jump_m: f32,
+    pts: &[Pt],
+) -> Result<(Band, bool), EstimateError> {
+    let top = pts.iter().map(|p| p.z).fold(f32::NEG_INFINITY, f32::max);
+    let first = find_band(profile, width, 1.3, jump_m);
+    if let Ok(b) = first
+        && (b.lo as f64) <= MAX_GRIP_FOOT_FRAC * top as f64
+    {
+        return first.map(|b| (b, false));
+    }
+    let low = CoreSearch {
+        from: 0.15,
+        to: 0.45,
+        sparse_div: 4,
+    };
+    find_band_in(profile, width, 1.3, jump_m, low)
+        .map(|b| (b, true))
+        .or(first.map(|b| (b, false)))
 }
 
 /// What the chuck-direction stages share.
@@ -285,8 +313,18 @@ fn grip_centre(
     };
     let mut centres = [(Vector2::zeros(), 0.0); MAX_SLICES];
     let mut n = 0usize;
+    let widest = profile.slices[band.first..=band.last]
+        .iter()
+        .filter(|s| s.count >= 4)
+        .map(|s| s.s_max - s.s_min)
+        .fold(0.0f32, f32::max);
+    let floor = if shape.drop_slivers {
+        0.5 * widest
+    } else {
+        0.0
+    };
     for s in &profile.slices[band.first..=band.last] {
-        if s.count < 4 {
+        if s.count < 4 || s.s_max - s.s_min < floor {
             continue;
         }
         // The outermost samples sit up to a sample spacing inside the silhouette.
@@ -308,6 +346,10 @@ struct GripShape {
     aspect: f64,
     /// Lateral distance between samples per metre of range (stride / focal length).
     spacing_per_m: f64,
+    /// Leave out slices much narrower than the band's widest: with the band found by the
+    /// fallback search the grip is mostly hidden under the body, and a slice seen only as
+    /// a sliver has its lateral mean off the centre.
+    drop_slivers: bool,
 }
 
 /// Weighted mean of the centres within `gate_m` of the component-wise median: the slices
