@@ -6,7 +6,9 @@
 //!    preferring the lowest plane; points above it (past a depth-dependent noise margin)
 //!    are the objects.
 //! 3. Connected components of a floor-plane occupancy grid; the drill is the component
-//!    with most points in the middle of the box.
+//!    with most points in the middle of the box, or, where more than a few of those lie
+//!    in front of it (a drill seen end-on, background filling the box beside it), the one
+//!    with most of the nearer points.
 //! 4. Posture from the height of the drill's points; then [`standing`] or [`lying`].
 //!
 //! Internally points are in plane coordinates (x lateral, y forward away from the camera,
@@ -56,6 +58,8 @@ pub(crate) struct RobustBuffers {
     central: Vec<bool>,
     objects: Vec<Pt>,
     objects_central: Vec<bool>,
+    /// All the objects, before the drill's component is chosen.
+    objects_all: Vec<Pt>,
     heights: Vec<f32>,
     central_fwd: Vec<f32>,
     segmenter: Segmenter,
@@ -74,6 +78,7 @@ impl RobustBuffers {
             central: Vec::with_capacity(n),
             objects: Vec::with_capacity(n),
             objects_central: Vec::with_capacity(n),
+            objects_all: Vec::with_capacity(n),
             heights: Vec::with_capacity(n),
             central_fwd: Vec::with_capacity(n),
             segmenter: Segmenter::new(n),
@@ -174,6 +179,8 @@ pub(crate) fn estimate(
             .map(|(p, _)| p.y),
     );
     let merge_cells = (cfg.merge_gap_m / cfg.grid_cell_m).ceil() as i32;
+    buf.objects_all.clear();
+    buf.objects_all.extend_from_slice(&buf.objects);
     buf.segmenter.keep_drill(
         &mut buf.objects,
         &buf.objects_central,
@@ -182,6 +189,38 @@ pub(crate) fn estimate(
         cfg.floating_m as f32,
         merge_cells,
     );
+
+    // The detector boxes the front-most object: if more than a few of the points in the
+    // middle of the box are nearer the camera than the component kept, that component is
+    // likely the background seen through a gap in the drill (beside the grip of a drill
+    // seen end-on, under the body) that outvoted it: choose again among the nearer points
+    // only. Whatever is kept must then have at most 20 % of the middle in front of it, or
+    // the drill is hidden.
+    let nearer_than = |pts: &[Pt], fwd: &[f32]| {
+        let front_m = pts.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+        fwd.iter().filter(|&&y| y < front_m - FRONT_GAP_M).count()
+    };
+    if nearer_than(&buf.objects, &buf.central_fwd) * RETRY_DIV > buf.central_fwd.len() {
+        let front_m = buf
+            .objects
+            .iter()
+            .map(|p| p.y)
+            .fold(f32::INFINITY, f32::min);
+        buf.objects.clear();
+        buf.objects.extend_from_slice(&buf.objects_all);
+        for (p, c) in buf.objects.iter().zip(buf.objects_central.iter_mut()) {
+            *c = *c && p.y < front_m - FRONT_GAP_M;
+        }
+        let seed = central_seed(&buf.objects, &buf.objects_central, &mut buf.heights);
+        buf.segmenter.keep_drill(
+            &mut buf.objects,
+            &buf.objects_central,
+            seed,
+            cfg.grid_cell_m as f32,
+            cfg.floating_m as f32,
+            merge_cells,
+        );
+    }
     let pts = &buf.objects;
     if pts.len() < cfg.min_points {
         return Err(EstimateError::TooFewPoints {
@@ -189,17 +228,7 @@ pub(crate) fn estimate(
             needed: cfg.min_points,
         });
     }
-
-    // The detector boxes the front-most object: if much of the middle of the box is
-    // nearer the camera than the component kept, that component is the background seen
-    // through a gap in the drill (under the body, say), or the drill is hidden.
-    let front_m = pts.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
-    let nearer = buf
-        .central_fwd
-        .iter()
-        .filter(|&&y| y < front_m - FRONT_GAP_M)
-        .count();
-    if nearer * 5 > buf.central_fwd.len() {
+    if nearer_than(pts, &buf.central_fwd) * 5 > buf.central_fwd.len() {
         return Err(EstimateError::PartsNotSeparable {
             why: "drill not the front object in the box",
         });
@@ -283,6 +312,10 @@ pub(crate) fn estimate(
 
 /// How far in front of the kept component a point counts as another object before it.
 const FRONT_GAP_M: f32 = 0.03;
+
+/// The component is chosen again among the nearer points when more than 1 / `RETRY_DIV`
+/// of the middle of the box lies in front of it.
+const RETRY_DIV: usize = 20;
 
 /// Most the grip centre may lie from the nearest drill point, horizontally: it is inside
 /// the grip, whose visible surface is at most a grip's depth (~5 cm) away.
