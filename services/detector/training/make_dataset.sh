@@ -43,13 +43,15 @@ render() { # dir scenario seed count [extra args...]
 for i in $(seq 1 "$TRAIN_CHUNKS"); do
   s=$((1000 + i)); render "$DATA/train/train_$s" train "$s" 1000
 done
+# The shipped model was trained when the random set laid 10 % of its drills down; the random
+# set now stands them all (lying is its own option), so ask for those 10 % explicitly.
 for i in $(seq 1 "$RANDOM_CHUNKS"); do
-  s=$((2000 + i)); render "$DATA/train/random_$s" random "$s" 1000
+  s=$((2000 + i)); render "$DATA/train/random_$s" random "$s" 1000 --lying 0.1
 done
-render "$DATA/val/random_s7" random 7 300
+render "$DATA/val/random_s7" random 7 300 --lying 0.1
 render "$DATA/val/empty_s3001" train 3001 2500
 render "$DATA/val/empty_s5001" train 5001 2500
-render "$DATA/eval/random_s0" random 0 1000
+render "$DATA/eval/random_s0" random 0 1000 --lying 0.1
 render "$DATA/eval/paper_all" paper 0 0 --drill all
 render "$DATA/eval/empty_s4001" train 4001 2500
 echo "dataset ready under $DATA"
