@@ -9,13 +9,13 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use graspline_detector::{AdapterKind, Detector, DetectorConfig, OrtDetector, RgbView};
-use graspline_framedir::{FrameDir, GroundTruth, RgbdImage};
+use graspline_framedir::{GroundTruth, RgbdImage};
 use graspline_sim::scenario::{RandomOptions, RandomScenes};
 use graspline_sim::{NoiseModel, Simulator};
 use serde::Serialize;
 use shared_types::CameraIntrinsics;
 
-use super::sim::{ScenarioArgs, ScenarioKind, SceneSource};
+use super::sim::{LabelledFrames, ScenarioArgs, ScenarioKind, SceneSource};
 use score::{MATCH_IOU, Pattern, Summary, score_frame, summarize};
 
 /// Offset of the drill-free scenes' seed from `--seed`, so they are not the drill scenes with
@@ -201,20 +201,11 @@ fn eval_frame_dir(
     threshold: f32,
     out: &mut Vec<Pattern>,
 ) -> anyhow::Result<()> {
-    let frames = FrameDir::open(dir)
-        .with_context(|| format!("opening frame directory {}", dir.display()))?;
+    let frames = LabelledFrames::open(dir, "detect-eval")?;
     for &i in frames.indices() {
-        let (image, truth) = frames
-            .read(i)
-            .with_context(|| format!("reading frame {i}"))?;
-        let Some(truth) = truth else {
-            bail!(
-                "frame {i} of {} has no gt/ file: detect-eval needs ground truth",
-                dir.display()
-            );
-        };
+        let (image, truth) = frames.read(i)?;
         out.push(evaluate(det, &image, &truth, threshold)?);
-        progress(out.len(), frames.len());
+        progress(out.len(), frames.indices().len());
     }
     Ok(())
 }

@@ -3,10 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use clap::{Args, ValueEnum};
 use graspline_detector::{Detector, OrtDetector, RgbView};
-use graspline_framedir::{FrameDir, GroundTruth, RgbdImage};
+use graspline_framedir::{GroundTruth, RgbdImage};
 use graspline_perception::{
     DepthImage, EstimatorConfig, GraspEstimator, Method, PixelBox, metrics,
 };
@@ -17,7 +17,7 @@ use serde_json::{Map, Value};
 use shared_types::CameraIntrinsics;
 
 use super::detect_eval::DetectorArgs;
-use super::sim::{ScenarioArgs, SceneSource};
+use super::sim::{LabelledFrames, ScenarioArgs, SceneSource};
 use super::tables::{self, PaperTables};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -180,20 +180,11 @@ fn eval_frame_dir(
     estimator: &mut GraspEstimator,
     mut detector: Option<&mut OrtDetector>,
 ) -> anyhow::Result<Vec<Pattern>> {
-    let frames = FrameDir::open(dir)
-        .with_context(|| format!("opening frame directory {}", dir.display()))?;
-    let k = *frames.intrinsics();
-    let mut out = Vec::with_capacity(frames.len());
+    let frames = LabelledFrames::open(dir, "eval")?;
+    let k = frames.intrinsics();
+    let mut out = Vec::with_capacity(frames.indices().len());
     for &i in frames.indices() {
-        let (image, truth) = frames
-            .read(i)
-            .with_context(|| format!("reading frame {i}"))?;
-        let Some(truth) = truth else {
-            bail!(
-                "frame {i} of {} has no gt/ file: eval needs ground truth",
-                dir.display()
-            );
-        };
+        let (image, truth) = frames.read(i)?;
         out.push(evaluate(
             estimator,
             &k,

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use graspline_framedir::FrameDirWriter;
+use graspline_framedir::{FrameDir, FrameDirWriter, GroundTruth, RgbdImage};
 use graspline_sim::drill::{DrillSpec, find_mesh_drills, shared_drills_dir};
 use graspline_sim::scenario::{self, RandomOptions, RandomScenes};
 use graspline_sim::scene::PlacedDrill;
@@ -233,4 +233,42 @@ fn preview(args: &SimArgs, path: &Path) -> anyhow::Result<()> {
         path.display()
     );
     Ok(())
+}
+
+/// A frame directory read for scoring: every frame must carry its ground truth.
+pub struct LabelledFrames {
+    frames: FrameDir,
+    /// The command that needs the ground truth, for the error message.
+    command: &'static str,
+}
+
+impl LabelledFrames {
+    pub fn open(dir: &Path, command: &'static str) -> anyhow::Result<Self> {
+        let frames = FrameDir::open(dir)
+            .with_context(|| format!("opening frame directory {}", dir.display()))?;
+        Ok(Self { frames, command })
+    }
+
+    pub fn intrinsics(&self) -> CameraIntrinsics {
+        *self.frames.intrinsics()
+    }
+
+    pub fn indices(&self) -> &[usize] {
+        self.frames.indices()
+    }
+
+    pub fn read(&self, i: usize) -> anyhow::Result<(RgbdImage, GroundTruth)> {
+        let (image, truth) = self
+            .frames
+            .read(i)
+            .with_context(|| format!("reading frame {i}"))?;
+        let Some(truth) = truth else {
+            bail!(
+                "frame {i} of {} has no gt/ file: {} needs ground truth",
+                self.frames.dir().display(),
+                self.command
+            );
+        };
+        Ok((image, truth))
+    }
 }
