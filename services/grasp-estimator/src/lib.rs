@@ -268,7 +268,6 @@ pub fn run(
         .attach_notification(detections.listener())
         .map_err(attach)?;
     tracing::info!(held_frames = cfg.held_frames, method = %cfg.perception.method, "grasp-estimator ready");
-    let mut pending: Vec<Detections> = Vec::with_capacity(node.config().message_buffer + 1);
     loop {
         let r = ws
             .wait_and_process_once(|id| {
@@ -288,16 +287,18 @@ pub fn run(
         while let Some(s) = frames.receive()? {
             stage.on_frame(s, clock::monotonic_ns());
         }
-        pending.clear();
+        let (mut newest, mut waiting) = (None, 0u64);
         while let Some(d) = detections.receive()? {
-            pending.push(d);
+            newest = Some(d);
+            waiting += 1;
         }
-        let Some(newest) = pending.last().copied() else {
+        let Some(newest) = newest else {
             continue;
         };
-        // Newest wins: older waiting detections are skipped (their frames are released).
-        stage.stats.detections_skipped += pending.len() as u64 - 1;
-        stage.stats.detections_received += pending.len() as u64 - 1;
+        // Newest wins: older waiting detections are skipped (their frames are released);
+        // `on_detections` counts the newest one as received.
+        stage.stats.detections_skipped += waiting - 1;
+        stage.stats.detections_received += waiting - 1;
         let now = clock::monotonic_ns();
         if let Some(mut pose) = stage.on_detections(&newest, now) {
             pose.stamps.estimator_sent_ns = clock::monotonic_ns();
