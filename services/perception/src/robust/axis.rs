@@ -70,7 +70,8 @@ pub(crate) fn resolve_sign(
         n += 1;
         n_pos += (t > 0.02) as usize;
         n_neg += (t < -0.02) as usize;
-        let b = ((t + 0.4) / 0.01).floor();
+        // No `floor`: truncation is the same on the range kept, and a library call less.
+        let b = (t + 0.4) / 0.01;
         if (0.0..BINS as f64).contains(&b) {
             hist[b as usize] += 1;
         }
@@ -172,7 +173,7 @@ pub(crate) fn refine(
         let section = |p: &Pt| {
             let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
             let (t, e) = (q.dot(&d), d.x * q.y - d.y * q.x);
-            let b = ((t - T0) / BIN_M).floor();
+            let b = (t - T0) / BIN_M;
             (e.abs() <= 0.06 && (0.0..BINS as f64).contains(&b)).then_some((
                 b as usize,
                 e,

@@ -16,6 +16,7 @@
 
 mod axis;
 mod lying;
+mod mirror;
 mod profile;
 mod ridge;
 mod sections;

@@ -81,7 +81,8 @@ impl Profile {
 
     #[inline]
     pub fn index(&self, x: f32) -> Option<usize> {
-        let i = ((x - self.origin) / self.slice_m).floor();
+        // Truncation equals `floor` on the range kept, without its library call.
+        let i = (x - self.origin) / self.slice_m;
         (i >= 0.0 && i < MAX_SLICES as f32).then_some(i as usize)
     }
 

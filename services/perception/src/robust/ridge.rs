@@ -94,7 +94,7 @@ fn ridge_once(
     let section = |p: &Pt| {
         let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
         let (t, e) = (q.dot(&d), d.x * q.y - d.y * q.x);
-        let b = ((t - T0) / BIN_M).floor();
+        let b = (t - T0) / BIN_M;
         (e.abs() <= HALF_WIDTH_M && (0.0..BINS as f64).contains(&b)).then_some((b as usize, e))
     };
     // Second-highest point per section, so that one noisy sample does not set the top.

@@ -66,8 +66,9 @@ impl Segmenter {
         self.cell_of.clear();
         let half = (GRID / 2) as f32;
         for p in points.iter() {
-            let gx = ((p.x - seed[0]) / cell_m + half).floor();
-            let gy = ((p.y - seed[1]) / cell_m + half).floor();
+            // Truncation equals `floor` on the range kept, without its library call.
+            let gx = (p.x - seed[0]) / cell_m + half;
+            let gy = (p.y - seed[1]) / cell_m + half;
             if gx < 0.0 || gy < 0.0 || gx >= GRID as f32 || gy >= GRID as f32 {
                 self.cell_of.push(NONE);
                 continue;

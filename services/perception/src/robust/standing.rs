@@ -4,6 +4,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::axis::{AxisFit, CameraGeometry, refine, resolve_sign, strip_score};
+use super::mirror::fit_plane;
 use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band, find_band_in};
 use super::ridge::fuse;
 use super::symmetry::FreeSpace;
@@ -118,7 +119,21 @@ pub(crate) fn fit(
     } else {
         0.01
     };
-    let (dir, agreement) = fuse(&fit, ridge.as_ref(), ridge_floor);
+    let (fused, agreement) = fuse(&fit, ridge.as_ref(), ridge_floor);
+    // Seen off the side, the sections and the ridge lean with the visible half of a body
+    // that is not quite round; the mirror plane does not (see [`super::mirror`]). From the
+    // side it has little to compare, and on the random set it is then worse than the
+    // sections: it takes over from 0.3 to 0.6 of the view along the axis, once 40 to 100
+    // reflections agree.
+    let mirror = fit_plane(fs, pts, g, fused, MIRROR_TAU_M);
+    let obliqueness = ((view.dot(&fused).abs() - 0.3) / 0.3).clamp(0.0, 1.0);
+    let support = ((mirror.hits as f64 - 40.0) / 60.0).clamp(0.0, 1.0);
+    let w_mirror = if mirror.score > 0.0 {
+        obliqueness * support
+    } else {
+        0.0
+    };
+    let dir = slerp(fused, mirror.dir, w_mirror);
     // The coarse line can be tens of degrees off; its sign is judged again on the final
     // line, whose view angle decides which end is the trustworthy near one.
     let half_w = cfg.axis_strip_half_width_m;
@@ -284,6 +299,20 @@ impl AxisContext<'_> {
     }
 }
 
+/// How near the observed surface a reflection must land to agree: depth is quantised to
+/// a millimetre and a reflection lands up to a pixel off its partner. Not widened for
+/// depth noise: on the random set (structured light) a window of 3 mm + 1-2 sigma did no
+/// better there and biased the ideal-depth paper set by up to 2°.
+const MIRROR_TAU_M: f64 = 0.003;
+
+/// The unit direction a fraction `w` of the way from `a` to `b` (taken in `a`'s sign).
+fn slerp(a: Vector2<f64>, b: Vector2<f64>, w: f64) -> Vector2<f64> {
+    let b = if a.dot(&b) >= 0.0 { b } else { -b };
+    let delta = (a.x * b.y - a.y * b.x).atan2(a.dot(&b)) * w;
+    let (s, c) = delta.sin_cos();
+    Vector2::new(c * a.x - s * a.y, s * a.x + c * a.y)
+}
+
 fn angle(d: Vector2<f64>) -> f64 {
     d.y.atan2(d.x)
 }
@@ -399,7 +428,8 @@ fn grip_centre_cut(
     let n_sl = band.last + 1 - band.first;
     let mut front = [f32::NEG_INFINITY; MAX_SLICES];
     let along = |p: &Pt| ((p.x as f64 - g0.x) * d.x + (p.y as f64 - g0.y) * d.y) as f32;
-    let idx = |z: f32| (((z - lo) / slice).floor() as isize).clamp(0, n_sl as isize - 1) as usize;
+    // z >= lo: truncation is the floor.
+    let idx = |z: f32| (((z - lo) / slice) as isize).clamp(0, n_sl as isize - 1) as usize;
     for p in pts.iter().filter(|p| p.z >= lo && p.z < hi) {
         let i = idx(p.z);
         front[i] = front[i].max(along(p));

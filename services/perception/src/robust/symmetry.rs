@@ -40,9 +40,11 @@ impl FreeSpace<'_> {
         if p.z < 0.05 {
             return 0.0;
         }
-        let u = (self.k.fx * p.x / p.z + self.k.cx).round();
-        let v = (self.k.fy * p.y / p.z + self.k.cy).round();
-        if u < 0.0 || v < 0.0 || u >= self.k.width as f64 || v >= self.k.height as f64 {
+        // Rounding by truncation after the bounds check (`round` is a library call on
+        // baseline x86-64).
+        let u = self.k.fx * p.x / p.z + self.k.cx + 0.5;
+        let v = self.k.fy * p.y / p.z + self.k.cy + 0.5;
+        if !(u >= 0.0 && v >= 0.0 && u < self.k.width as f64 && v < self.k.height as f64) {
             return 0.0;
         }
         let raw = self.depth[v as usize * self.k.width as usize + u as usize];

@@ -1,0 +1,185 @@
+//! The drill's mirror plane to a fraction of a degree, by agreement.
+//!
+//! [`super::symmetry`] finds the plane roughly from free space alone: reflections that land
+//! where the camera sees through. Near the right plane that test goes flat (a wrong plane
+//! by a degree or two still sends most reflections behind the drill), but the reflections
+//! that land on the *visible* mirror image of their point pin it down: seen off the side, a
+//! drill shows the front and top of both halves, and a reflection 10 cm from the grip
+//! moves 3.5 mm per degree. So the plane (angle and lateral offset) is the one whose
+//! reflections most often land on the observed surface, less those that land in free
+//! space.
+//!
+//! The section and ridge fits lean with the visible half of a body that is not quite round
+//! (2-7° seen obliquely on the mesh drills); this fit does not, and it is strongest exactly
+//! there. Seen from the side, most reflections land on the hidden far side and it has
+//! little to say: the caller weighs it by its number of agreeing reflections and the view.
+
+use nalgebra::{Vector2, Vector3};
+
+use super::Pt;
+use super::symmetry::FreeSpace;
+
+/// Result of [`fit_plane`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MirrorFit {
+    /// Direction of the plane (the input's sign).
+    pub dir: Vector2<f64>,
+    /// Lateral shift of the plane from the input point, along the input's normal.
+    pub offset_m: f64,
+    /// Reflections that landed on the observed surface (scaled to all points).
+    pub hits: usize,
+    /// Agreement: hits (each up to 1) less reflections into free space.
+    pub score: f64,
+}
+
+/// The grids of [`fit_plane`]: (half range and step of the angle in degrees, of the offset
+/// in metres, every how many sample points). The first grid on a quarter of the sample
+/// finds the peak, about a millimetre wide in offset and a few degrees in angle; the
+/// second, on all of it, places it. A wider tolerance would not widen the peak but bias it
+/// (reflections just behind the visible surface would count as on it).
+const GRIDS: [(f64, f64, f64, f64, usize); 2] =
+    [(7.5, 1.5, 0.006, 0.001, 4), (1.0, 0.5, 0.001, 0.0005, 1)];
+
+/// At most this many points take part in a mirror fit.
+const SAMPLE: usize = 512;
+
+/// Points this near a candidate plane take no part in its test: they are their own
+/// reflections whatever its angle.
+const SELF_MIRROR_M: f32 = 0.01;
+
+/// Nor do points farther from it than half the widest drill (a battery, up to 9.6 cm): a
+/// side handle, or clutter joined to the drill, has no mirror image.
+const MAX_HALF_WIDTH_M: f32 = 0.05;
+
+/// The mirror plane near the vertical plane through `g` (plane coordinates) along `d`,
+/// within ±7.5° and ±6 mm of it; `tau_m` is how near the observed surface a reflection must
+/// land to agree. `d`'s sign is kept.
+pub(crate) fn fit_plane(
+    fs: &FreeSpace,
+    pts: &[Pt],
+    g: Vector2<f64>,
+    d: Vector2<f64>,
+    tau_m: f64,
+) -> MirrorFit {
+    let sample = Sample::new(fs, pts);
+    // Offsets are along the first direction's normal, so that the grids share them.
+    let n0 = Vector2::new(-d.y, d.x);
+    let mut best = MirrorFit {
+        dir: d,
+        offset_m: 0.0,
+        hits: 0,
+        score: f64::NEG_INFINITY,
+    };
+    for (half_deg, step_deg, half_m, step_m, every) in GRIDS {
+        let centre = best;
+        let a0 = centre.dir.y.atan2(centre.dir.x);
+        let na = (half_deg / step_deg).round() as i32;
+        let no = (half_m / step_m).round() as i32;
+        let scale = (every * sample.stride) as f64;
+        best.score = f64::NEG_INFINITY;
+        for i in -na..=na {
+            let th = a0 + (i as f64 * step_deg).to_radians();
+            let dir = Vector2::new(th.cos(), th.sin());
+            for j in -no..=no {
+                let offset_m = centre.offset_m + j as f64 * step_m;
+                let (score, hits) = sample.agreement(fs, every, g + n0 * offset_m, dir, tau_m);
+                if score * scale > best.score {
+                    best = MirrorFit {
+                        dir,
+                        offset_m,
+                        hits: (hits as f64 * scale) as usize,
+                        score: score * scale,
+                    };
+                }
+            }
+        }
+    }
+    best
+}
+
+/// The points of a mirror fit in plane and camera coordinates, in f32: the inner loop
+/// runs some 30 000 times per frame.
+struct Sample {
+    plane: [[f32; 2]; SAMPLE],
+    camera: [[f32; 3]; SAMPLE],
+    len: usize,
+    /// Of the input points, every `stride`-th is here.
+    stride: usize,
+}
+
+impl Sample {
+    fn new(fs: &FreeSpace, pts: &[Pt]) -> Self {
+        let stride = pts.len().div_ceil(SAMPLE).max(1);
+        let mut s = Self {
+            plane: [[0.0; 2]; SAMPLE],
+            camera: [[0.0; 3]; SAMPLE],
+            len: 0,
+            stride,
+        };
+        for p in pts.iter().step_by(stride) {
+            let c = fs.basis.point(&p.cast::<f64>()).cast::<f32>();
+            s.plane[s.len] = [p.x, p.y];
+            s.camera[s.len] = [c.x, c.y, c.z];
+            s.len += 1;
+        }
+        s
+    }
+
+    /// Agreement of every `every`-th point with the vertical plane through `c` along
+    /// `d`: reflections that land within `tau_m` of the observed surface score up to 1,
+    /// those in space the camera sees through -1, those hidden behind a surface nothing.
+    /// Also returns how many agreed.
+    fn agreement(
+        &self,
+        fs: &FreeSpace,
+        every: usize,
+        c: Vector2<f64>,
+        d: Vector2<f64>,
+        tau_m: f64,
+    ) -> (f64, usize) {
+        let k = fs.k;
+        let (fx, fy, cx, cy) = (k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32);
+        let (w, h) = (k.width as usize, k.height as usize);
+        let depth_scale = k.depth_scale_m as f32;
+        let n = Vector2::new(-d.y, d.x);
+        // A reflection moves a point along the plane's normal, in the camera frame too.
+        let nc = fs
+            .basis
+            .direction(&Vector3::new(n.x, n.y, 0.0))
+            .cast::<f32>();
+        let (n, c, tau) = (n.cast::<f32>(), c.cast::<f32>(), tau_m as f32);
+        let (inv_tau2, free) = (1.0 / (tau * tau), tau + fs.tol_m as f32);
+        let (mut score, mut hits) = (0.0f32, 0usize);
+        let pts = self.plane[..self.len].iter().zip(&self.camera[..self.len]);
+        for (q, p) in pts.step_by(every) {
+            let o = (q[0] - c.x) * n.x + (q[1] - c.y) * n.y;
+            if !(SELF_MIRROR_M..=MAX_HALF_WIDTH_M).contains(&o.abs()) {
+                continue;
+            }
+            let z = p[2] - 2.0 * o * nc.z;
+            if z < 0.05 {
+                continue;
+            }
+            // Rounded by truncation after the bounds check: `f32::round` is a library call
+            // on baseline x86-64 and would cost a third of the loop.
+            let inv_z = 1.0 / z;
+            let u = fx * (p[0] - 2.0 * o * nc.x) * inv_z + cx + 0.5;
+            let v = fy * (p[1] - 2.0 * o * nc.y) * inv_z + cy + 0.5;
+            if !(u >= 0.0 && v >= 0.0 && u < w as f32 && v < h as f32) {
+                continue;
+            }
+            let raw = fs.depth[v as usize * w + u as usize];
+            if raw == 0 {
+                continue;
+            }
+            let res = raw as f32 * depth_scale - z;
+            if res.abs() <= tau {
+                score += 1.0 - res * res * inv_tau2;
+                hits += 1;
+            } else if res > free {
+                score -= 1.0;
+            }
+        }
+        (score as f64, hits)
+    }
+}
