@@ -32,8 +32,7 @@ pub(crate) fn fuse(fit: &AxisFit, ridge: Option<&RidgeFit>, floor: f64) -> (Vect
     let w_fit = 1.0 / (fit_err * fit_err);
     let agreement = (-(delta.to_degrees() / 4.0).powi(2)).exp();
     if delta.abs() > 8f64.to_radians() {
-        let tight = r.inliers >= 12 && r.slope_se <= 0.02 && r.span_m >= 0.1;
-        return (if tight { r.dir } else { fit.dir }, agreement);
+        return (if r.is_tight() { r.dir } else { fit.dir }, agreement);
     }
     let (s, c) = (delta * w_ridge / (w_ridge + w_fit)).sin_cos();
     let d = Vector2::new(c * fit.dir.x - s * fit.dir.y, s * fit.dir.x + c * fit.dir.y);
@@ -51,6 +50,14 @@ pub(crate) struct RidgeFit {
     pub span_m: f64,
     /// Standard error of the slope (tan of the correction).
     pub slope_se: f64,
+}
+
+impl RidgeFit {
+    /// Long and tight enough to overrule the sections: a top that is mostly hidden does
+    /// not make one.
+    pub fn is_tight(&self) -> bool {
+        self.inliers >= 12 && self.slope_se <= 0.02 && self.span_m >= 0.1
+    }
 }
 
 const BINS: usize = 48;

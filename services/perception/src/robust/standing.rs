@@ -4,7 +4,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::axis::{AxisFit, CameraGeometry, refine, resolve_sign, strip_score};
-use super::mirror::fit_plane;
+use super::mirror::{MirrorFit, fit_plane};
 use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band, find_band_in};
 use super::ridge::fuse;
 use super::symmetry::FreeSpace;
@@ -125,10 +125,36 @@ pub(crate) fn fit(
     // side it has little to compare, and on the random set it is then worse than the
     // sections: it takes over from 0.3 to 0.6 of the view along the axis, once 40 to 100
     // reflections agree.
-    let mirror = fit_plane(fs, pts, g, fused, MIRROR_TAU_M);
+    let mut mirror = fit_plane(fs, pts, g, fused, MIRROR_TAU_M);
+    let mut decisive = false;
+    // The sections can follow a side handle tens of degrees away from the coarse line,
+    // beyond the fine fit's reach: then the mirror plane decides between them, from the
+    // coarse line too, if the body still runs along it, unless a long tight ridge backs
+    // the sections (the plane across the drill, seen from the side, can agree as well).
+    let ridge_backs = ridge
+        .as_ref()
+        .is_some_and(|r| r.is_tight() && r.dir.dot(&fused).abs() > ALT_COS);
+    if fused.dot(&d1).abs() < ALT_COS && !ridge_backs {
+        let alt = fit_plane(fs, pts, g, d1, MIRROR_TAU_M);
+        if alt.hits >= 100
+            && alt.score > mirror.score.max(0.0) + ALT_MARGIN
+            && ctx.strip(g, alt.dir) >= 0.8 * ctx.strip(g, fused)
+        {
+            let signed = if alt.dir.dot(&fused) >= 0.0 {
+                alt.dir
+            } else {
+                -alt.dir
+            };
+            mirror = MirrorFit { dir: signed, ..alt };
+            // Tens of degrees apart, the two are alternatives, not estimates to average.
+            decisive = true;
+        }
+    }
     let obliqueness = ((view.dot(&fused).abs() - 0.3) / 0.3).clamp(0.0, 1.0);
     let support = ((mirror.hits as f64 - 40.0) / 60.0).clamp(0.0, 1.0);
-    let w_mirror = if mirror.score > 0.0 {
+    let w_mirror = if decisive {
+        1.0
+    } else if mirror.score > 0.0 {
         obliqueness * support
     } else {
         0.0
@@ -304,6 +330,12 @@ impl AxisContext<'_> {
 /// depth noise: on the random set (structured light) a window of 3 mm + 1-2 sigma did no
 /// better there and biased the ideal-depth paper set by up to 2°.
 const MIRROR_TAU_M: f64 = 0.003;
+
+/// The coarse line is tried again for the mirror plane when the final one is farther
+/// from it than the fine fit reaches (cos 7.5°)...
+const ALT_COS: f64 = 0.9914;
+/// ... and wins by this much agreement.
+const ALT_MARGIN: f64 = 50.0;
 
 /// The unit direction a fraction `w` of the way from `a` to `b` (taken in `a`'s sign).
 fn slerp(a: Vector2<f64>, b: Vector2<f64>, w: f64) -> Vector2<f64> {
