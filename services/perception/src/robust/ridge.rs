@@ -56,7 +56,12 @@ impl RidgeFit {
     /// Long and tight enough to overrule the sections: a top that is mostly hidden does
     /// not make one.
     pub fn is_tight(&self) -> bool {
-        self.inliers >= 12 && self.slope_se <= 0.02 && self.span_m >= 0.1
+        self.is_long() && self.slope_se <= 0.02
+    }
+
+    /// Long enough to be the drill's top line rather than a piece of it.
+    pub fn is_long(&self) -> bool {
+        self.inliers >= 12 && self.span_m >= 0.1 && self.slope_se <= 0.05
     }
 }
 

@@ -119,7 +119,19 @@ pub(crate) fn fit(
     } else {
         0.01
     };
-    let (fused, agreement) = fuse(&fit, ridge.as_ref(), ridge_floor);
+    let (mut fused, agreement) = fuse(&fit, ridge.as_ref(), ridge_floor);
+    // A long ridge far from the sections, though not tight enough to overrule them on its
+    // own: the line the body runs along decides (seen from the side, the coarse search
+    // can take the plane across the drill, which the sections then cannot leave).
+    if let Some(r) = ridge.filter(|r| r.is_long() && r.dir.dot(&fused).abs() < FAR_COS)
+        && ctx.strip(g, r.dir) > STRIP_GAIN * ctx.strip(g, fused)
+    {
+        fused = if r.dir.dot(&fused) >= 0.0 {
+            r.dir
+        } else {
+            -r.dir
+        };
+    }
     // Seen off the side, the sections and the ridge lean with the visible half of a body
     // that is not quite round; the mirror plane does not (see [`super::mirror`]). From the
     // side it has little to compare, and on the random set it is then worse than the
@@ -330,6 +342,11 @@ impl AxisContext<'_> {
 /// depth noise: on the random set (structured light) a window of 3 mm + 1-2 sigma did no
 /// better there and biased the ideal-depth paper set by up to 2°.
 const MIRROR_TAU_M: f64 = 0.003;
+
+/// Directions farther apart than this (cos 8°) are alternatives, not estimates to average.
+const FAR_COS: f64 = 0.990;
+/// A ridge replaces the sections' line when this much more of the body lies along it.
+const STRIP_GAIN: f64 = 1.1;
 
 /// The coarse line is tried again for the mirror plane when the final one is farther
 /// from it than the fine fit reaches (cos 7.5°)...
