@@ -14,10 +14,10 @@
 //! there. Seen from the side, most reflections land on the hidden far side and it has
 //! little to say: the caller weighs it by its number of agreeing reflections and the view.
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector2;
 
 use super::Pt;
-use super::symmetry::FreeSpace;
+use super::symmetry::{FreeSpace, Sample};
 
 /// Result of [`fit_plane`].
 #[derive(Debug, Clone, Copy)]
@@ -61,7 +61,7 @@ pub(crate) fn fit_plane(
     d: Vector2<f64>,
     tau_m: f64,
 ) -> MirrorFit {
-    let sample = Sample::new(fs, pts);
+    let sample = Sample::new(fs, pts, pts.len().div_ceil(SAMPLE));
     // Offsets are along the first direction's normal, so that the grids share them.
     let n0 = Vector2::new(-d.y, d.x);
     let mut best = MirrorFit {
@@ -82,7 +82,7 @@ pub(crate) fn fit_plane(
             let dir = Vector2::new(th.cos(), th.sin());
             for j in -no..=no {
                 let offset_m = centre.offset_m + j as f64 * step_m;
-                let (score, hits) = sample.agreement(fs, every, g + n0 * offset_m, dir, tau_m);
+                let (score, hits) = agreement(&sample, fs, every, g + n0 * offset_m, dir, tau_m);
                 if score * scale > best.score {
                     best = MirrorFit {
                         dir,
@@ -97,89 +97,34 @@ pub(crate) fn fit_plane(
     best
 }
 
-/// The points of a mirror fit in plane and camera coordinates, in f32: the inner loop
-/// runs some 30 000 times per frame.
-struct Sample {
-    plane: [[f32; 2]; SAMPLE],
-    camera: [[f32; 3]; SAMPLE],
-    len: usize,
-    /// Of the input points, every `stride`-th is here.
-    stride: usize,
-}
-
-impl Sample {
-    fn new(fs: &FreeSpace, pts: &[Pt]) -> Self {
-        let stride = pts.len().div_ceil(SAMPLE).max(1);
-        let mut s = Self {
-            plane: [[0.0; 2]; SAMPLE],
-            camera: [[0.0; 3]; SAMPLE],
-            len: 0,
-            stride,
-        };
-        for p in pts.iter().step_by(stride) {
-            let c = fs.basis.point(&p.cast::<f64>()).cast::<f32>();
-            s.plane[s.len] = [p.x, p.y];
-            s.camera[s.len] = [c.x, c.y, c.z];
-            s.len += 1;
+/// Agreement of every `every`-th point of `sample` with the vertical plane through `c`
+/// along `d`: reflections that land within `tau_m` of the observed surface score up to 1,
+/// those in space the camera sees through -1, those hidden behind a surface nothing.
+/// Also returns how many agreed.
+fn agreement(
+    sample: &Sample,
+    fs: &FreeSpace,
+    every: usize,
+    c: Vector2<f64>,
+    d: Vector2<f64>,
+    tau_m: f64,
+) -> (f64, usize) {
+    let depth_scale = fs.k.depth_scale_m as f32;
+    let tau = tau_m as f32;
+    let (inv_tau2, free) = (1.0 / (tau * tau), tau + fs.tol_m as f32);
+    let (mut score, mut hits) = (0.0f32, 0usize);
+    let off = SELF_MIRROR_M..=MAX_HALF_WIDTH_M;
+    sample.reflect(fs, every, c, d, off, |z, raw| {
+        if raw == 0 {
+            return;
         }
-        s
-    }
-
-    /// Agreement of every `every`-th point with the vertical plane through `c` along
-    /// `d`: reflections that land within `tau_m` of the observed surface score up to 1,
-    /// those in space the camera sees through -1, those hidden behind a surface nothing.
-    /// Also returns how many agreed.
-    fn agreement(
-        &self,
-        fs: &FreeSpace,
-        every: usize,
-        c: Vector2<f64>,
-        d: Vector2<f64>,
-        tau_m: f64,
-    ) -> (f64, usize) {
-        let k = fs.k;
-        let (fx, fy, cx, cy) = (k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32);
-        let (w, h) = (k.width as usize, k.height as usize);
-        let depth_scale = k.depth_scale_m as f32;
-        let n = Vector2::new(-d.y, d.x);
-        // A reflection moves a point along the plane's normal, in the camera frame too.
-        let nc = fs
-            .basis
-            .direction(&Vector3::new(n.x, n.y, 0.0))
-            .cast::<f32>();
-        let (n, c, tau) = (n.cast::<f32>(), c.cast::<f32>(), tau_m as f32);
-        let (inv_tau2, free) = (1.0 / (tau * tau), tau + fs.tol_m as f32);
-        let (mut score, mut hits) = (0.0f32, 0usize);
-        let pts = self.plane[..self.len].iter().zip(&self.camera[..self.len]);
-        for (q, p) in pts.step_by(every) {
-            let o = (q[0] - c.x) * n.x + (q[1] - c.y) * n.y;
-            if !(SELF_MIRROR_M..=MAX_HALF_WIDTH_M).contains(&o.abs()) {
-                continue;
-            }
-            let z = p[2] - 2.0 * o * nc.z;
-            if z < 0.05 {
-                continue;
-            }
-            // Rounded by truncation after the bounds check: `f32::round` is a library call
-            // on baseline x86-64 and would cost a third of the loop.
-            let inv_z = 1.0 / z;
-            let u = fx * (p[0] - 2.0 * o * nc.x) * inv_z + cx + 0.5;
-            let v = fy * (p[1] - 2.0 * o * nc.y) * inv_z + cy + 0.5;
-            if !(u >= 0.0 && v >= 0.0 && u < w as f32 && v < h as f32) {
-                continue;
-            }
-            let raw = fs.depth[v as usize * w + u as usize];
-            if raw == 0 {
-                continue;
-            }
-            let res = raw as f32 * depth_scale - z;
-            if res.abs() <= tau {
-                score += 1.0 - res * res * inv_tau2;
-                hits += 1;
-            } else if res > free {
-                score -= 1.0;
-            }
+        let res = raw as f32 * depth_scale - z;
+        if res.abs() <= tau {
+            score += 1.0 - res * res * inv_tau2;
+            hits += 1;
+        } else if res > free {
+            score -= 1.0;
         }
-        (score as f64, hits)
-    }
+    });
+    (score as f64, hits)
 }

@@ -32,50 +32,10 @@ pub(crate) struct FreeSpace<'a> {
 }
 
 impl FreeSpace<'_> {
-    /// 1 when the camera sees past plane-frame point `q`, `no_return` when it sees nothing
-    /// at its pixel, 0 when `q` is on or behind a surface.
-    #[inline]
-    fn violation(&self, q: &Vector3<f64>) -> f64 {
-        let p = self.basis.point(q);
-        if p.z < 0.05 {
-            return 0.0;
-        }
-        // Rounding by truncation after the bounds check (`round` is a library call on
-        // baseline x86-64).
-        let u = self.k.fx * p.x / p.z + self.k.cx + 0.5;
-        let v = self.k.fy * p.y / p.z + self.k.cy + 0.5;
-        if !(u >= 0.0 && v >= 0.0 && u < self.k.width as f64 && v < self.k.height as f64) {
-            return 0.0;
-        }
-        let raw = self.depth[v as usize * self.k.width as usize + u as usize];
-        if raw == 0 {
-            return self.no_return;
-        }
-        let z_obs = raw as f64 * self.k.depth_scale_m;
-        let tol = self.tol_m + self.tol_per_m2 * p.z * p.z;
-        if z_obs > p.z + tol { 1.0 } else { 0.0 }
-    }
-
-    /// Violations of reflecting `pts` (every `stride`-th) across the vertical plane
-    /// through `g` along `d`.
-    pub fn score(&self, pts: &[Pt], stride: usize, g: Vector2<f64>, d: Vector2<f64>) -> f64 {
-        let n = Vector2::new(-d.y, d.x);
-        let mut s = 0.0;
-        for p in pts.iter().step_by(stride.max(1)) {
-            let q = Vector2::new(p.x as f64, p.y as f64);
-            let off = (q - g).dot(&n);
-            // A point on the plane is its own reflection and proves nothing.
-            if off.abs() < self.tol_m {
-                continue;
-            }
-            let r = q - n * (2.0 * off);
-            s += self.violation(&Vector3::new(r.x, r.y, p.z as f64));
-        }
-        s
-    }
-
     /// Best plane direction (unsigned, angle in [start, start + steps * step)) by
-    /// violations (scaled to all points) minus `bonus(d)`; returns it and its cost.
+    /// violations of reflecting about `sample` of `pts` (scaled to all points) minus
+    /// `bonus(d)`; returns it and its cost. A violation is a reflection the camera sees
+    /// past (1) or onto a pixel without depth (`no_return`).
     #[allow(clippy::too_many_arguments)]
     pub fn search(
         &self,
@@ -87,16 +47,110 @@ impl FreeSpace<'_> {
         sample: usize,
         bonus: impl Fn(Vector2<f64>) -> f64,
     ) -> (Vector2<f64>, f64) {
-        let stride = (pts.len() / sample.max(1)).max(1);
+        let sample = Sample::new(self, pts, (pts.len() / sample.max(1)).max(1));
+        let scale = sample.stride as f64;
+        let (tol, tol_per_m2) = (self.tol_m as f32, self.tol_per_m2 as f32);
+        let no_return = self.no_return as f32;
         let mut best = (Vector2::x(), f64::INFINITY);
         for i in 0..steps {
             let th = start + i as f64 * step;
             let d = Vector2::new(th.cos(), th.sin());
-            let cost = self.score(pts, stride, g, d) * stride as f64 - bonus(d);
+            let mut violations = 0.0f32;
+            // A point on the plane is its own reflection and proves nothing.
+            sample.reflect(self, 1, g, d, tol..=f32::INFINITY, |z, raw| {
+                violations += match raw {
+                    0 => no_return,
+                    _ if raw as f32 * self.k.depth_scale_m as f32
+                        > z + tol + tol_per_m2 * z * z =>
+                    {
+                        1.0
+                    }
+                    _ => 0.0,
+                };
+            });
+            let cost = violations as f64 * scale - bonus(d);
             if cost < best.1 {
                 best = (d, cost);
             }
         }
         best
+    }
+}
+
+/// At most this many points take part in a reflection test.
+pub(crate) const MAX_SAMPLE: usize = 1024;
+
+/// Points in plane (x, y) and camera coordinates, in f32: reflection tests run tens of
+/// thousands of times per frame.
+pub(crate) struct Sample {
+    plane: [[f32; 2]; MAX_SAMPLE],
+    camera: [[f32; 3]; MAX_SAMPLE],
+    len: usize,
+    /// Of the input points, every `stride`-th is here.
+    pub stride: usize,
+}
+
+impl Sample {
+    /// Every `stride`-th of `pts` (raised so that at most [`MAX_SAMPLE`] are kept).
+    pub fn new(fs: &FreeSpace, pts: &[Pt], stride: usize) -> Self {
+        let stride = stride.max(pts.len().div_ceil(MAX_SAMPLE)).max(1);
+        let mut s = Self {
+            plane: [[0.0; 2]; MAX_SAMPLE],
+            camera: [[0.0; 3]; MAX_SAMPLE],
+            len: 0,
+            stride,
+        };
+        for p in pts.iter().step_by(stride) {
+            let c = fs.basis.point(&p.cast::<f64>()).cast::<f32>();
+            s.plane[s.len] = [p.x, p.y];
+            s.camera[s.len] = [c.x, c.y, c.z];
+            s.len += 1;
+        }
+        s
+    }
+
+    /// Reflects every `every`-th point whose distance from the vertical plane through `c`
+    /// along `d` is in `off_m`, and calls `visit(reflection's depth, raw depth at its
+    /// pixel)` for those that land in the image in front of the camera.
+    #[inline]
+    pub fn reflect(
+        &self,
+        fs: &FreeSpace,
+        every: usize,
+        c: Vector2<f64>,
+        d: Vector2<f64>,
+        off_m: std::ops::RangeInclusive<f32>,
+        mut visit: impl FnMut(f32, u16),
+    ) {
+        let k = fs.k;
+        let (fx, fy, cx, cy) = (k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32);
+        let (w, h) = (k.width as usize, k.height as usize);
+        let n = Vector2::new(-d.y, d.x);
+        // A reflection moves a point along the plane's normal, in the camera frame too.
+        let nc = fs
+            .basis
+            .direction(&Vector3::new(n.x, n.y, 0.0))
+            .cast::<f32>();
+        let (n, c) = (n.cast::<f32>(), c.cast::<f32>());
+        let pts = self.plane[..self.len].iter().zip(&self.camera[..self.len]);
+        for (q, p) in pts.step_by(every.max(1)) {
+            let o = (q[0] - c.x) * n.x + (q[1] - c.y) * n.y;
+            if !off_m.contains(&o.abs()) {
+                continue;
+            }
+            let z = p[2] - 2.0 * o * nc.z;
+            if z < 0.05 {
+                continue;
+            }
+            // Rounded by truncation after the bounds check: `f32::round` is a library call
+            // on baseline x86-64 and would cost a third of the loop.
+            let inv_z = 1.0 / z;
+            let u = fx * (p[0] - 2.0 * o * nc.x) * inv_z + cx + 0.5;
+            let v = fy * (p[1] - 2.0 * o * nc.y) * inv_z + cy + 0.5;
+            if !(u >= 0.0 && v >= 0.0 && u < w as f32 && v < h as f32) {
+                continue;
+            }
+            visit(z, fs.depth[v as usize * w + u as usize]);
+        }
     }
 }
