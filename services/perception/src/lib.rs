@@ -4,7 +4,10 @@
 //! - [`Method::Paper`] reproduces the paper as written (level camera, pass-through filter,
 //!   slices, k-means into battery / handle / chuck, handle centroid, chuck PCA);
 //! - [`Method::Robust`] (default) fits the support plane, isolates the drill from clutter,
-//!   splits it at the grip from its width profile and undoes the one-sided view.
+//!   splits it at the grip from its width profile and undoes the one-sided view: the grip
+//!   centre from half-ellipse sections, the chuck direction from the drill's mirror plane
+//!   (free space, then reflections landing on the visible mirror image), cross-sections
+//!   and the top ridge, the sign from the nearer, fully seen end.
 //!
 //! Frames: everything is in the camera optical frame (REP 103: x right, y down, z forward),
 //! metres and radians. The floor is `n·p + d = 0` with the unit normal `n` pointing up, to
