@@ -5,11 +5,13 @@
 //! battery and short at the grip: the direction that shows that band most clearly is the
 //! chuck's (across it the profile has no narrow middle). The body's cross-sections across
 //! the chuck are circles lying or standing, so the same circle fits as for a standing
-//! drill then refine the direction.
+//! drill then refine the direction. The chuck's end of the body is told from the motor
+//! housing's back by [`super::lying_sign`].
 
 use nalgebra::{Vector2, Vector3};
 
 use super::axis::{CameraGeometry, refine};
+use super::lying_sign::chuck_sign;
 use super::profile::{Band, MAX_SLICES, Profile, find_band};
 use super::{PartFit, Pt};
 use crate::EstimateError;
@@ -53,13 +55,7 @@ pub(crate) fn fit(
     let (band, body_above) = profile_along(pts, 1, centre, d, slice_m, jump_m, profile)?;
 
     // Refine the direction on the body's circular sections, through the body's centroid.
-    let m = Vector2::new(-d.y, d.x);
-    let on_body = |p: &Pt| {
-        let u = rel(p, centre).dot(&m) as f32;
-        if body_above { u > band.hi } else { u < band.lo }
-    };
-    body.clear();
-    body.extend(pts.iter().filter(|p| on_body(p)).copied());
+    collect_body(pts, centre, d, &band, body_above, body);
     if body.len() < 20 {
         return Err(EstimateError::TooFewPoints {
             found: body.len(),
@@ -74,29 +70,54 @@ pub(crate) fn fit(
     let fit = refine(body, bc, d, h_ref, 0.06, view, cam);
     let d = if fit.refined { fit.dir } else { d };
     let (band, body_above) = profile_along(pts, 1, centre, d, slice_m, jump_m, profile)?;
-    grip_and_sign(profile, &band, body_above, centre, d)
+    let grip = grip_centre(profile, &band, body_above, centre, d)?;
+    collect_body(pts, centre, d, &band, body_above, body);
+    let g = grip.xy();
+    let view = g.try_normalize(1e-9).unwrap_or(Vector2::y());
+    let (dir, margin) = chuck_sign(body, g, d, view, 2.0 * grip.z).ok_or(
+        EstimateError::OrientationUndetermined {
+            why: "lying drill: body too short, or neither end looks like the chuck",
+        },
+    )?;
+    Ok(PartFit {
+        grip: Vector3::new(g.x, g.y, grip.z),
+        axis: Vector3::new(dir.x, dir.y, 0.0),
+        contrast: band.contrast() as f64,
+        axis_evidence: 0.5 + 0.5 * margin,
+    })
 }
 
-/// Grip centre, chuck sign and confidence from the final profile along the grip axis.
-fn grip_and_sign(
+/// The points beyond the grip band on the body's side of it, for grip axis `d`'s normal.
+fn collect_body(
+    pts: &[Pt],
+    centre: Vector2<f64>,
+    d: Vector2<f64>,
+    band: &Band,
+    body_above: bool,
+    body: &mut Vec<Pt>,
+) {
+    let m = Vector2::new(-d.y, d.x);
+    body.clear();
+    body.extend(pts.iter().filter(|p| {
+        let u = rel(p, centre).dot(&m) as f32;
+        if body_above { u > band.hi } else { u < band.lo }
+    }));
+}
+
+/// Grip centre (plane coordinates) from the final profile along the grip axis.
+fn grip_centre(
     profile: &Profile,
     band: &Band,
     body_above: bool,
     centre: Vector2<f64>,
     d: Vector2<f64>,
-) -> Result<PartFit, EstimateError> {
+) -> Result<Vector3<f64>, EstimateError> {
     let m = Vector2::new(-d.y, d.x);
     let slices = &profile.slices[..profile.len];
-    let (body, battery) = if body_above {
-        (
-            &slices[(band.last + 2).min(slices.len())..],
-            &slices[..band.first.saturating_sub(1)],
-        )
+    let battery = if body_above {
+        &slices[..band.first.saturating_sub(1)]
     } else {
-        (
-            &slices[..band.first.saturating_sub(1)],
-            &slices[(band.last + 2).min(slices.len())..],
-        )
+        &slices[(band.last + 2).min(slices.len())..]
     };
     // Grip centre along the chuck: median of the slice mid-extents (the trigger only
     // widens a few slices at the body end).
@@ -128,31 +149,9 @@ fn grip_and_sign(
     } else {
         0.035
     };
-
-    // Sign: the body reaches much further from the grip toward the chuck than backwards.
-    let (mut fwd, mut back) = ([0.0f32; MAX_SLICES], [0.0f32; MAX_SLICES]);
-    let mut k = 0;
-    for s in body.iter().filter(|s| s.count >= 3) {
-        fwd[k] = s.s_max - t_c as f32;
-        back[k] = t_c as f32 - s.s_min;
-        k += 1;
-    }
-    if k == 0 {
-        return Err(EstimateError::OrientationUndetermined {
-            why: "lying drill: body not seen",
-        });
-    }
-    let (reach_f, reach_b) = (median(&mut fwd[..k]), median(&mut back[..k]));
-    let dir = if reach_f >= reach_b { d } else { -d };
     let u_c = 0.5 * (band.lo + band.hi) as f64;
-    let grip = centre + d * t_c + m * u_c;
-    let sign_margin = ((reach_f - reach_b).abs() as f64 / 0.05).min(1.0);
-    Ok(PartFit {
-        grip: Vector3::new(grip.x, grip.y, height),
-        axis: Vector3::new(dir.x, dir.y, 0.0),
-        contrast: band.contrast() as f64,
-        axis_evidence: 0.5 + 0.5 * sign_margin,
-    })
+    let g = centre + d * t_c + m * u_c;
+    Ok(Vector3::new(g.x, g.y, height))
 }
 
 /// Profile along the grip axis (perpendicular to `d`), width = extent along `d`, and its

@@ -16,6 +16,7 @@
 
 mod axis;
 mod lying;
+mod lying_sign;
 mod mirror;
 mod profile;
 mod ridge;

@@ -1,0 +1,173 @@
+//! Which end of a lying drill's body is the chuck.
+//!
+//! Along the chuck the body reaches far from the grip (body front, collar and chuck: 11-16
+//! cm), backwards only to the motor housing's back (3-10 cm). Seen from the side both ends
+//! are in view and the longer reach is the chuck. Seen along the axis the far end hides
+//! behind the body (the chuck is lower than the housing's top), so its reach is only a
+//! lower bound; the near end is always in view and its reach alone says what it is. A side
+//! handle, where there is one, stands up ahead of the grip and marks the chuck's side
+//! whatever the view.
+
+use nalgebra::Vector2;
+
+use super::Pt;
+
+/// 1 cm bins of the along-axis offset from the grip, ±40 cm.
+const BINS: usize = 80;
+const BIN_M: f64 = 0.01;
+/// A reach counts only to a bin with this many points (a stray point does not set it).
+const MIN_BIN_POINTS: u32 = 2;
+/// Length of the end taken for its thickness.
+const END_M: f64 = 0.02;
+/// The longer reach is the chuck's only when longer by this much.
+const REACH_MARGIN_M: f64 = 0.02;
+/// A near end reaching this far from the grip is the chuck's (its tip is 11-16 cm ahead of
+/// the grip, the housing's back at most 10 cm behind it, within the 1 cm bins).
+const NEAR_CHUCK_MIN_M: f64 = 0.105;
+/// An end this many times as high as the drill is thick is a side handle standing up from
+/// the body: it sits ahead of the grip, on the chuck's side.
+const TALL_END: f64 = 1.3;
+/// A body shorter than this along the axis (grip to both ends) is not a drill's: its
+/// housing and chuck span 15-25 cm; a shorter one is a misread of the parts (or another
+/// object), and even with its far end hidden a drill shows more.
+const MIN_BODY_M: f64 = 0.14;
+/// |cos| of the angle between the view and the axis above which the far end may hide.
+const ALONG_VIEW: f64 = 0.5;
+
+/// What the body shows at one end.
+#[derive(Debug, Clone, Copy)]
+struct End {
+    reach_m: f64,
+    /// Height extent of the last `END_M` of the end over the drill's thickness.
+    thickness: f64,
+}
+
+impl End {
+    fn tall(&self) -> bool {
+        self.thickness > TALL_END
+    }
+}
+
+/// The chuck direction (`d` or `-d`) and a 0..1 margin; `None` where the cues are too
+/// weak or the body is too short to be one. `body` are the body's points (plane coordinates), `g` the grip centre, `view`
+/// the horizontal direction from the camera to the drill, `thickness_m` the drill's
+/// thickness (its height lying on its side, side handle aside).
+pub(crate) fn chuck_sign(
+    body: &[Pt],
+    g: Vector2<f64>,
+    d: Vector2<f64>,
+    view: Vector2<f64>,
+    thickness_m: f64,
+) -> Option<(Vector2<f64>, f64)> {
+    let (pos, neg) = ends(body, g, d, thickness_m.max(0.01) as f32)?;
+    if pos.reach_m + neg.reach_m < MIN_BODY_M {
+        return None;
+    }
+    let along = view.dot(&d);
+    let (positive, margin) = if pos.tall() != neg.tall() {
+        (pos.tall(), 1.0)
+    } else if along.abs() < ALONG_VIEW {
+        // From the side both ends are in view: the longer reach.
+        let diff = pos.reach_m - neg.reach_m;
+        if diff.abs() < REACH_MARGIN_M {
+            return None;
+        }
+        (diff > 0.0, diff.abs() / 0.05)
+    } else {
+        // +d leads away from the camera when it has a positive component along the view.
+        let near_is_pos = along < 0.0;
+        let (near, far) = if near_is_pos { (pos, neg) } else { (neg, pos) };
+        if far.reach_m >= near.reach_m + REACH_MARGIN_M {
+            // The far reach is a lower bound: clearly longer, it is the chuck.
+            (!near_is_pos, (far.reach_m - near.reach_m) / 0.05)
+        } else {
+            let chuck_near = near.reach_m >= NEAR_CHUCK_MIN_M;
+            (
+                near_is_pos == chuck_near,
+                (near.reach_m - NEAR_CHUCK_MIN_M).abs() / 0.02,
+            )
+        }
+    };
+    Some((if positive { d } else { -d }, margin.min(1.0)))
+}
+
+/// Reach and end thickness of the body toward +d and -d from the grip.
+fn ends(body: &[Pt], g: Vector2<f64>, d: Vector2<f64>, thickness_m: f32) -> Option<(End, End)> {
+    let t_of = |p: &Pt| (p.x as f64 - g.x) * d.x + (p.y as f64 - g.y) * d.y;
+    let mut hist = [0u32; BINS];
+    for p in body {
+        // No `floor`: truncation is the same on the range kept.
+        let b = (t_of(p) + 0.4) / BIN_M;
+        if (0.0..BINS as f64).contains(&b) {
+            hist[b as usize] += 1;
+        }
+    }
+    let occupied = |i: &usize| hist[*i] >= MIN_BIN_POINTS;
+    let hi_bin = (0..BINS).rev().find(occupied)?;
+    let lo_bin = (0..BINS).find(occupied)?;
+    let e_pos = (hi_bin + 1) as f64 * BIN_M - 0.4;
+    let e_neg = lo_bin as f64 * BIN_M - 0.4;
+    let thickness = |from: f64, to: f64| {
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for p in body.iter().filter(|p| (from..=to).contains(&t_of(p))) {
+            lo = lo.min(p.z);
+            hi = hi.max(p.z);
+        }
+        ((hi - lo) / thickness_m).max(0.0) as f64
+    };
+    Some((
+        End {
+            reach_m: e_pos.max(0.0),
+            thickness: thickness(e_pos - END_M, e_pos),
+        },
+        End {
+            reach_m: (-e_neg).max(0.0),
+            thickness: thickness(e_neg, e_neg + END_M),
+        },
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A body strip along x at height 4-7 cm: from `back_m` behind the grip to `front_m`
+    /// ahead of it, the last 3 cm ahead only 3 cm thick (the chuck).
+    fn body(back_m: f32, front_m: f32) -> Vec<Pt> {
+        let mut pts = Vec::new();
+        let mut x = -back_m;
+        while x <= front_m {
+            let (lo, hi) = if x > front_m - 0.03 {
+                (0.025, 0.055)
+            } else {
+                (0.01, 0.07)
+            };
+            for k in 0..4 {
+                pts.push(Pt::new(x, 0.05, lo + (hi - lo) * k as f32 / 3.0));
+            }
+            x += 0.004;
+        }
+        pts
+    }
+
+    #[test]
+    fn side_view_takes_the_longer_reach() {
+        let pts = body(0.06, 0.14);
+        for d in [Vector2::x(), -Vector2::x()] {
+            let (s, _) = chuck_sign(&pts, Vector2::zeros(), d, Vector2::y(), 0.08).unwrap();
+            assert!(s.x > 0.9, "{s:?}");
+        }
+    }
+
+    #[test]
+    fn from_behind_the_near_end_decides() {
+        // The chuck hidden behind the housing: both reaches look alike, the near one is
+        // short, so the near end is the back and the chuck leads away.
+        let pts = body(0.07, 0.075);
+        let (s, _) = chuck_sign(&pts, Vector2::zeros(), -Vector2::x(), Vector2::x(), 0.08).unwrap();
+        assert!(s.x > 0.9, "{s:?}");
+        // Too short a body for a drill is refused.
+        let stub = body(0.04, 0.06);
+        assert!(chuck_sign(&stub, Vector2::zeros(), Vector2::x(), Vector2::x(), 0.08).is_none());
+    }
+}
