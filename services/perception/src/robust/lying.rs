@@ -6,7 +6,8 @@
 //! chuck's (across it the profile has no narrow middle). The body's cross-sections across
 //! the chuck are circles lying or standing, so the same circle fits as for a standing
 //! drill then refine the direction. The chuck's end of the body is told from the motor
-//! housing's back by [`super::lying_sign`].
+//! housing's back by [`super::lying_sign`]; the grip centre seen from low is moved back by
+//! the half of the grip the camera cannot see.
 
 use nalgebra::{Vector2, Vector3};
 
@@ -79,6 +80,7 @@ pub(crate) fn fit(
             why: "lying drill: body too short, or neither end looks like the chuck",
         },
     )?;
+    let g = g + view * visible_half_bias_m(cam.height_m - grip.z, g.norm());
     Ok(PartFit {
         grip: Vector3::new(g.x, g.y, grip.z),
         axis: Vector3::new(dir.x, dir.y, 0.0),
@@ -104,7 +106,16 @@ fn collect_body(
     }));
 }
 
-/// Grip centre (plane coordinates) from the final profile along the grip axis.
+/// How far the visible points' grip centre lies toward the camera from the true one: only
+/// the grip's near half is seen, the more so the lower the view (fitted on the simulated
+/// drills: 5 mm at 45°, 16 mm at 17° and below).
+fn visible_half_bias_m(camera_above_m: f64, range_m: f64) -> f64 {
+    let tan_elevation = (camera_above_m / range_m.max(1e-3)).max(1e-3);
+    (0.005 / tan_elevation).min(0.016)
+}
+
+/// Grip centre (plane coordinates) from the final profile along the grip axis, before the
+/// correction for the view.
 fn grip_centre(
     profile: &Profile,
     band: &Band,
