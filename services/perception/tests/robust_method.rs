@@ -262,8 +262,8 @@ fn gaussian_depth_noise() {
 
 /// Cases the robust method still gets wrong or refuses (run with `--ignored`): the side
 /// handle pulls the cross-section refinement when the box is loose or the camera high,
-/// and a lying drill seen end-on shows no grip band; lying type B with its handle up can
-/// come out reversed.
+/// and a lying drill seen end-on shows no grip band (refused); lying type B at yaw 10 comes
+/// out 9° off (its side handle pulls the refinement), no longer reversed.
 #[test]
 #[ignore = "known limitations of the robust method"]
 fn known_limitations() {
