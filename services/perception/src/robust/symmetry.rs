@@ -132,10 +132,16 @@ impl Sample {
             .direction(&Vector3::new(n.x, n.y, 0.0))
             .cast::<f32>();
         let (n, c) = (n.cast::<f32>(), c.cast::<f32>());
-        let pts = self.plane[..self.len].iter().zip(&self.camera[..self.len]);
-        for (q, p) in pts.step_by(every.max(1)) {
+        let (lo, hi) = (*off_m.start(), *off_m.end());
+        let (wf, hf) = (w as f32, h as f32);
+        // An index loop: `step_by` over zipped slices does not optimise to one.
+        let mut i = 0;
+        while i < self.len {
+            let (q, p) = (self.plane[i], self.camera[i]);
+            i += every.max(1);
             let o = (q[0] - c.x) * n.x + (q[1] - c.y) * n.y;
-            if !off_m.contains(&o.abs()) {
+            let a = o.abs();
+            if a < lo || a > hi {
                 continue;
             }
             let z = p[2] - 2.0 * o * nc.z;
@@ -147,7 +153,7 @@ impl Sample {
             let inv_z = 1.0 / z;
             let u = fx * (p[0] - 2.0 * o * nc.x) * inv_z + cx + 0.5;
             let v = fy * (p[1] - 2.0 * o * nc.y) * inv_z + cy + 0.5;
-            if !(u >= 0.0 && v >= 0.0 && u < w as f32 && v < h as f32) {
+            if !(u >= 0.0 && v >= 0.0 && u < wf && v < hf) {
                 continue;
             }
             visit(z, fs.depth[v as usize * w + u as usize]);
