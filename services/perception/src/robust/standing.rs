@@ -145,16 +145,29 @@ pub(crate) fn fit(
     // side it has little to compare, and on the random set it is then worse than the
     // sections: it takes over from 0.3 to 0.6 of the view along the axis, once 40 to 100
     // reflections agree.
-    let mut mirror = fit_plane(fs, pts, g, fused, MIRROR_TAU_M);
+    let obliqueness = ((view.dot(&fused).abs() - 0.3) / 0.3).clamp(0.0, 1.0);
+    let ridge_backs = ridge
+        .as_ref()
+        .is_some_and(|r| r.is_tight() && r.dir.dot(&fused).abs() > ALT_COS);
+    let try_alt = fused.dot(&d1).abs() < ALT_COS && !ridge_backs;
+    // From the side its weight is nil: skip it (a third of the method's time) unless the
+    // coarse line must be weighed against it.
+    let mut mirror = if obliqueness > 0.0 || try_alt {
+        fit_plane(fs, pts, g, fused, MIRROR_TAU_M)
+    } else {
+        MirrorFit {
+            dir: fused,
+            offset_m: 0.0,
+            hits: 0,
+            score: 0.0,
+        }
+    };
     let mut decisive = false;
     // The sections can follow a side handle tens of degrees away from the coarse line,
     // beyond the fine fit's reach: then the mirror plane decides between them, from the
     // coarse line too, if the body still runs along it, unless a long tight ridge backs
     // the sections (the plane across the drill, seen from the side, can agree as well).
-    let ridge_backs = ridge
-        .as_ref()
-        .is_some_and(|r| r.is_tight() && r.dir.dot(&fused).abs() > ALT_COS);
-    if fused.dot(&d1).abs() < ALT_COS && !ridge_backs {
+    if try_alt {
         let alt = fit_plane(fs, pts, g, d1, MIRROR_TAU_M);
         if alt.hits >= 100
             && alt.score > mirror.score.max(0.0) + ALT_MARGIN
@@ -170,7 +183,6 @@ pub(crate) fn fit(
             decisive = true;
         }
     }
-    let obliqueness = ((view.dot(&fused).abs() - 0.3) / 0.3).clamp(0.0, 1.0);
     let support = ((mirror.hits as f64 - 40.0) / 60.0).clamp(0.0, 1.0);
     let w_mirror = if decisive {
         1.0
