@@ -104,6 +104,9 @@ pub(crate) fn fit_support_plane(
     Some(fit)
 }
 
+/// Most points a RANSAC hypothesis is scored on (about 500 are picked).
+const SCORE_SAMPLE: usize = 1024;
+
 /// RANSAC over the points whose `mask` is set, then least-squares refinement.
 fn ransac(
     points: &[Vector3<f32>],
@@ -116,8 +119,24 @@ fn ransac(
     if active < 3 {
         return None;
     }
-    // Score hypotheses on a sparse subset; refinement uses everything.
+    // Score hypotheses on a sparse subset, gathered once (walking every point for each
+    // hypothesis cost more than the scoring); refinement uses everything.
     let score_step = (active / 500).max(1);
+    let mut subset = [(Vector3::<f32>::zeros(), 0.0f64); SCORE_SAMPLE];
+    let mut m = 0;
+    for (p, _) in points
+        .iter()
+        .zip(mask)
+        .filter(|(_, m)| **m)
+        .step_by(score_step)
+    {
+        if m == SCORE_SAMPLE {
+            break;
+        }
+        subset[m] = (*p, params.tol(p));
+        m += 1;
+    }
+    let subset = &subset[..m];
     let mut best: Option<(Plane, usize)> = None;
     let pick = |rng: &mut Pcg32| loop {
         let i = rng.random_range(0..n);
@@ -136,12 +155,9 @@ fn ransac(
         if -pl.normal.y < params.min_up_cos {
             continue;
         }
-        let score = points
+        let score = subset
             .iter()
-            .zip(mask)
-            .filter(|(_, m)| **m)
-            .step_by(score_step)
-            .filter(|(p, _)| pl.height(p).abs() < params.tol(p))
+            .filter(|(p, tol)| pl.height(p).abs() < *tol)
             .count();
         if best.is_none_or(|(_, s)| score > s) {
             best = Some((pl, score));
