@@ -9,8 +9,12 @@
 //! cluster's points; orientation = first PCA eigenvector of the chuck cluster's points
 //! projected onto the floor (x-z) plane.
 //!
-//! The paper does not say how the eigenvector's sign is chosen; our reading: it points
-//! from the handle centroid toward the chuck centroid (both projected onto the floor).
+//! The paper does not say how the eigenvector's sign is chosen, yet its type-A errors are
+//! all small, so it chose well. Our reading: toward the end of the chuck cluster that
+//! reaches farther from the handle centroid along the eigenvector (the chuck tip reaches
+//! farther than the back of the motor housing). Pointing from the handle centroid to the
+//! chuck centroid, our first reading, flipped A at three of the eight yaws: seen along the
+//! axis the two centroids nearly coincide.
 
 use nalgebra::{Point3, Unit, Vector3, Vector4};
 
@@ -158,7 +162,6 @@ pub(crate) fn estimate(
         sum / n.max(1) as f64
     };
     let handle_c = centroid(handle);
-    let chuck_c = centroid(chuck);
     let pca = pca3(in_cluster(chuck)).ok_or(EstimateError::TooFewPoints {
         found: members[chuck],
         needed: 3,
@@ -170,9 +173,14 @@ pub(crate) fn estimate(
             why: "chuck eigenvector is vertical",
         });
     }
-    let mut toward = chuck_c - handle_c;
-    toward.y = 0.0;
-    if dir.dot(&toward) < 0.0 {
+    // Toward the end of the chuck cluster that reaches farther from the handle.
+    let (mut reach_pos, mut reach_neg) = (0.0f64, 0.0f64);
+    for p in in_cluster(chuck) {
+        let t = (p.cast::<f64>() - handle_c).dot(&dir);
+        reach_pos = reach_pos.max(t);
+        reach_neg = reach_neg.max(-t);
+    }
+    if reach_neg > reach_pos {
         dir = -dir;
     }
     let dir = Unit::new_normalize(dir);

@@ -52,6 +52,9 @@ fn paper_method_has_the_papers_character() {
     let b = errors(DrillSpec::B);
     // Type A: small orientation errors at most yaws.
     assert!(median(a.iter().map(|e| e.1).collect()) < 8.0);
+    // ... and the eigenvector's sign right at all but the end-on views from behind.
+    let a_ok = a.iter().filter(|e| e.1 < 10.0).count();
+    assert!(a_ok >= 14, "type A within 10 deg at {a_ok} of 16 patterns");
     // Type B: the side handle pulls the chuck PCA far off at some yaws.
     assert!(b.iter().map(|e| e.1).fold(0.0, f64::max) > 20.0);
     // Position: the handle centroid of the near side only is biased by centimetres.
