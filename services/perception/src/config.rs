@@ -124,6 +124,9 @@ pub struct RobustConfig {
     pub band_jump_m: f64,
     /// A drill whose 80th-percentile point height is below this is lying on its side.
     pub lying_height_m: f64,
+    /// Lying, pieces whose lowest point is above this (their foot hidden by the part in
+    /// front) join the drill's component when the drill is not found in it alone.
+    pub lying_hidden_foot_m: f64,
     /// Assumed ratio of the grip's depth (along the chuck) to its width, used to undo the
     /// one-sided view of the grip (the camera sees its near half only).
     pub grip_aspect: f64,
@@ -173,6 +176,7 @@ impl Default for RobustConfig {
             profile_slice_m: 0.005,
             band_jump_m: 0.015,
             lying_height_m: 0.12,
+            lying_hidden_foot_m: 0.02,
             grip_aspect: 1.45,
             axis_strip_half_width_m: 0.045,
             strip_weight: 0.5,

@@ -16,6 +16,7 @@
 
 mod axis;
 mod lying;
+mod lying_join;
 mod lying_sign;
 mod mirror;
 mod profile;
@@ -259,6 +260,7 @@ pub(crate) fn estimate(
     let z_med = median_depth(&buf.box_pts, &mut buf.heights);
     let slice_m = cfg.profile_slice_m.max(3.0 * stride as f64 * z_med / k.fy);
     let spacing_per_m = stride as f64 / k.fx;
+    let mut used = pts.len();
     let fit = match posture {
         Posture::Standing => standing::fit(
             cfg,
@@ -275,18 +277,61 @@ pub(crate) fn estimate(
                 depth_sigma_m: cfg.depth_sigma_m(z_med),
             };
             let b = &mut buf.standing;
-            lying::fit(
+            let first = lying::fit(
                 pts,
                 slice_m as f32,
                 cfg.band_jump_m as f32,
                 &mut b.profile,
                 &mut b.body,
                 &cam,
-            )?
+            )
+            .and_then(|f| check_footprint(pts, &f.grip).map(|_| f));
+            match first {
+                Ok(f) => f,
+                Err(e) => {
+                    // Seen from low the battery (or the body) in front hides the grip's
+                    // foot, and what is seen of the rest stands apart on the floor grid:
+                    // join the pieces lifted off the floor next to the part kept.
+                    lying_join::flag_subsequence(&buf.objects_all, pts, &mut buf.objects_central);
+                    let n = pts.len().max(1) as f32;
+                    let seed = pts
+                        .iter()
+                        .fold([0.0f32; 2], |a, p| [a[0] + p.x, a[1] + p.y]);
+                    let seed = [seed[0] / n, seed[1] / n];
+                    buf.segmenter.keep_drill(
+                        &mut buf.objects_all,
+                        &buf.objects_central,
+                        seed,
+                        cfg.grid_cell_m as f32,
+                        cfg.lying_hidden_foot_m as f32,
+                        merge_cells,
+                    );
+                    let joined = &buf.objects_all;
+                    if joined.len() <= pts.len() || !lying_join::drill_sized(joined) {
+                        return Err(e);
+                    }
+                    let f = lying::fit(
+                        joined,
+                        slice_m as f32,
+                        cfg.band_jump_m as f32,
+                        &mut b.profile,
+                        &mut b.body,
+                        &cam,
+                    )
+                    .map_err(|_| e.clone())?;
+                    check_footprint(joined, &f.grip).map_err(|_| e.clone())?;
+                    if !lying_join::joined_behind_across(pts, joined, &f.axis) {
+                        return Err(e);
+                    }
+                    used = joined.len();
+                    f
+                }
+            }
         }
     };
-
-    check_footprint(pts, &fit.grip)?;
+    if posture == Posture::Standing {
+        check_footprint(pts, &fit.grip)?;
+    }
 
     let up = Unit::new_unchecked(basis.up);
     let position = Point3::from(basis.point(&fit.grip));
@@ -308,7 +353,7 @@ pub(crate) fn estimate(
         floor_offset_m: plane.offset_m,
         posture,
         confidence,
-        points_used: pts.len(),
+        points_used: used,
     })
 }
 

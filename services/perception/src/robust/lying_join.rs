@@ -1,0 +1,107 @@
+//! A lying drill seen from low, split on the floor grid: the part in front (battery or
+//! body) hides the grip's foot and the other part's, so what is seen of them stands apart
+//! from it. When the drill is not found in the part kept alone, the pieces lifted off the
+//! floor beside it are joined, and the fit on them is kept only where they are placed as a
+//! hidden part would be.
+
+use nalgebra::Vector3;
+
+use super::Pt;
+
+/// Sets `flags[i]` where `all[i]` is one of `sub`, an order-kept subsequence of `all`.
+pub(super) fn flag_subsequence(all: &[Pt], sub: &[Pt], flags: &mut Vec<bool>) {
+    flags.clear();
+    let mut k = 0;
+    for p in all {
+        let hit = k < sub.len() && sub[k] == *p;
+        k += hit as usize;
+        flags.push(hit);
+    }
+}
+
+/// Whether the pieces joined to `kept` are what a hidden part shows: a tenth of its points
+/// or more, farther from the camera (their foot hidden behind the kept part) and across the
+/// chuck `axis` from it, as body and battery are; a piece ahead or behind along the axis,
+/// or in front, means the parts were misread or another object was joined.
+pub(super) fn joined_behind_across(kept: &[Pt], joined: &[Pt], axis: &Vector3<f64>) -> bool {
+    let sum = |v: &[Pt]| {
+        v.iter()
+            .fold(Vector3::<f64>::zeros(), |a, p| a + p.cast::<f64>())
+    };
+    let (n0, n1) = (kept.len() as f64, joined.len() as f64);
+    if n1 - n0 < JOIN_MIN_FRAC * n0 {
+        return false;
+    }
+    let (s0, s1) = (sum(kept), sum(joined));
+    let (c0, added) = ((s0 / n0).xy(), ((s1 - s0) / (n1 - n0)).xy());
+    let delta = added - c0;
+    added.norm() > c0.norm() && delta.dot(&axis.xy()).abs() < JOIN_ALONG_MAX * delta.norm()
+}
+
+/// Least share of the kept part's point count the joined pieces must add.
+const JOIN_MIN_FRAC: f64 = 0.1;
+
+/// Most the offset of the joined pieces may point along the chuck (cos 60°).
+const JOIN_ALONG_MAX: f64 = 0.5;
+
+/// Whether a joined cloud still fits within a drill's footprint (its diagonal under
+/// `MAX_LYING_SPAN_M`): beyond that a neighbouring object was joined.
+pub(super) fn drill_sized(pts: &[Pt]) -> bool {
+    let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+    for p in pts {
+        lo = [lo[0].min(p.x), lo[1].min(p.y)];
+        hi = [hi[0].max(p.x), hi[1].max(p.y)];
+    }
+    (hi[0] - lo[0]).hypot(hi[1] - lo[1]) < MAX_LYING_SPAN_M
+}
+
+/// Longest diagonal of a lying drill's footprint (the longest drills are ~30 cm long and
+/// ~25 cm from chuck to battery's base).
+const MAX_LYING_SPAN_M: f32 = 0.42;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn strip(x0: f32, y0: f32, n: usize) -> Vec<Pt> {
+        (0..n)
+            .map(|i| {
+                Pt::new(
+                    x0 + 0.004 * (i % 50) as f32,
+                    y0 + 0.004 * (i / 50) as f32,
+                    0.05,
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn joins_only_a_hidden_part_across_the_axis() {
+        // Battery strip in front at 0.6 m, body strip 8 cm behind it, chuck along x.
+        let kept = strip(0.0, 0.6, 500);
+        let mut joined = kept.clone();
+        joined.extend(strip(0.0, 0.68, 200));
+        let x = Vector3::x();
+        assert!(joined_behind_across(&kept, &joined, &x));
+        // Along the axis instead, or in front, or too few: refused.
+        assert!(!joined_behind_across(&kept, &joined, &Vector3::y()));
+        let mut front = kept.clone();
+        front.extend(strip(0.0, 0.52, 200));
+        assert!(!joined_behind_across(&kept, &front, &x));
+        let mut few = kept.clone();
+        few.extend(strip(0.0, 0.68, 20));
+        assert!(!joined_behind_across(&kept, &few, &x));
+        assert!(drill_sized(&joined));
+        assert!(!drill_sized(&[Pt::zeros(), Pt::new(0.4, 0.2, 0.0)]));
+    }
+
+    #[test]
+    fn flags_the_kept_subsequence() {
+        let all = strip(0.0, 0.6, 10);
+        let sub = [all[2], all[5], all[6]];
+        let mut flags = Vec::new();
+        flag_subsequence(&all, &sub, &mut flags);
+        let hit: Vec<usize> = (0..10).filter(|&i| flags[i]).collect();
+        assert_eq!(hit, [2, 5, 6]);
+    }
+}
