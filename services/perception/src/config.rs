@@ -124,8 +124,10 @@ pub struct RobustConfig {
     pub band_jump_m: f64,
     /// A drill whose 80th-percentile point height is below this is lying on its side.
     pub lying_height_m: f64,
-    /// Lying, pieces whose lowest point is above this (their foot hidden by the part in
-    /// front) join the drill's component when the drill is not found in it alone.
+    /// Lying, pieces within `merge_gap_m` whose lowest point is above this join the drill's
+    /// component when the drill is not found in it alone. The hidden part's visible top
+    /// often reaches down to 1-2 cm at its ends, so 0 (any piece): the fit on the joined
+    /// cloud is checked for where the pieces and the grip lie instead.
     pub lying_hidden_foot_m: f64,
     /// Assumed ratio of the grip's depth (along the chuck) to its width, used to undo the
     /// one-sided view of the grip (the camera sees its near half only).
@@ -176,7 +178,7 @@ impl Default for RobustConfig {
             profile_slice_m: 0.005,
             band_jump_m: 0.015,
             lying_height_m: 0.12,
-            lying_hidden_foot_m: 0.02,
+            lying_hidden_foot_m: 0.0,
             grip_aspect: 1.45,
             axis_strip_half_width_m: 0.045,
             strip_weight: 0.5,

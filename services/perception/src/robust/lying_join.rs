@@ -38,6 +38,26 @@ pub(super) fn joined_behind_across(kept: &[Pt], joined: &[Pt], axis: &Vector3<f6
     added.norm() > c0.norm() && delta.dot(&axis.xy()).abs() < JOIN_ALONG_MAX * delta.norm()
 }
 
+/// Whether the grip centre `g` lies under the joined pieces' visible grip: a point
+/// within `GRIP_NEAR_M` of it horizontally, at least `GRIP_MIN_POINTS` within
+/// `GRIP_RADIUS_M`, most of them from the joined pieces. The part kept alone showed no
+/// grip, so the grip is what joining revealed; a centre in a void between the pieces, or
+/// on the kept part, is a band read from the gap between them.
+pub(super) fn grip_on_joined(kept: &[Pt], joined: &[Pt], g: &Vector3<f64>) -> bool {
+    let g = g.cast::<f32>();
+    let r2 = |p: &&Pt| (p.x - g.x).powi(2) + (p.y - g.y).powi(2);
+    let near = joined.iter().map(|p| r2(&p)).fold(f32::INFINITY, f32::min);
+    let within = |v: &[Pt]| v.iter().filter(|p| r2(p) < GRIP_RADIUS_M.powi(2)).count();
+    let (all, on_kept) = (within(joined), within(kept));
+    near.sqrt() <= GRIP_NEAR_M && all >= GRIP_MIN_POINTS && 2 * on_kept < all
+}
+
+/// Most the grip centre may lie from the nearest joined point (its visible top is above it).
+const GRIP_NEAR_M: f32 = 0.008;
+/// Radius of the grip's neighbourhood and the least points in it.
+const GRIP_RADIUS_M: f32 = 0.02;
+const GRIP_MIN_POINTS: usize = 8;
+
 /// Least share of the kept part's point count the joined pieces must add.
 const JOIN_MIN_FRAC: f64 = 0.1;
 
@@ -92,6 +112,22 @@ mod tests {
         few.extend(strip(0.0, 0.68, 20));
         assert!(!joined_behind_across(&kept, &few, &x));
         assert!(drill_sized(&joined));
+        // The grip on the joined strip, not on the kept one nor between them.
+        assert!(grip_on_joined(
+            &kept,
+            &joined,
+            &Vector3::new(0.05, 0.69, 0.04)
+        ));
+        assert!(!grip_on_joined(
+            &kept,
+            &joined,
+            &Vector3::new(0.05, 0.62, 0.04)
+        ));
+        assert!(!grip_on_joined(
+            &kept,
+            &joined,
+            &Vector3::new(0.05, 0.75, 0.04)
+        ));
         assert!(!drill_sized(&[Pt::zeros(), Pt::new(0.4, 0.2, 0.0)]));
     }
 

@@ -320,7 +320,9 @@ pub(crate) fn estimate(
                     )
                     .map_err(|_| e.clone())?;
                     check_footprint(joined, &f.grip).map_err(|_| e.clone())?;
-                    if !lying_join::joined_behind_across(pts, joined, &f.axis) {
+                    if !lying_join::joined_behind_across(pts, joined, &f.axis)
+                        || !lying_join::grip_on_joined(pts, joined, &f.grip)
+                    {
                         return Err(e);
                     }
                     used = joined.len();
