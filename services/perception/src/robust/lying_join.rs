@@ -4,7 +4,7 @@
 //! floor beside it are joined, and the fit on them is kept only where they are placed as a
 //! hidden part would be.
 
-use nalgebra::Vector3;
+use nalgebra::{Vector2, Vector3};
 
 use super::Pt;
 
@@ -19,24 +19,49 @@ pub(super) fn flag_subsequence(all: &[Pt], sub: &[Pt], flags: &mut Vec<bool>) {
     }
 }
 
-/// Whether the pieces joined to `kept` are what a hidden part shows: a tenth of its points
-/// or more, farther from the camera (their foot hidden behind the kept part) and across the
-/// chuck `axis` from it, as body and battery are; a piece ahead or behind along the axis,
-/// or in front, means the parts were misread or another object was joined.
-pub(super) fn joined_behind_across(kept: &[Pt], joined: &[Pt], axis: &Vector3<f64>) -> bool {
+/// Centroids (floor plane) of `kept` and of the pieces `joined` adds to it; `None` where
+/// the pieces add fewer than `JOIN_MIN_FRAC` of the kept points.
+fn centroids(kept: &[Pt], joined: &[Pt]) -> Option<(Vector2<f64>, Vector2<f64>)> {
     let sum = |v: &[Pt]| {
         v.iter()
             .fold(Vector3::<f64>::zeros(), |a, p| a + p.cast::<f64>())
     };
     let (n0, n1) = (kept.len() as f64, joined.len() as f64);
-    if n1 - n0 < JOIN_MIN_FRAC * n0 {
-        return false;
+    if n0 == 0.0 || n1 - n0 < JOIN_MIN_FRAC * n0 {
+        return None;
     }
     let (s0, s1) = (sum(kept), sum(joined));
-    let (c0, added) = ((s0 / n0).xy(), ((s1 - s0) / (n1 - n0)).xy());
+    Some(((s0 / n0).xy(), ((s1 - s0) / (n1 - n0)).xy()))
+}
+
+/// Whether the pieces joined to `kept` are what a hidden part shows: a tenth of its points
+/// or more, farther from the camera (their foot hidden behind the kept part) and across the
+/// chuck `axis` from it, as body and battery are; a piece ahead or behind along the axis,
+/// or in front, means the parts were misread or another object was joined.
+pub(super) fn joined_behind_across(kept: &[Pt], joined: &[Pt], axis: &Vector3<f64>) -> bool {
+    let Some((c0, added)) = centroids(kept, joined) else {
+        return false;
+    };
     let delta = added - c0;
     added.norm() > c0.norm() && delta.dot(&axis.xy()).abs() < JOIN_ALONG_MAX * delta.norm()
 }
+
+/// Whether the grip centre `g` lies between the kept part and the joined pieces: the grip
+/// joins battery and body, so it sits part of the way from the kept part's centroid to the
+/// pieces' (which hold the grip and the other part). Where it is at or beyond the pieces'
+/// centroid the band was read on the far part (simulated: 0.42-0.79 when within 3 cm of
+/// the truth, 0.80-1.07 when 3-7 cm off or reversed).
+pub(super) fn grip_between(kept: &[Pt], joined: &[Pt], g: &Vector3<f64>) -> bool {
+    let Some((c0, added)) = centroids(kept, joined) else {
+        return false;
+    };
+    let delta = added - c0;
+    let frac = (g.xy() - c0).dot(&delta) / delta.norm_squared().max(1e-12);
+    GRIP_BETWEEN.contains(&frac)
+}
+
+/// Range of [`grip_between`]'s fraction accepted.
+const GRIP_BETWEEN: std::ops::Range<f64> = 0.3..0.8;
 
 /// Whether the grip centre `g` lies under the joined pieces' visible grip: a point
 /// within `GRIP_NEAR_M` of it horizontally, at least `GRIP_MIN_POINTS` within

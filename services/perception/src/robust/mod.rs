@@ -322,6 +322,7 @@ pub(crate) fn estimate(
                     check_footprint(joined, &f.grip).map_err(|_| e.clone())?;
                     if !lying_join::joined_behind_across(pts, joined, &f.axis)
                         || !lying_join::grip_on_joined(pts, joined, &f.grip)
+                        || !lying_join::grip_between(pts, joined, &f.grip)
                     {
                         return Err(e);
                     }
