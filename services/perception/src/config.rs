@@ -129,6 +129,13 @@ pub struct RobustConfig {
     /// often reaches down to 1-2 cm at its ends, so 0 (any piece): the fit on the joined
     /// cloud is checked for where the pieces and the grip lie instead.
     pub lying_hidden_foot_m: f64,
+    /// Where the standing fit fails on a drill whose 80th-percentile height is below
+    /// `lying_handle_h80_m` and median below `lying_handle_h50_m`, it is fitted lying: a
+    /// side handle standing up from a lying drill lifts the 80th percentile, not the
+    /// median (lying 6-7 cm; standing drills seen in part, 6-12 cm, have an 80th
+    /// percentile of 16 cm or more where their median is this low).
+    pub lying_handle_h80_m: f64,
+    pub lying_handle_h50_m: f64,
     /// Assumed ratio of the grip's depth (along the chuck) to its width, used to undo the
     /// one-sided view of the grip (the camera sees its near half only).
     pub grip_aspect: f64,
@@ -179,6 +186,8 @@ impl Default for RobustConfig {
             band_jump_m: 0.015,
             lying_height_m: 0.12,
             lying_hidden_foot_m: 0.0,
+            lying_handle_h80_m: 0.16,
+            lying_handle_h50_m: 0.07,
             grip_aspect: 1.45,
             axis_strip_half_width_m: 0.045,
             strip_weight: 0.5,

@@ -7,6 +7,63 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::Pt;
+use crate::EstimateError;
+
+/// What [`fit_lying`] works with: the objects before the component was chosen (joined
+/// pieces are gathered there), their flags, the grid and settings.
+pub(super) struct LyingJoin<'a> {
+    pub all: &'a mut Vec<Pt>,
+    pub flags: &'a mut Vec<bool>,
+    pub segmenter: &'a mut super::segment::Segmenter,
+    pub slice_m: f32,
+    pub jump_m: f32,
+    pub cell_m: f32,
+    pub foot_m: f32,
+    pub merge_cells: i32,
+}
+
+/// The lying fit on the drill's component `pts`, or, where that fails, on it joined with
+/// the pieces beside it; also the number of points used.
+pub(super) fn fit_lying(
+    pts: &[Pt],
+    j: &mut LyingJoin,
+    b: &mut super::standing::StandingBuffers,
+    cam: &super::axis::CameraGeometry,
+) -> Result<(super::PartFit, usize), EstimateError> {
+    let (slice_m, jump_m) = (j.slice_m, j.jump_m);
+    let first = super::lying::fit(pts, slice_m, jump_m, &mut b.profile, &mut b.body, cam)
+        .and_then(|f| super::check_footprint(pts, &f.grip).map(|_| f));
+    match first {
+        Ok(f) => Ok((f, pts.len())),
+        Err(e) => {
+            // Seen from low the battery (or the body) in front hides the grip's
+            // foot, and what is seen of the rest stands apart on the floor grid:
+            // join the pieces lifted off the floor next to the part kept.
+            flag_subsequence(j.all, pts, j.flags);
+            let n = pts.len().max(1) as f32;
+            let seed = pts
+                .iter()
+                .fold([0.0f32; 2], |a, p| [a[0] + p.x, a[1] + p.y]);
+            let seed = [seed[0] / n, seed[1] / n];
+            j.segmenter
+                .keep_drill(j.all, j.flags, seed, j.cell_m, j.foot_m, j.merge_cells);
+            let joined = &j.all;
+            if joined.len() <= pts.len() || !drill_sized(joined) {
+                return Err(e);
+            }
+            let f = super::lying::fit(joined, slice_m, jump_m, &mut b.profile, &mut b.body, cam)
+                .map_err(|_| e.clone())?;
+            super::check_footprint(joined, &f.grip).map_err(|_| e.clone())?;
+            if !joined_behind_across(pts, joined, &f.axis)
+                || !grip_on_joined(pts, joined, &f.grip)
+                || !grip_between(pts, joined, &f.grip)
+            {
+                return Err(e);
+            }
+            Ok((f, joined.len()))
+        }
+    }
+}
 
 /// Sets `flags[i]` where `all[i]` is one of `sub`, an order-kept subsequence of `all`.
 pub(super) fn flag_subsequence(all: &[Pt], sub: &[Pt], flags: &mut Vec<bool>) {

@@ -242,7 +242,9 @@ pub(crate) fn estimate(
     buf.heights.extend(pts.iter().map(|p| p.z));
     let i80 = buf.heights.len() * 4 / 5;
     let h80 = *buf.heights.select_nth_unstable_by(i80, f32::total_cmp).1 as f64;
-    let posture = if h80 < cfg.lying_height_m {
+    let i50 = buf.heights.len() / 2;
+    let h50 = *buf.heights.select_nth_unstable_by(i50, f32::total_cmp).1 as f64;
+    let mut posture = if h80 < cfg.lying_height_m {
         Posture::Lying
     } else {
         Posture::Standing
@@ -261,75 +263,48 @@ pub(crate) fn estimate(
     let slice_m = cfg.profile_slice_m.max(3.0 * stride as f64 * z_med / k.fy);
     let spacing_per_m = stride as f64 / k.fx;
     let mut used = pts.len();
+    let cam = axis::CameraGeometry {
+        height_m: plane.offset_m,
+        spacing_per_m,
+        depth_sigma_m: cfg.depth_sigma_m(z_med),
+    };
+    let mut join = lying_join::LyingJoin {
+        all: &mut buf.objects_all,
+        flags: &mut buf.objects_central,
+        segmenter: &mut buf.segmenter,
+        slice_m: slice_m as f32,
+        jump_m: cfg.band_jump_m as f32,
+        cell_m: cfg.grid_cell_m as f32,
+        foot_m: cfg.lying_hidden_foot_m as f32,
+        merge_cells,
+    };
     let fit = match posture {
-        Posture::Standing => standing::fit(
+        Posture::Standing => match standing::fit(
             cfg,
             pts,
             &fs,
             slice_m as f32,
             spacing_per_m,
             &mut buf.standing,
-        )?,
-        Posture::Lying => {
-            let cam = axis::CameraGeometry {
-                height_m: plane.offset_m,
-                spacing_per_m,
-                depth_sigma_m: cfg.depth_sigma_m(z_med),
-            };
-            let b = &mut buf.standing;
-            let first = lying::fit(
-                pts,
-                slice_m as f32,
-                cfg.band_jump_m as f32,
-                &mut b.profile,
-                &mut b.body,
-                &cam,
-            )
-            .and_then(|f| check_footprint(pts, &f.grip).map(|_| f));
-            match first {
-                Ok(f) => f,
-                Err(e) => {
-                    // Seen from low the battery (or the body) in front hides the grip's
-                    // foot, and what is seen of the rest stands apart on the floor grid:
-                    // join the pieces lifted off the floor next to the part kept.
-                    lying_join::flag_subsequence(&buf.objects_all, pts, &mut buf.objects_central);
-                    let n = pts.len().max(1) as f32;
-                    let seed = pts
-                        .iter()
-                        .fold([0.0f32; 2], |a, p| [a[0] + p.x, a[1] + p.y]);
-                    let seed = [seed[0] / n, seed[1] / n];
-                    buf.segmenter.keep_drill(
-                        &mut buf.objects_all,
-                        &buf.objects_central,
-                        seed,
-                        cfg.grid_cell_m as f32,
-                        cfg.lying_hidden_foot_m as f32,
-                        merge_cells,
-                    );
-                    let joined = &buf.objects_all;
-                    if joined.len() <= pts.len() || !lying_join::drill_sized(joined) {
-                        return Err(e);
-                    }
-                    let f = lying::fit(
-                        joined,
-                        slice_m as f32,
-                        cfg.band_jump_m as f32,
-                        &mut b.profile,
-                        &mut b.body,
-                        &cam,
-                    )
-                    .map_err(|_| e.clone())?;
-                    check_footprint(joined, &f.grip).map_err(|_| e.clone())?;
-                    if !lying_join::joined_behind_across(pts, joined, &f.axis)
-                        || !lying_join::grip_on_joined(pts, joined, &f.grip)
-                        || !lying_join::grip_between(pts, joined, &f.grip)
-                    {
-                        return Err(e);
-                    }
-                    used = joined.len();
-                    f
-                }
+        ) {
+            Ok(f) => f,
+            // A lying drill's side handle stands up from the body and lifts the 80th
+            // percentile to a standing drill's, not the median (6-7 cm); a standing
+            // drill seen in part has a median that low only with its 80th percentile at
+            // 16 cm or more. Only where the standing fit fails: standing results stay.
+            Err(e) if h80 < cfg.lying_handle_h80_m && h50 < cfg.lying_handle_h50_m => {
+                let (f, n) = lying_join::fit_lying(pts, &mut join, &mut buf.standing, &cam)
+                    .map_err(|_| e)?;
+                posture = Posture::Lying;
+                used = n;
+                f
             }
+            Err(e) => return Err(e),
+        },
+        Posture::Lying => {
+            let (f, n) = lying_join::fit_lying(pts, &mut join, &mut buf.standing, &cam)?;
+            used = n;
+            f
         }
     };
     if posture == Posture::Standing {
