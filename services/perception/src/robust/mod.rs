@@ -16,6 +16,7 @@
 
 mod axis;
 mod lying;
+mod lying_join;
 mod lying_sign;
 mod mirror;
 mod profile;
@@ -241,7 +242,9 @@ pub(crate) fn estimate(
     buf.heights.extend(pts.iter().map(|p| p.z));
     let i80 = buf.heights.len() * 4 / 5;
     let h80 = *buf.heights.select_nth_unstable_by(i80, f32::total_cmp).1 as f64;
-    let posture = if h80 < cfg.lying_height_m {
+    let i50 = buf.heights.len() / 2;
+    let h50 = *buf.heights.select_nth_unstable_by(i50, f32::total_cmp).1 as f64;
+    let mut posture = if h80 < cfg.lying_height_m {
         Posture::Lying
     } else {
         Posture::Standing
@@ -259,34 +262,54 @@ pub(crate) fn estimate(
     let z_med = median_depth(&buf.box_pts, &mut buf.heights);
     let slice_m = cfg.profile_slice_m.max(3.0 * stride as f64 * z_med / k.fy);
     let spacing_per_m = stride as f64 / k.fx;
+    let mut used = pts.len();
+    let cam = axis::CameraGeometry {
+        height_m: plane.offset_m,
+        spacing_per_m,
+        depth_sigma_m: cfg.depth_sigma_m(z_med),
+    };
+    let mut join = lying_join::LyingJoin {
+        all: &mut buf.objects_all,
+        flags: &mut buf.objects_central,
+        segmenter: &mut buf.segmenter,
+        slice_m: slice_m as f32,
+        jump_m: cfg.band_jump_m as f32,
+        cell_m: cfg.grid_cell_m as f32,
+        foot_m: cfg.lying_hidden_foot_m as f32,
+        merge_cells,
+    };
     let fit = match posture {
-        Posture::Standing => standing::fit(
+        Posture::Standing => match standing::fit(
             cfg,
             pts,
             &fs,
             slice_m as f32,
             spacing_per_m,
             &mut buf.standing,
-        )?,
+        ) {
+            Ok(f) => f,
+            // A lying drill's side handle stands up from the body and lifts the 80th
+            // percentile to a standing drill's, not the median (6-7 cm); a standing
+            // drill seen in part has a median that low only with its 80th percentile at
+            // 16 cm or more. Only where the standing fit fails: standing results stay.
+            Err(e) if h80 < cfg.lying_handle_h80_m && h50 < cfg.lying_handle_h50_m => {
+                let (f, n) = lying_join::fit_lying(pts, &mut join, &mut buf.standing, &cam)
+                    .map_err(|_| e)?;
+                posture = Posture::Lying;
+                used = n;
+                f
+            }
+            Err(e) => return Err(e),
+        },
         Posture::Lying => {
-            let cam = axis::CameraGeometry {
-                height_m: plane.offset_m,
-                spacing_per_m,
-                depth_sigma_m: cfg.depth_sigma_m(z_med),
-            };
-            let b = &mut buf.standing;
-            lying::fit(
-                pts,
-                slice_m as f32,
-                cfg.band_jump_m as f32,
-                &mut b.profile,
-                &mut b.body,
-                &cam,
-            )?
+            let (f, n) = lying_join::fit_lying(pts, &mut join, &mut buf.standing, &cam)?;
+            used = n;
+            f
         }
     };
-
-    check_footprint(pts, &fit.grip)?;
+    if posture == Posture::Standing {
+        check_footprint(pts, &fit.grip)?;
+    }
 
     let up = Unit::new_unchecked(basis.up);
     let position = Point3::from(basis.point(&fit.grip));
@@ -308,7 +331,7 @@ pub(crate) fn estimate(
         floor_offset_m: plane.offset_m,
         posture,
         confidence,
-        points_used: pts.len(),
+        points_used: used,
     })
 }
 
