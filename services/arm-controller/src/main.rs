@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context;
 use clap::Parser;
 use graspline_arm_controller::{ArmConfig, RunOptions, run};
 use graspline_transport::Node;
@@ -57,9 +56,7 @@ fn main_run(args: Args) -> anyhow::Result<()> {
             frames: args.frames,
         },
     )?;
-    if let Some(path) = &args.common.stats_out {
-        process::write_json(path, &stats).with_context(|| format!("writing {}", path.display()))?;
-    }
+    args.common.write_stats(&stats)?;
     Ok(())
 }
 

@@ -2,7 +2,6 @@
 
 use std::process::ExitCode;
 
-use anyhow::Context;
 use clap::Parser;
 use graspline_camera_ingest::{CameraConfig, RunOptions, SourceSpec, run};
 use graspline_transport::process::{self, CommonArgs, ConfigFile};
@@ -45,9 +44,7 @@ fn main_run(args: Args) -> anyhow::Result<()> {
         max_frames: args.frames,
         config_path: args.common.config.clone(),
     })?;
-    if let Some(path) = &args.common.stats_out {
-        process::write_json(path, &stats).with_context(|| format!("writing {}", path.display()))?;
-    }
+    args.common.write_stats(&stats)?;
     Ok(())
 }
 

@@ -42,10 +42,7 @@ fn main_run(args: Args) -> anyhow::Result<()> {
     let mut stage = DetectorNode::new(&node_cfg, &det_cfg).context("loading the detector")?;
     let node = Node::new(&transport, "detector")?;
     node::run(&node, &mut stage)?;
-    if let Some(path) = &args.common.stats_out {
-        process::write_json(path, &stage.stats)
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
+    args.common.write_stats(&stage.stats)?;
     Ok(())
 }
 

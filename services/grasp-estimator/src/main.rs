@@ -2,7 +2,6 @@
 
 use std::process::ExitCode;
 
-use anyhow::Context;
 use clap::Parser;
 use graspline_grasp_estimator::{EstimatorStageConfig, RobotConfig, run};
 use graspline_transport::Node;
@@ -26,9 +25,7 @@ fn main_run(args: Args) -> anyhow::Result<()> {
     let robot: RobotConfig = file.section("robot")?;
     let node = Node::new(&transport, "grasp-estimator")?;
     let stats = run(&node, &cfg, &robot)?;
-    if let Some(path) = &args.common.stats_out {
-        process::write_json(path, &stats).with_context(|| format!("writing {}", path.display()))?;
-    }
+    args.common.write_stats(&stats)?;
     Ok(())
 }
 

@@ -41,9 +41,7 @@ fn run(args: Args) -> anyhow::Result<()> {
     })
     .context("rendering synthetic frames")?;
     let stats = driver::run(&transport, &frames, args.fps, args.frames)?;
-    if let Some(path) = &args.common.stats_out {
-        process::write_json(path, &stats).with_context(|| format!("writing {}", path.display()))?;
-    }
+    args.common.write_stats(&stats)?;
     Ok(())
 }
 

@@ -171,10 +171,7 @@ impl Node {
             .max_subscribers(qos.subscribers)
             .max_nodes(qos.subscribers + 4)
             .open_or_create_with_attributes(&Self::layout_verifier(service)?)
-            .map_err(|e| TransportError::Service {
-                service: service.into(),
-                reason: e.to_string(),
-            })
+            .map_err(service_error(service))
     }
 
     fn event_service(
@@ -203,22 +200,14 @@ impl Node {
         self.event_service(service, listeners)?
             .notifier_builder()
             .create()
-            .map_err(|e| TransportError::Port {
-                service: service.into(),
-                port: "notifier",
-                reason: e.to_string(),
-            })
+            .map_err(port_error(service, "notifier"))
     }
 
     fn listener(&self, service: &str, listeners: usize) -> Result<Listener<Ipc>, TransportError> {
         self.event_service(service, listeners)?
             .listener_builder()
             .create()
-            .map_err(|e| TransportError::Port {
-                service: service.into(),
-                port: "listener",
-                reason: e.to_string(),
-            })
+            .map_err(port_error(service, "listener"))
     }
 
     /// A frame publisher whose samples fit frames of `width` x `height`.
@@ -237,11 +226,7 @@ impl Node {
             .allocation_strategy(AllocationStrategy::Static)
             .max_loaned_samples(self.cfg.frame_loans)
             .create()
-            .map_err(|e| TransportError::Port {
-                service: service.into(),
-                port: "publisher",
-                reason: e.to_string(),
-            })?;
+            .map_err(port_error(service, "publisher"))?;
         let notifier = self.notifier(service, qos.subscribers)?;
         tracing::debug!(
             service,
@@ -266,11 +251,7 @@ impl Node {
             .subscriber_builder()
             .buffer_size(1)
             .create()
-            .map_err(|e| TransportError::Port {
-                service: service.into(),
-                port: "subscriber",
-                reason: e.to_string(),
-            })?;
+            .map_err(port_error(service, "subscriber"))?;
         let listener = self.listener(service, qos.subscribers)?;
         let s = FrameSubscriber {
             subscriber,
@@ -301,10 +282,7 @@ impl Node {
             .max_subscribers(4)
             .max_nodes(8)
             .open_or_create_with_attributes(&Self::layout_verifier(service)?)
-            .map_err(|e| TransportError::Service {
-                service: service.into(),
-                reason: e.to_string(),
-            })
+            .map_err(service_error(service))
     }
 
     pub fn publisher<T: Debug + Copy + ZeroCopySend + 'static>(
@@ -316,11 +294,7 @@ impl Node {
             .publisher_builder()
             .max_loaned_samples(1)
             .create()
-            .map_err(|e| TransportError::Port {
-                service: service.into(),
-                port: "publisher",
-                reason: e.to_string(),
-            })?;
+            .map_err(port_error(service, "publisher"))?;
         let notifier = self.notifier(service, 4)?;
         Ok(MsgPublisher {
             publisher,
@@ -338,11 +312,7 @@ impl Node {
             .subscriber_builder()
             .buffer_size(self.cfg.message_buffer)
             .create()
-            .map_err(|e| TransportError::Port {
-                service: service.into(),
-                port: "subscriber",
-                reason: e.to_string(),
-            })?;
+            .map_err(port_error(service, "subscriber"))?;
         let listener = self.listener(service, 4)?;
         let s = MsgSubscriber {
             subscriber,
@@ -585,5 +555,25 @@ impl<T: Debug + Copy + ZeroCopySend + 'static> MsgSubscriber<T> {
                 reason: e.to_string(),
             })?
             .map(|s| *s.payload()))
+    }
+}
+
+/// `map_err` for a port of `service` that could not be made.
+fn port_error<'a, E: std::fmt::Display>(
+    service: &'a str,
+    port: &'static str,
+) -> impl FnOnce(E) -> TransportError + 'a {
+    move |e| TransportError::Port {
+        service: service.into(),
+        port,
+        reason: e.to_string(),
+    }
+}
+
+/// `map_err` for a service that could not be opened or created.
+fn service_error<E: std::fmt::Display>(service: &str) -> impl FnOnce(E) -> TransportError + '_ {
+    move |e| TransportError::Service {
+        service: service.into(),
+        reason: e.to_string(),
     }
 }

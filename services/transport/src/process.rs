@@ -29,6 +29,28 @@ pub struct CommonArgs {
     pub stats_out: Option<PathBuf>,
 }
 
+impl CommonArgs {
+    /// Writes `stats` as JSON to `--stats-out`, where one was given.
+    pub fn write_stats(&self, stats: &impl Serialize) -> Result<(), StatsError> {
+        match &self.stats_out {
+            Some(path) => write_json(path, stats).map_err(|source| StatsError {
+                path: path.clone(),
+                source,
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+/// `--stats-out` could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("writing {}", path.display())]
+pub struct StatsError {
+    path: PathBuf,
+    #[source]
+    source: std::io::Error,
+}
+
 /// Why the configuration could not be read.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
