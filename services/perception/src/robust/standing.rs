@@ -12,9 +12,9 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::axis::{AxisFit, CameraGeometry, refine, resolve_sign, strip_score};
-use super::mirror::{MirrorFit, fit_plane};
+use super::mirror::fit_plane;
 use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band, find_band_in};
-use super::ridge::fuse;
+use super::ridge::{RidgeFit, fuse};
 use super::symmetry::FreeSpace;
 use super::{PartFit, Pt};
 use crate::{EstimateError, RobustConfig};
@@ -134,69 +134,14 @@ pub(crate) fn fit(
     if let Some(r) = ridge.filter(|r| r.is_long() && r.dir.dot(&fused).abs() < FAR_COS)
         && ctx.strip(g, r.dir) > STRIP_GAIN * ctx.strip(g, fused)
     {
-        fused = if r.dir.dot(&fused) >= 0.0 {
-            r.dir
-        } else {
-            -r.dir
-        };
+        fused = aligned(r.dir, fused);
     }
-    // Seen off the side, the sections and the ridge lean with the visible half of a body
-    // that is not quite round; the mirror plane does not (see [`super::mirror`]). From the
-    // side it has little to compare, and on the random set it is then worse than the
-    // sections: it takes over from 0.3 to 0.6 of the view along the axis, once 40 to 100
-    // reflections agree.
-    let obliqueness = ((view.dot(&fused).abs() - 0.3) / 0.3).clamp(0.0, 1.0);
-    let ridge_backs = ridge
-        .as_ref()
-        .is_some_and(|r| r.is_tight() && r.dir.dot(&fused).abs() > ALT_COS);
-    let try_alt = fused.dot(&d1).abs() < ALT_COS && !ridge_backs;
-    // From the side its weight is nil: skip it (a third of the method's time) unless the
-    // coarse line must be weighed against it.
-    let mut mirror = if obliqueness > 0.0 || try_alt {
-        fit_plane(fs, pts, g, fused, MIRROR_TAU_M)
-    } else {
-        MirrorFit {
-            dir: fused,
-            offset_m: 0.0,
-            hits: 0,
-            score: 0.0,
-        }
-    };
-    let mut decisive = false;
-    // The sections can follow a side handle tens of degrees away from the coarse line,
-    // beyond the fine fit's reach: then the mirror plane decides between them, from the
-    // coarse line too, if the body still runs along it, unless a long tight ridge backs
-    // the sections (the plane across the drill, seen from the side, can agree as well).
-    if try_alt {
-        let alt = fit_plane(fs, pts, g, d1, MIRROR_TAU_M);
-        if alt.hits >= 100
-            && alt.score > mirror.score.max(0.0) + ALT_MARGIN
-            && ctx.strip(g, alt.dir) >= 0.8 * ctx.strip(g, fused)
-        {
-            let signed = if alt.dir.dot(&fused) >= 0.0 {
-                alt.dir
-            } else {
-                -alt.dir
-            };
-            mirror = MirrorFit { dir: signed, ..alt };
-            // Tens of degrees apart, the two are alternatives, not estimates to average.
-            decisive = true;
-        }
-    }
-    let support = ((mirror.hits as f64 - 40.0) / 60.0).clamp(0.0, 1.0);
-    let w_mirror = if decisive {
-        1.0
-    } else if mirror.score > 0.0 {
-        obliqueness * support
-    } else {
-        0.0
-    };
-    let dir = slerp(fused, mirror.dir, w_mirror);
+    let dir = ctx.mirror_direction(pts, g, d1, fused, ridge.as_ref());
     // The coarse line can be tens of degrees off; its sign is judged again on the final
     // line, whose view angle decides which end is the trustworthy near one.
     let half_w = cfg.axis_strip_half_width_m;
     let (signed, _) = resolve_sign(body, g, dir, view, half_w, cfg.tip_reach_m);
-    let dir = if signed.dot(&dir) >= 0.0 { dir } else { -dir };
+    let dir = aligned(dir, signed);
     let (c, s) = (fit.tilt_rad.cos(), fit.tilt_rad.sin());
     Ok(PartFit {
         grip: Vector3::new(g.x, g.y, 0.5 * (band.lo + band.hi) as f64),
@@ -284,6 +229,52 @@ impl AxisContext<'_> {
         (d, strip_frac, margin)
     }
 
+    /// The final direction from the fused one: the fine mirror plane, weighted by the
+    /// view and its support, or chosen outright from the coarse line `d1`.
+    ///
+    /// Seen off the side, the sections and the ridge lean with the visible half of a body
+    /// that is not quite round; the mirror plane does not (see [`super::mirror`]). From the
+    /// side it has little to compare, and on the random set it is then worse than the
+    /// sections: it takes over from 0.3 to 0.6 of the view along the axis, once 40 to 100
+    /// reflections agree, and is not fitted where its weight would be nil.
+    ///
+    /// The sections can follow a side handle tens of degrees away from the coarse line,
+    /// beyond the fine fit's reach: then the mirror plane decides between them, from the
+    /// coarse line too, if the body still runs along it, unless a long tight ridge backs
+    /// the sections (the plane across the drill, seen from the side, can agree as well).
+    fn mirror_direction(
+        &self,
+        pts: &[Pt],
+        g: Vector2<f64>,
+        d1: Vector2<f64>,
+        fused: Vector2<f64>,
+        ridge: Option<&RidgeFit>,
+    ) -> Vector2<f64> {
+        let obliqueness = ((self.view.dot(&fused).abs() - 0.3) / 0.3).clamp(0.0, 1.0);
+        let ridge_backs = ridge.is_some_and(|r| r.is_tight() && r.dir.dot(&fused).abs() > ALT_COS);
+        let try_alt = fused.dot(&d1).abs() < ALT_COS && !ridge_backs;
+        let mirror =
+            (obliqueness > 0.0 || try_alt).then(|| fit_plane(self.fs, pts, g, fused, MIRROR_TAU_M));
+        if try_alt {
+            let alt = fit_plane(self.fs, pts, g, d1, MIRROR_TAU_M);
+            let to_beat = mirror.map_or(0.0, |m| m.score.max(0.0)) + ALT_MARGIN;
+            if alt.hits >= 100
+                && alt.score > to_beat
+                && self.strip(g, alt.dir) >= 0.8 * self.strip(g, fused)
+            {
+                // Tens of degrees apart, the two are alternatives, not estimates to average.
+                return aligned(alt.dir, fused);
+            }
+        }
+        match mirror.filter(|m| m.score > 0.0) {
+            Some(m) => {
+                let support = ((m.hits as f64 - 40.0) / 60.0).clamp(0.0, 1.0);
+                slerp(fused, m.dir, obliqueness * support)
+            }
+            None => fused,
+        }
+    }
+
     /// Fine mirror search ±`half_deg` around `around`, signed like `sign`.
     fn fine(
         &self,
@@ -301,7 +292,7 @@ impl AxisContext<'_> {
             steps,
             300,
         );
-        if d.dot(&sign) >= 0.0 { d } else { -d }
+        aligned(d, sign)
     }
 
     /// Final direction and grip from the coarse `d1`. Seen from near the axis, sections
@@ -374,9 +365,14 @@ const ALT_COS: f64 = 0.9914;
 /// ... and wins by this much agreement.
 const ALT_MARGIN: f64 = 50.0;
 
+/// `d` signed to point the way of `like`.
+fn aligned(d: Vector2<f64>, like: Vector2<f64>) -> Vector2<f64> {
+    if d.dot(&like) >= 0.0 { d } else { -d }
+}
+
 /// The unit direction a fraction `w` of the way from `a` to `b` (taken in `a`'s sign).
 fn slerp(a: Vector2<f64>, b: Vector2<f64>, w: f64) -> Vector2<f64> {
-    let b = if a.dot(&b) >= 0.0 { b } else { -b };
+    let b = aligned(b, a);
     let delta = (a.x * b.y - a.y * b.x).atan2(a.dot(&b)) * w;
     let (s, c) = delta.sin_cos();
     Vector2::new(c * a.x - s * a.y, s * a.x + c * a.y)
