@@ -22,6 +22,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from boxes import iou as iou_np, nms
+
 IN_W, IN_H = 320, 240
 STRIDE = 8
 GRID_W, GRID_H = IN_W // STRIDE, IN_H // STRIDE  # 40 x 30 = 1200 cells
@@ -305,28 +307,6 @@ def augment(x, boxes, gen, strength=1.0):
 
 
 # --------------------------------------------------------------------------- eval helpers
-def iou_np(a, b):
-    ix0, iy0 = np.maximum(a[..., 0], b[..., 0]), np.maximum(a[..., 1], b[..., 1])
-    ix1, iy1 = np.minimum(a[..., 2], b[..., 2]), np.minimum(a[..., 3], b[..., 3])
-    inter = np.clip(ix1 - ix0, 0, None) * np.clip(iy1 - iy0, 0, None)
-    aa = (a[..., 2] - a[..., 0]) * (a[..., 3] - a[..., 1])
-    ab = (b[..., 2] - b[..., 0]) * (b[..., 3] - b[..., 1])
-    return inter / np.maximum(aa + ab - inter, 1e-9)
-
-
-def nms(dets, conf=0.8, iou_thr=0.5):
-    """dets [N,6] -> kept rows (score > conf), greedy NMS, best first."""
-    d = dets[dets[:, 4] > conf]
-    d = d[np.argsort(-d[:, 4], kind="stable")]
-    keep = []
-    while len(d):
-        keep.append(d[0])
-        if len(d) == 1:
-            break
-        d = d[1:][iou_np(d[1:, :4], d[0, :4]) < iou_thr]
-    return np.stack(keep) if keep else np.zeros((0, 6), np.float32)
-
-
 def score_frames(all_dets, gt_boxes, names, conf=0.8, iou_thr=0.5, nms_iou=0.5):
     """all_dets: list of [N,6] arrays (tensor coords). gt_boxes [n,4] tensor coords (NaN = none).
     A frame with a drill is detected if any kept detection has IoU >= iou_thr; its IoU is the best

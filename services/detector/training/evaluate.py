@@ -32,6 +32,8 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from boxes import iou, nms  # noqa: E402 (after the path insert)
+
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
 IN_W, IN_H = 320, 240
 
@@ -53,27 +55,8 @@ def preprocess(rgb: np.ndarray):
     return np.ascontiguousarray((im.astype(np.float32) / 255).transpose(2, 0, 1))[None], s, px, py
 
 
-def iou(a, b):
-    ix0, iy0 = np.maximum(a[..., 0], b[..., 0]), np.maximum(a[..., 1], b[..., 1])
-    ix1, iy1 = np.minimum(a[..., 2], b[..., 2]), np.minimum(a[..., 3], b[..., 3])
-    inter = np.clip(ix1 - ix0, 0, None) * np.clip(iy1 - iy0, 0, None)
-    aa = (a[..., 2] - a[..., 0]) * (a[..., 3] - a[..., 1])
-    ab = (b[..., 2] - b[..., 0]) * (b[..., 3] - b[..., 1])
-    return inter / np.maximum(aa + ab - inter, 1e-9)
-
-
 def postprocess(det, s, px, py, conf=0.8, nms_iou=0.5):
-    d = det[0]
-    d = d[d[:, 4] > conf]
-    d = d[np.argsort(-d[:, 4], kind="stable")]
-    keep = []
-    while len(d):
-        keep.append(d[0])
-        d = d[1:]
-        if len(d):
-            d = d[iou(d[:, :4], keep[-1][:4]) < nms_iou]
-    k = np.stack(keep) if keep else np.zeros((0, 6), np.float32)
-    k = k.copy()
+    k = nms(det[0], conf, nms_iou).copy()
     k[:, [0, 2]] = (k[:, [0, 2]] - px) / s - 0.5
     k[:, [1, 3]] = (k[:, [1, 3]] - py) / s - 0.5
     return k
