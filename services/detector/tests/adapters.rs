@@ -5,7 +5,9 @@
 
 mod common;
 
-use common::{assert_close, fixture, runtime_or_skip, summary, uniform};
+use common::{
+    assert_close, fixture, graspline_fixture_detector, runtime_or_skip, summary, uniform,
+};
 use graspline_detector::{AdapterKind, Detector, DetectorConfig, OrtDetector, RgbView};
 
 fn run(cfg: DetectorConfig, w: u32, h: u32, r: u8) -> Vec<([f32; 4], f32)> {
@@ -156,11 +158,7 @@ fn buffers_are_reused_across_frames_and_sizes() {
     if !runtime_or_skip() {
         return;
     }
-    let mut det = OrtDetector::new(DetectorConfig::new(
-        fixture("graspline.onnx"),
-        AdapterKind::Graspline,
-    ))
-    .unwrap();
+    let mut det = graspline_fixture_detector();
     let a = uniform(640, 480, [230, 0, 0]);
     let b = uniform(320, 240, [100, 0, 0]);
     for _ in 0..3 {

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{fixture, runtime_or_skip, uniform};
+use common::{fixture, graspline_fixture_detector, runtime_or_skip, uniform};
 use graspline_detector::{
     AdapterKind, DetectError, Detector, DetectorConfig, LoadError, OrtDetector, RgbView,
 };
@@ -93,11 +93,7 @@ fn bad_frame_is_an_error_not_a_panic() {
     if !runtime_or_skip() {
         return;
     }
-    let mut det = OrtDetector::new(DetectorConfig::new(
-        fixture("graspline.onnx"),
-        AdapterKind::Graspline,
-    ))
-    .unwrap();
+    let mut det = graspline_fixture_detector();
     let short = uniform(640, 479, [0, 0, 0]);
     let err = det.detect(&RgbView::packed(&short, 640, 480)).unwrap_err();
     assert!(matches!(err, DetectError::BadFrame { .. }), "{err:?}");

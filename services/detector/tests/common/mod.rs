@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use graspline_detector::{Detection, runtime};
+use graspline_detector::{AdapterKind, Detection, DetectorConfig, OrtDetector, runtime};
 
 pub fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -22,6 +22,15 @@ pub fn runtime_or_skip() -> bool {
             false
         }
     }
+}
+
+/// The detector on the project-format fixture model (two boxes whatever the frame).
+pub fn graspline_fixture_detector() -> OrtDetector {
+    OrtDetector::new(DetectorConfig::new(
+        fixture("graspline.onnx"),
+        AdapterKind::Graspline,
+    ))
+    .expect("the graspline fixture loads")
 }
 
 /// A `w`x`h` frame of one colour.
