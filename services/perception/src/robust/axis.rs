@@ -40,6 +40,39 @@ pub(crate) fn strip_score(
     score * stride.max(1) as f64
 }
 
+/// 1 cm histogram of along-axis offsets from the grip (±40 cm), so that a stray point does
+/// not set how far the body reaches.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ReachHist([u32; REACH_BINS]);
+
+const REACH_BINS: usize = 80;
+
+impl Default for ReachHist {
+    fn default() -> Self {
+        Self([0; REACH_BINS])
+    }
+}
+
+impl ReachHist {
+    #[inline]
+    pub fn add(&mut self, t_m: f64) {
+        // No `floor`: truncation is the same on the range kept, and a library call less.
+        let b = (t_m + 0.4) / 0.01;
+        if (0.0..REACH_BINS as f64).contains(&b) {
+            self.0[b as usize] += 1;
+        }
+    }
+
+    /// Outer edges (metres, highest then lowest) of the outermost bins holding two points
+    /// or more; `None` if none does.
+    pub fn edges(&self) -> Option<(f64, f64)> {
+        let occupied = |i: &usize| self.0[*i] >= 2;
+        let hi = (0..REACH_BINS).rev().find(occupied)?;
+        let lo = (0..REACH_BINS).find(occupied)?;
+        Some(((hi + 1) as f64 * 0.01 - 0.4, lo as f64 * 0.01 - 0.4))
+    }
+}
+
 /// Chooses the sign of `d` so that it points from the grip toward the chuck.
 /// Returns the signed direction and a 0..1 margin of the decision.
 ///
@@ -55,10 +88,7 @@ pub(crate) fn resolve_sign(
     half_width_m: f64,
     tip_reach_m: f64,
 ) -> (Vector2<f64>, f64) {
-    // 1 cm histogram of the along-axis offset from the grip, so that a stray point does
-    // not set the reach.
-    const BINS: usize = 80;
-    let mut hist = [0u32; BINS];
+    let mut hist = ReachHist::default();
     let (mut n_pos, mut n_neg, mut n) = (0usize, 0usize, 0usize);
     for p in pts {
         let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
@@ -70,25 +100,10 @@ pub(crate) fn resolve_sign(
         n += 1;
         n_pos += (t > 0.02) as usize;
         n_neg += (t < -0.02) as usize;
-        // No `floor`: truncation is the same on the range kept, and a library call less.
-        let b = (t + 0.4) / 0.01;
-        if (0.0..BINS as f64).contains(&b) {
-            hist[b as usize] += 1;
-        }
+        hist.add(t);
     }
-    let reach = |positive: bool| -> f64 {
-        let occupied = |i: &usize| hist[*i] >= 2;
-        let r = if positive {
-            (BINS / 2..BINS)
-                .rev()
-                .find(occupied)
-                .map(|i| (i + 1) as f64 * 0.01 - 0.4)
-        } else {
-            (0..BINS / 2).find(occupied).map(|i| 0.4 - i as f64 * 0.01)
-        };
-        r.unwrap_or(0.0).max(0.0)
-    };
-    let (e_pos, e_neg) = (reach(true), reach(false));
+    let (hi, lo) = hist.edges().unwrap_or((0.0, 0.0));
+    let (e_pos, e_neg) = (hi.max(0.0), (-lo).max(0.0));
     let along_view = d.dot(&view);
     let (positive, margin) = if along_view.abs() > 0.5 {
         // +d leads away from the camera when it has a positive component along the view.

@@ -11,12 +11,8 @@
 use nalgebra::Vector2;
 
 use super::Pt;
+use super::axis::ReachHist;
 
-/// 1 cm bins of the along-axis offset from the grip, ±40 cm.
-const BINS: usize = 80;
-const BIN_M: f64 = 0.01;
-/// A reach counts only to a bin with this many points (a stray point does not set it).
-const MIN_BIN_POINTS: u32 = 2;
 /// Length of the end taken for its thickness.
 const END_M: f64 = 0.02;
 /// The longer reach is the chuck's only when longer by this much.
@@ -94,19 +90,11 @@ pub(crate) fn chuck_sign(
 /// Reach and end thickness of the body toward +d and -d from the grip.
 fn ends(body: &[Pt], g: Vector2<f64>, d: Vector2<f64>, thickness_m: f32) -> Option<(End, End)> {
     let t_of = |p: &Pt| (p.x as f64 - g.x) * d.x + (p.y as f64 - g.y) * d.y;
-    let mut hist = [0u32; BINS];
+    let mut hist = ReachHist::default();
     for p in body {
-        // No `floor`: truncation is the same on the range kept.
-        let b = (t_of(p) + 0.4) / BIN_M;
-        if (0.0..BINS as f64).contains(&b) {
-            hist[b as usize] += 1;
-        }
+        hist.add(t_of(p));
     }
-    let occupied = |i: &usize| hist[*i] >= MIN_BIN_POINTS;
-    let hi_bin = (0..BINS).rev().find(occupied)?;
-    let lo_bin = (0..BINS).find(occupied)?;
-    let e_pos = (hi_bin + 1) as f64 * BIN_M - 0.4;
-    let e_neg = lo_bin as f64 * BIN_M - 0.4;
+    let (e_pos, e_neg) = hist.edges()?;
     let thickness = |from: f64, to: f64| {
         let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
         for p in body.iter().filter(|p| (from..=to).contains(&t_of(p))) {
