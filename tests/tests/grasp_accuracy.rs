@@ -1,8 +1,8 @@
 //! The robust method on the paper's protocol for every drill we have, rendered by the
 //! simulator (ideal depth, ground-truth boxes): no pattern may fail, and the errors must
 //! stay where they are measured now, so that a change that makes them worse fails here.
-//! The target is 2° for every drill; Gazebo's and B's side views at 0.8 m are still
-//! above it, and their bounds say so.
+//! The target is 2° for every drill; Gazebo (a side view at 0.8 m and two oblique
+//! ones) is still above it, and its bound says so.
 
 use graspline_perception::{DepthImage, EstimatorConfig, GraspEstimator, PixelBox, metrics};
 use graspline_sim::drill::{DrillSpec, find_mesh_drills, shared_drills_dir};
@@ -10,14 +10,14 @@ use graspline_sim::{NoiseModel, Simulator, scenario};
 use nalgebra::{Point3, Vector3};
 use shared_types::CameraIntrinsics;
 
-/// (drill name, position max in m, orientation mean and max in degrees). Measured at the
-/// commit that added this test: A 0.57° max, B 2.48°, DFKI 1.71°, Gazebo 3.28°, YCB 1.74°;
-/// all positions within 9.5 mm.
+/// (drill name, position max in m, orientation mean and max in degrees). Measured when the
+/// side-view sections were first taken by consensus: A 0.57° max, B 1.51°, DFKI 1.66°,
+/// Gazebo 2.99°, YCB 1.53°; all positions within 9.5 mm.
 const BOUNDS: [(&str, f64, f64, f64); 5] = [
     ("A", 0.006, 0.4, 1.0),
-    ("B", 0.006, 0.8, 2.8),
+    ("B", 0.006, 0.5, 2.0),
     ("dfki_power_drill_with_grip", 0.008, 1.0, 2.0),
-    ("gazebo_cordless_drill", 0.011, 1.6, 3.8),
+    ("gazebo_cordless_drill", 0.011, 1.6, 3.3),
     ("ycb_035_power_drill", 0.011, 1.0, 2.0),
 ];
 

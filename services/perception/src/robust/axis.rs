@@ -149,6 +149,10 @@ pub(crate) struct AxisFit {
 }
 
 const MAX_CORRECTION_RAD: f64 = 0.2;
+/// Seen within this of square to the axis (|cos| of the view to it, 17°), the sections
+/// are the only evidence of the direction (the mirror plane has nothing to compare), and
+/// their line is also taken by consensus (see [`robust_line`]).
+const SIDE_VIEW_COS: f64 = 0.3;
 /// Standard error of the section line's slope (tan of the angle) above which it is noise.
 const MAX_SLOPE_ERROR: f64 = 0.07;
 
@@ -281,7 +285,8 @@ pub(crate) fn refine(
         // anchor (as good as the grip estimate) only while the chuck is not well seen.
         let chuck_seen = n_chuck >= 4 && chuck_span >= 0.03;
         let anchor = if chuck_seen { 0.0 } else { 2.0 };
-        let line = robust_line(centres, anchor, camera.depth_sigma_m);
+        let side_on = view.dot(&d).abs() < SIDE_VIEW_COS;
+        let line = robust_line(centres, anchor, camera.depth_sigma_m, side_on);
         let mut chuck = [(0.0, 0.0); BINS];
         let mut k = 0;
         for c in chuck_iter() {

@@ -67,7 +67,18 @@ impl Kasa {
 /// the housing still lends its length to the slope. The chuck counts double; the grip
 /// (t = e = 0) joins the housing with weight `anchor`. Tukey reweighting drops sections a
 /// side handle or a trigger cuts through. `None` if the sections span too little.
-pub(crate) fn robust_line(centres: &[Centre], anchor: f64, sigma_m: f64) -> Option<[f64; 4]> {
+///
+/// With `consensus` (seen from the side), the line the most sections agree with to the
+/// depth noise is tried as well: there a clamp ring or a collar shifts a run of four or
+/// five neighbouring half-disc centres together by 4-7 mm, which Tukey weights scaled to
+/// the noise model keep and least squares follows by 2°. It replaces the first line only
+/// close to it, so that it cannot take the sections of a wrong coarse line elsewhere.
+pub(crate) fn robust_line(
+    centres: &[Centre],
+    anchor: f64,
+    sigma_m: f64,
+    consensus: bool,
+) -> Option<[f64; 4]> {
     type C = Centre;
     let base = |c: &C| if c.3 { 2.0 * c.2 } else { c.2 };
     // Weighted least squares for (alpha_chuck, alpha_housing, beta).
@@ -110,15 +121,27 @@ pub(crate) fn robust_line(centres: &[Centre], anchor: f64, sigma_m: f64) -> Opti
         let sol = m.lu().solve(&v)?;
         Some([sol.x, sol.y, sol.z])
     };
-    let mut p = fit(&base)?;
+    let irls = |mut p: [f64; 3], scale: f64| -> Option<[f64; 3]> {
+        for _ in 0..3 {
+            let w = |c: &C| {
+                let r = (c.1 - if c.3 { p[0] } else { p[1] } - p[2] * c.0) / scale;
+                base(c) * (1.0 - r * r).max(0.0).powi(2)
+            };
+            p = fit(&w)?;
+        }
+        Some(p)
+    };
     // Residual scale: sub-millimetre for clean sections, more with depth noise.
-    let scale = 4.685 * (0.0015 + sigma_m);
-    for _ in 0..3 {
-        let w = |c: &C| {
-            let r = (c.1 - if c.3 { p[0] } else { p[1] } - p[2] * c.0) / scale;
-            base(c) * (1.0 - r * r).max(0.0).powi(2)
-        };
-        p = fit(&w)?;
+    let mut scale = 4.685 * (0.0015 + sigma_m);
+    let mut p = irls(fit(&base)?, scale)?;
+    if consensus && anchor == 0.0 {
+        let tol_m = sigma_m.max(0.001);
+        // Polished with a scale tight enough to keep the shifted run out.
+        if let Some(q) = consensus_line(centres, tol_m).and_then(|q| irls(q, 2.0 * tol_m))
+            && (q[2] - p[2]).abs() < CONSENSUS_REACH
+        {
+            (p, scale) = (q, 2.0 * tol_m);
+        }
     }
     // Standard error of the slope from the final weighted residuals: a loose slope is
     // noise (few sections over a short stretch), not a direction.
@@ -145,4 +168,129 @@ pub(crate) fn robust_line(centres: &[Centre], anchor: f64, sigma_m: f64) -> Opti
         .max(0.3 * sigma_m + 0.0003);
     let se_beta = s_res / (var_t / sw.max(1e-12) * n).max(1e-12).sqrt();
     Some([p[0], p[1], p[2], se_beta])
+}
+
+/// How far (in slope, about 3°) the consensus line may lie from the least-squares one.
+const CONSENSUS_REACH: f64 = 0.05;
+
+/// The line (alpha_chuck, alpha_housing, beta) that the most section centres lie within
+/// `tol_m` of: slopes scanned coarsely over ±0.1 and then finely, each scored by the
+/// heaviest 2 `tol_m` window of residuals per part (the chuck's count double, as in
+/// [`robust_line`]) and that window's mean as the part's intercept.
+fn consensus_line(centres: &[Centre], tol_m: f64) -> Option<[f64; 3]> {
+    const MAX: usize = 64;
+    if centres.len() < 4 || centres.len() > MAX {
+        return None;
+    }
+    let score = |beta: f64| -> (f64, [f64; 2]) {
+        let mut total = 0.0;
+        let mut alpha = [0.0; 2];
+        for (k, chuck) in [true, false].into_iter().enumerate() {
+            let mut r = [(0.0f64, 0.0f64); MAX];
+            let mut n = 0;
+            for c in centres.iter().filter(|c| c.3 == chuck) {
+                r[n] = (c.1 - beta * c.0, if chuck { 2.0 * c.2 } else { c.2 });
+                n += 1;
+            }
+            if n == 0 {
+                continue;
+            }
+            let r = &mut r[..n];
+            r.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+            let (mut best, mut window) = (0.0, (0, 0));
+            let (mut j, mut w) = (0, 0.0);
+            for i in 0..n {
+                while j < n && r[j].0 - r[i].0 <= 2.0 * tol_m {
+                    w += r[j].1;
+                    j += 1;
+                }
+                if w > best {
+                    (best, window) = (w, (i, j));
+                }
+                w -= r[i].1;
+            }
+            let (sw, swr) = r[window.0..window.1]
+                .iter()
+                .fold((0.0, 0.0), |(a, b), x| (a + x.1, b + x.1 * x.0));
+            alpha[k] = swr / sw.max(1e-12);
+            // A smooth score, so that the fine scan has a peak rather than a plateau.
+            total += r
+                .iter()
+                .map(|x| x.1 * (1.0 - ((x.0 - alpha[k]) / tol_m).powi(2)).max(0.0))
+                .sum::<f64>();
+        }
+        (total, alpha)
+    };
+    let mut best = (f64::NEG_INFINITY, [0.0; 2], 0.0);
+    let mut scan = |from: f64, step: f64, steps: usize| {
+        for i in 0..=steps {
+            let beta = from + i as f64 * step;
+            let (sc, alpha) = score(beta);
+            if sc > best.0 {
+                best = (sc, alpha, beta);
+            }
+        }
+        best.2
+    };
+    let coarse = scan(-0.1, 0.01, 20);
+    scan(coarse - 0.01, 0.002, 10);
+    (best.0 > 0.0).then_some([best.1[0], best.1[1], best.2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A side view's sections along a line of slope `beta`: the housing's, four of them
+    /// shifted 5 mm by a clamp ring, then the chuck's with its own intercept. A small
+    /// deterministic ripple stands in for the depth noise.
+    fn side_view(beta: f64) -> Vec<Centre> {
+        let ripple = |i: usize| 0.0002 * [1.0, -1.0, 0.5, -0.5, 0.0][i % 5];
+        (0..23)
+            .map(|i| {
+                let t = -0.07 + 0.01 * i as f64;
+                let (alpha, chuck) = if t < 0.095 {
+                    (0.003, false)
+                } else {
+                    (-0.001, true)
+                };
+                let clamp = if (0.055..0.095).contains(&t) {
+                    -0.005
+                } else {
+                    0.0
+                };
+                (t, alpha + beta * t + clamp + ripple(i), 1.0, chuck, 0.2)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn consensus_keeps_a_clamp_ring_out_of_the_side_view_line() {
+        let beta = 0.02;
+        let c = side_view(beta);
+        let plain = robust_line(&c, 0.0, 0.002, false).unwrap();
+        let cons = robust_line(&c, 0.0, 0.002, true).unwrap();
+        // The shifted run pulls the noise-scaled Tukey fit by over half a degree...
+        assert!((plain[2] - beta).abs() > 0.01, "{plain:?}");
+        // ... and the consensus line stays on the others.
+        assert!((cons[2] - beta).abs() < 0.002, "{cons:?}");
+        assert!((cons[0] + 0.001).abs() < 0.0005 && (cons[1] - 0.003).abs() < 0.0005);
+    }
+
+    #[test]
+    fn consensus_leaves_clean_sections_alone() {
+        let c: Vec<Centre> = side_view(-0.03)
+            .into_iter()
+            .map(|mut c| {
+                if (0.055..0.095).contains(&c.0) {
+                    c.1 += 0.005;
+                }
+                c
+            })
+            .collect();
+        let plain = robust_line(&c, 0.0, 0.002, false).unwrap();
+        let cons = robust_line(&c, 0.0, 0.002, true).unwrap();
+        assert!((plain[2] + 0.03).abs() < 0.002, "{plain:?}");
+        assert!((cons[2] - plain[2]).abs() < 0.001, "{cons:?} vs {plain:?}");
+    }
 }
