@@ -11,11 +11,11 @@ use nalgebra::{Point3, Vector3};
 use shared_types::CameraIntrinsics;
 
 /// (drill name, position max in m, orientation mean and max in degrees). Measured when the
-/// side-view sections were first taken by consensus: A 0.57° max, B 1.51°, DFKI 1.66°,
-/// Gazebo 2.99°, YCB 1.53°; all positions within 9.5 mm.
+/// side-view sections were taken by consensus and the ridge trusted less there: A 0.57°
+/// max, B 1.04°, DFKI 1.66°, Gazebo 2.99°, YCB 1.55°; all positions within 9.5 mm.
 const BOUNDS: [(&str, f64, f64, f64); 5] = [
     ("A", 0.006, 0.4, 1.0),
-    ("B", 0.006, 0.5, 2.0),
+    ("B", 0.006, 0.4, 1.5),
     ("dfki_power_drill_with_grip", 0.008, 1.0, 2.0),
     ("gazebo_cordless_drill", 0.011, 1.6, 3.3),
     ("ycb_035_power_drill", 0.011, 1.0, 2.0),

@@ -152,7 +152,7 @@ const MAX_CORRECTION_RAD: f64 = 0.2;
 /// Seen within this of square to the axis (|cos| of the view to it, 17°), the sections
 /// are the only evidence of the direction (the mirror plane has nothing to compare), and
 /// their line is also taken by consensus (see [`robust_line`]).
-const SIDE_VIEW_COS: f64 = 0.3;
+pub(crate) const SIDE_VIEW_COS: f64 = 0.3;
 /// Standard error of the section line's slope (tan of the angle) above which it is noise.
 const MAX_SLOPE_ERROR: f64 = 0.07;
 

@@ -11,7 +11,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::axis::{AxisFit, CameraGeometry, refine, resolve_sign, strip_score};
+use super::axis::{AxisFit, CameraGeometry, SIDE_VIEW_COS, refine, resolve_sign, strip_score};
 use super::mirror::fit_plane;
 use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band, find_band_in};
 use super::ridge::{RidgeFit, fuse};
@@ -121,8 +121,12 @@ pub(crate) fn fit(
     let (g, fit) = ctx.direction(g0, d1, grip_with);
     let ridge = super::ridge::ridge(body, g, fit.dir, cam.depth_sigma_m);
     // A camera below the body's top sees its crest only as a limb, which leans toward it
-    // by an amount that follows the body's radius: trust the ridge less.
-    let ridge_floor = if cam.height_m < top_m + 0.05 {
+    // by an amount that follows the body's radius: trust the ridge less. Seen square to
+    // the axis that lean is all in depth, the one coordinate the direction is read from
+    // there, while the sections' line is taken by consensus: less still.
+    let ridge_floor = if view.dot(&fit.dir).abs() < SIDE_VIEW_COS {
+        0.04
+    } else if cam.height_m < top_m + 0.05 {
         0.02
     } else {
         0.01
