@@ -90,6 +90,7 @@ impl RobustBuffers {
                 grip: Box::new(Profile::new()),
                 body: Vec::with_capacity(n),
                 lower: Vec::with_capacity(n),
+                spans: Vec::with_capacity(n),
             },
         }
     }

@@ -26,6 +26,8 @@ pub(crate) struct StandingBuffers {
     pub grip: Box<Profile>,
     pub body: Vec<Pt>,
     pub lower: Vec<Pt>,
+    /// Scratch for [`span_m`].
+    pub spans: Vec<f32>,
 }
 
 /// Highest battery top (grip band foot) accepted, as a fraction of the drill's height:
@@ -45,6 +47,7 @@ pub(crate) fn fit(
         grip,
         body,
         lower,
+        spans,
     } = bufs;
     // Horizontal viewing direction (from the camera's foot, the plane origin) and lateral.
     let mean = pts.iter().fold(Vector2::zeros(), |a, p| {
@@ -146,6 +149,19 @@ pub(crate) fn fit(
     let half_w = cfg.axis_strip_half_width_m;
     let (signed, _) = resolve_sign(body, g, dir, view, half_w, cfg.tip_reach_m);
     let dir = aligned(dir, signed);
+    // Off the axis, the body shows its length along it: 16 cm or more on every drill we
+    // have. A line along which it spans less than 12 cm, and more across, is the plane
+    // across the drill, which the coarse search can take from the side (and from afar,
+    // end-on, that plane too sends every reflection behind the drill).
+    if view.dot(&dir).abs() < 0.7 {
+        let along = span_m(body, g, dir, spans);
+        let across = span_m(body, g, Vector2::new(-dir.y, dir.x), spans);
+        if along < 0.12 && across > along + 0.04 {
+            return Err(EstimateError::OrientationUndetermined {
+                why: "the body runs across the chuck line",
+            });
+        }
+    }
     let (c, s) = (fit.tilt_rad.cos(), fit.tilt_rad.sin());
     Ok(PartFit {
         grip: Vector3::new(g.x, g.y, 0.5 * (band.lo + band.hi) as f64),
@@ -368,6 +384,22 @@ const STRIP_GAIN: f64 = 1.1;
 const ALT_COS: f64 = 0.9914;
 /// ... and wins by this much agreement.
 const ALT_MARGIN: f64 = 50.0;
+
+/// Extent of `pts` along `d` from the 2nd to the 98th percentile (a stray point or two
+/// at the box's edge does not count).
+fn span_m(pts: &[Pt], g: Vector2<f64>, d: Vector2<f64>, scratch: &mut Vec<f32>) -> f64 {
+    scratch.clear();
+    let (gx, gy, dx, dy) = (g.x as f32, g.y as f32, d.x as f32, d.y as f32);
+    scratch.extend(pts.iter().map(|p| (p.x - gx) * dx + (p.y - gy) * dy));
+    let n = scratch.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let (lo_i, hi_i) = (n / 50, n - 1 - n / 50);
+    let lo = *scratch.select_nth_unstable_by(lo_i, f32::total_cmp).1;
+    let hi = *scratch.select_nth_unstable_by(hi_i, f32::total_cmp).1;
+    (hi - lo) as f64
+}
 
 /// `d` signed to point the way of `like`.
 fn aligned(d: Vector2<f64>, like: Vector2<f64>) -> Vector2<f64> {
