@@ -24,6 +24,7 @@ mod ridge;
 mod sections;
 mod segment;
 mod standing;
+mod standing_grip;
 mod symmetry;
 
 use nalgebra::{Point3, Unit, Vector3};
