@@ -1,5 +1,6 @@
 //! A drill standing on its battery: grip band from the height profile, chuck axis from the
-//! body above it, grip centre from the visible half of the grip's cross-sections.
+//! body above it, grip centre from the visible half of the grip's cross-sections
+//! ([`super::standing_grip`]).
 //!
 //! The chuck direction, in order: a coarse mirror plane through the grip from free space
 //! ([`super::symmetry`]); cross-sections across it ([`super::axis::refine`]); the top ridge
@@ -7,7 +8,7 @@
 //! much of the body runs along it; the fine mirror plane by agreement
 //! ([`super::mirror`]), weighted by the view and its support, or chosen outright from the
 //! coarse line when the sections followed a side handle away; the sign last
-//! ([`super::axis::resolve_sign`]).
+//! ([`super::axis::resolve_sign`]); a line the body runs across is refused.
 
 use nalgebra::{Vector2, Vector3};
 
