@@ -61,6 +61,36 @@ pub(crate) fn fit_plane(
     d: Vector2<f64>,
     tau_m: f64,
 ) -> MirrorFit {
+    fit_grids(fs, pts, g, d, tau_m, &GRIDS)
+}
+
+/// [`fit_plane`] over ±51° of `d`: first every 3° and 2 mm on an eighth of the sample, then
+/// narrowing to the usual steps. For when the fits near the candidate lines find no plane
+/// at all: about as costly as one fit more.
+pub(crate) fn fit_plane_wide(
+    fs: &FreeSpace,
+    pts: &[Pt],
+    g: Vector2<f64>,
+    d: Vector2<f64>,
+    tau_m: f64,
+) -> MirrorFit {
+    fit_grids(fs, pts, g, d, tau_m, &WIDE_GRIDS)
+}
+
+const WIDE_GRIDS: [(f64, f64, f64, f64, usize); 3] = [
+    (51.0, 3.0, 0.006, 0.002, 8),
+    (3.0, 1.5, 0.002, 0.001, 4),
+    (1.0, 0.5, 0.001, 0.0005, 1),
+];
+
+fn fit_grids(
+    fs: &FreeSpace,
+    pts: &[Pt],
+    g: Vector2<f64>,
+    d: Vector2<f64>,
+    tau_m: f64,
+    grids: &[(f64, f64, f64, f64, usize)],
+) -> MirrorFit {
     let sample = Sample::new(fs, pts, pts.len().div_ceil(SAMPLE));
     // Offsets are along the first direction's normal, so that the grids share them.
     let n0 = Vector2::new(-d.y, d.x);
@@ -70,7 +100,7 @@ pub(crate) fn fit_plane(
         hits: 0,
         score: f64::NEG_INFINITY,
     };
-    for (half_deg, step_deg, half_m, step_m, every) in GRIDS {
+    for &(half_deg, step_deg, half_m, step_m, every) in grids {
         let centre = best;
         let a0 = centre.dir.y.atan2(centre.dir.x);
         let na = (half_deg / step_deg).round() as i32;

@@ -13,7 +13,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::axis::{AxisFit, CameraGeometry, SIDE_VIEW_COS, refine, resolve_sign, strip_score};
-use super::mirror::fit_plane;
+use super::mirror::{fit_plane, fit_plane_wide};
 use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band, find_band_in};
 use super::ridge::{RidgeFit, fuse};
 use super::standing_grip::{GripShape, grip_centre, grip_centre_cut};
@@ -287,6 +287,19 @@ impl AxisContext<'_> {
                 // Tens of degrees apart, the two are alternatives, not estimates to average.
                 return aligned(alt.dir, fused);
             }
+            // No reflection agrees near either line: from the side that is expected, but
+            // seen obliquely it means both lines are far off (a side handle took the coarse
+            // search and the sections further still). A plane that many reflections agree
+            // with, along which the body still runs, is then the drill's.
+            if alt.hits < NO_PLANE_HITS && mirror.is_none_or(|m| m.hits < NO_PLANE_HITS) {
+                let wide = fit_plane_wide(self.fs, pts, g, d1, MIRROR_TAU_M);
+                if wide.hits >= 100
+                    && wide.score > ALT_MARGIN
+                    && self.strip(g, wide.dir) >= 0.8 * self.strip(g, fused)
+                {
+                    return aligned(wide.dir, fused);
+                }
+            }
         }
         match mirror.filter(|m| m.score > 0.0) {
             Some(m) => {
@@ -386,6 +399,9 @@ const STRIP_GAIN: f64 = 1.1;
 const ALT_COS: f64 = 0.9914;
 /// ... and wins by this much agreement.
 const ALT_MARGIN: f64 = 50.0;
+/// Fewer agreeing reflections than this (scaled to all points) is no plane: 24 at most
+/// where the wide search then found nothing on the random sets, 276 where it did.
+const NO_PLANE_HITS: usize = 20;
 
 /// Extent of `pts` along `d` from the 2nd to the 98th percentile (a stray point or two
 /// at the box's edge does not count).

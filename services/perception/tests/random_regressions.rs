@@ -1,0 +1,97 @@
+//! Random scenes the robust method once got far wrong at normal confidence. Each must now
+//! be right, or refused as undetermined; never a confident wrong pose.
+
+use graspline_perception::metrics;
+use graspline_perception::{DepthImage, EstimateError, EstimatorConfig, GraspEstimator, PixelBox};
+use graspline_sim::{Simulator, scenario};
+use nalgebra::Vector3;
+
+struct Case {
+    seed: u64,
+    index: usize,
+    drill: &'static str,
+    /// Largest orientation error accepted, degrees.
+    ori_deg: f64,
+    /// Whether refusing the frame (orientation undetermined) passes too.
+    may_refuse: bool,
+}
+
+const CASES: [Case; 4] = [
+    // The coarse mirror search took the plane across the drill and the sections could not
+    // leave it (88° and 112° off): the body does not run along that line, so refuse.
+    // A procedural A seen from the side at 0.9 m; the DFKI mesh 1.4 m away, far to the
+    // side of the image, seen nearly end-on.
+    Case {
+        seed: 5,
+        index: 66,
+        drill: "a",
+        ori_deg: 20.0,
+        may_refuse: true,
+    },
+    Case {
+        seed: 11,
+        index: 72,
+        drill: "dfki_power_drill_with_grip",
+        ori_deg: 20.0,
+        may_refuse: true,
+    },
+    // Type B seen obliquely: its side handle took the coarse search 25° off and the
+    // sections another 20° (45° and 34° off); no reflection agreed near either line, and
+    // the wide mirror search finds the drill's plane.
+    Case {
+        seed: 23,
+        index: 98,
+        drill: "b",
+        ori_deg: 5.0,
+        may_refuse: false,
+    },
+    Case {
+        seed: 4,
+        index: 7,
+        drill: "b",
+        ori_deg: 5.0,
+        may_refuse: false,
+    },
+];
+
+#[test]
+fn once_far_wrong_now_right_or_refused() {
+    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    for c in CASES {
+        let what = format!("seed {} frame {}", c.seed, c.index);
+        let scenes = scenario::RandomScenes::new(scenario::RandomOptions {
+            seed: c.seed,
+            ..Default::default()
+        })
+        .expect("random scenes (the mesh drills must be in ../shared/data/drills)");
+        let scene = scenes.scene(c.index).expect("scene");
+        let f = Simulator::new(scene.intrinsics).render(&scene);
+        let truth = f.truth.drill.as_ref().expect("a drill in view");
+        assert_eq!(truth.name, c.drill, "{what} is another scene now");
+        let b = truth.bbox_xyxy.map(|v| v as f32);
+        let r = est.estimate(
+            &DepthImage {
+                depth: &f.image.depth,
+                intrinsics: &scene.intrinsics,
+            },
+            PixelBox {
+                x0: b[0],
+                y0: b[1],
+                x1: b[2],
+                y1: b[3],
+            },
+        );
+        match r {
+            Err(EstimateError::OrientationUndetermined { .. }) if c.may_refuse => {}
+            Ok(g) => {
+                let ori = metrics::orientation_error_deg(
+                    &g.chuck_axis,
+                    &Vector3::from(truth.chuck_axis),
+                    &Vector3::from(f.truth.floor_normal),
+                );
+                assert!(ori < c.ori_deg, "{what}: {ori:.1} deg off");
+            }
+            Err(e) => panic!("{what}: refused: {e}"),
+        }
+    }
+}
