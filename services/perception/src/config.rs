@@ -154,6 +154,10 @@ pub struct RobustConfig {
     /// Body reaching further than this from the grip along the axis is the chuck side;
     /// nearer is the back of the motor housing.
     pub tip_reach_m: f64,
+    /// Nearest depth the camera returns (0.4 m for a Kinect-like structured-light camera;
+    /// 0 if it sees down to the lens). Within 2 cm of it, the end of the drill toward
+    /// the camera may be cut off, and how far it reaches says nothing.
+    pub min_range_m: f64,
     /// Depth noise the fits allow for, sigma(z) = a + b (z - 0.4)^2 + c z^2 (axial noise
     /// plus disparity quantisation of a structured-light camera; 0 for an ideal one).
     pub depth_noise_m: f64,
@@ -195,6 +199,7 @@ impl Default for RobustConfig {
             mirror_no_return: 0.5,
             chuck_length_m: 0.06,
             tip_reach_m: 0.095,
+            min_range_m: 0.4,
             depth_noise_m: 0.0012,
             depth_noise_per_m2: 0.0019,
             depth_quant_per_m2: 0.0008,

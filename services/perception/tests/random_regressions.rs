@@ -16,7 +16,7 @@ struct Case {
     may_refuse: bool,
 }
 
-const CASES: [Case; 4] = [
+const CASES: [Case; 6] = [
     // The coarse mirror search took the plane across the drill and the sections could not
     // leave it (88° and 112° off): the body does not run along that line, so refuse.
     // A procedural A seen from the side at 0.9 m; the DFKI mesh 1.4 m away, far to the
@@ -51,6 +51,23 @@ const CASES: [Case; 4] = [
         drill: "b",
         ori_deg: 5.0,
         may_refuse: false,
+    },
+    // 0.44-0.46 m away, the chuck toward the camera comes nearer than its 0.4 m minimum
+    // range and is cut off there; the short near end was taken for the back of the housing
+    // (178-180° off). Both ends short and the near one cut: refuse.
+    Case {
+        seed: 2,
+        index: 217,
+        drill: "a",
+        ori_deg: 20.0,
+        may_refuse: true,
+    },
+    Case {
+        seed: 1,
+        index: 269,
+        drill: "ycb_035_power_drill",
+        ori_deg: 20.0,
+        may_refuse: true,
     },
 ];
 

@@ -74,12 +74,18 @@ impl ReachHist {
 }
 
 /// Chooses the sign of `d` so that it points from the grip toward the chuck.
-/// Returns the signed direction and a 0..1 margin of the decision.
+/// Returns the signed direction and a 0..1 margin of the decision; `None` if the ends
+/// cannot tell.
 ///
 /// The end of the body nearer the camera is always in view, while the far end hides
 /// behind the body (the chuck is thinner than the housing it sits on): seen within 60° of
 /// the axis, only the near end's reach is trusted. From the side both ends are in view and
 /// the longer reach is the chuck.
+///
+/// With `near_cut`, the camera's minimum range cut the near end off: its reach is then a
+/// lower bound like the far one's. Either end reaching as far as only a chuck does decides;
+/// two short ends do not (a back cut short, or a chuck; at 0.45 m, chucks toward the camera
+/// were taken for backs this way).
 pub(crate) fn resolve_sign(
     pts: &[Pt],
     g: Vector2<f64>,
@@ -87,7 +93,8 @@ pub(crate) fn resolve_sign(
     view: Vector2<f64>,
     half_width_m: f64,
     tip_reach_m: f64,
-) -> (Vector2<f64>, f64) {
+    near_cut: bool,
+) -> Option<(Vector2<f64>, f64)> {
     let mut hist = ReachHist::default();
     let (mut n_pos, mut n_neg, mut n) = (0usize, 0usize, 0usize);
     for p in pts {
@@ -120,6 +127,14 @@ pub(crate) fn resolve_sign(
         let near_tip_m = tip_reach_m + 0.015;
         if far >= near + 0.02 {
             (!near_is_pos, (far - near - 0.01) / 0.03)
+        } else if near_cut {
+            if near >= near_tip_m {
+                (near_is_pos, (near - near_tip_m) / 0.03)
+            } else if far >= near_tip_m {
+                (!near_is_pos, (far - near_tip_m) / 0.03)
+            } else {
+                return None;
+            }
         } else {
             let chuck_near = near >= near_tip_m;
             (near_is_pos == chuck_near, (near - near_tip_m).abs() / 0.03)
@@ -132,7 +147,7 @@ pub(crate) fn resolve_sign(
         let chuck_seen = e >= tip_reach_m;
         (on_pos == chuck_seen, (e - tip_reach_m).abs() / 0.03)
     };
-    (if positive { d } else { -d }, margin.min(1.0))
+    Some((if positive { d } else { -d }, margin.min(1.0)))
 }
 
 /// Result of [`refine`].
@@ -357,12 +372,36 @@ mod tests {
         let (g, view) = (Vector2::zeros(), Vector2::y());
         // +y leads away from the camera; either starting sign must end pointing away.
         for d in [Vector2::y(), -Vector2::y()] {
-            let (s, _) = resolve_sign(&pts, g, d, view, 0.045, 0.095);
+            let (s, _) = resolve_sign(&pts, g, d, view, 0.045, 0.095, false).unwrap();
             assert!(s.y > 0.9, "from {d:?}: {s:?}");
         }
         // Seen from the front, the chuck's end comes toward the camera, reaching far.
         let flipped: Vec<Pt> = pts.iter().map(|p| Pt::new(p.x, -1.9 * p.y, p.z)).collect();
-        let (s, _) = resolve_sign(&flipped, g, Vector2::y(), -view, 0.045, 0.095);
+        let (s, _) = resolve_sign(&flipped, g, Vector2::y(), -view, 0.045, 0.095, false).unwrap();
         assert!(s.y > 0.9, "{s:?}");
+    }
+
+    /// The same view from behind, with the near end cut off by the camera's minimum range
+    /// 6 cm from the grip: that short end no longer says it is the back, and nothing else
+    /// tells. Cut 12 cm from the grip, only a chuck reaches that far.
+    #[test]
+    fn sign_with_the_near_end_cut_off() {
+        let body = |cut_m: f32| {
+            let mut pts = Vec::new();
+            for i in 0..300 {
+                pts.push(Pt::new(0.01 * ((i % 5) as f32 - 2.0), -cut_m, 0.2));
+            }
+            for i in 0..80 {
+                pts.push(Pt::new(0.0, -cut_m + 0.13 * i as f32 / 80.0, 0.23));
+            }
+            pts
+        };
+        let (g, view) = (Vector2::zeros(), Vector2::y());
+        let short = body(0.06);
+        assert!(resolve_sign(&short, g, Vector2::y(), view, 0.045, 0.095, true).is_none());
+        assert!(resolve_sign(&short, g, Vector2::y(), view, 0.045, 0.095, false).is_some());
+        let long = body(0.12);
+        let (s, _) = resolve_sign(&long, g, Vector2::y(), view, 0.045, 0.095, true).unwrap();
+        assert!(s.y < -0.9, "the near end is the chuck: {s:?}");
     }
 }

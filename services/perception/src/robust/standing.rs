@@ -109,11 +109,18 @@ pub(crate) fn fit(
         spacing_per_m,
         depth_sigma_m: cfg.depth_sigma_m(range_m),
     };
+    // A face of the body at the camera's minimum range is where the range cut it off.
+    let at_min_range = body
+        .iter()
+        .filter(|p| fs.basis.point(&p.cast::<f64>()).z < cfg.min_range_m + NEAR_CUT_MARGIN_M)
+        .count();
+    let near_cut = at_min_range >= NEAR_CUT_POINTS;
     let ctx = AxisContext {
         cfg,
         fs,
         body,
         lower,
+        near_cut,
         view,
         h_ref: band.hi as f64 + 0.04,
         cam,
@@ -149,7 +156,11 @@ pub(crate) fn fit(
     // The coarse line can be tens of degrees off; its sign is judged again on the final
     // line, whose view angle decides which end is the trustworthy near one.
     let half_w = cfg.axis_strip_half_width_m;
-    let (signed, _) = resolve_sign(body, g, dir, view, half_w, cfg.tip_reach_m);
+    let (signed, _) = resolve_sign(body, g, dir, view, half_w, cfg.tip_reach_m, near_cut).ok_or(
+        EstimateError::OrientationUndetermined {
+            why: "the end toward the camera is cut off by its minimum range",
+        },
+    )?;
     let dir = aligned(dir, signed);
     // Off the axis, the body shows its length along it: 16 cm or more on every drill we
     // have. A line along which it spans less than 12 cm, and more across, is the plane
@@ -208,6 +219,8 @@ struct AxisContext<'a> {
     fs: &'a FreeSpace<'a>,
     body: &'a [Pt],
     lower: &'a [Pt],
+    /// The body's end toward the camera may be cut off by its minimum range.
+    near_cut: bool,
     view: Vector2<f64>,
     h_ref: f64,
     cam: CameraGeometry,
@@ -247,7 +260,17 @@ impl AxisContext<'_> {
         let d = self.search(g0, angle(d) - 4f64.to_radians(), 1f64.to_radians(), 9, 300);
         let strip_frac = (self.strip(g0, d) / self.body.len() as f64).clamp(0.0, 1.0);
         let half_w = self.cfg.axis_strip_half_width_m;
-        let (d, margin) = resolve_sign(self.body, g0, d, self.view, half_w, self.cfg.tip_reach_m);
+        // Undecided here, the final line's sign decides (or refuses).
+        let (d, margin) = resolve_sign(
+            self.body,
+            g0,
+            d,
+            self.view,
+            half_w,
+            self.cfg.tip_reach_m,
+            self.near_cut,
+        )
+        .unwrap_or((d, 0.0));
         (d, strip_frac, margin)
     }
 
@@ -388,6 +411,12 @@ impl AxisContext<'_> {
 /// depth noise: on the random set (structured light) a window of 3 mm + 1-2 sigma did no
 /// better there and biased the ideal-depth paper set by up to 2°.
 const MIRROR_TAU_M: f64 = 0.003;
+
+/// This many body points within this of the camera's minimum range are a face cut off
+/// there (depth noise and disparity steps put the cut within 3 mm; a drill's end that
+/// stops short of the range by a centimetre has none).
+const NEAR_CUT_POINTS: usize = 20;
+const NEAR_CUT_MARGIN_M: f64 = 0.005;
 
 /// Directions farther apart than this (cos 8°) are alternatives, not estimates to average.
 const FAR_COS: f64 = 0.990;
