@@ -176,7 +176,7 @@ impl Default for RobustConfig {
             max_band_samples: 900,
             band_below_frac: 0.5,
             band_side_frac: 0.3,
-            plane_iterations: 80,
+            plane_iterations: 120,
             plane_tol_m: 0.005,
             plane_tol_per_m2: 0.004,
             max_plane_tilt_deg: 50.0,

@@ -74,16 +74,20 @@ pub(crate) struct SupportFit {
     pub below: usize,
 }
 
-/// Finds the support plane among `points`. `mask` is scratch (one flag per point).
+/// Finds the support plane among `points`; those in `floor_hint` are likely on it, and
+/// every other hypothesis is drawn from them alone, for when the floor is a small part of
+/// the rest (far away, with a low camera, most of the floor returns nothing).
+/// `mask` is scratch (one flag per point).
 pub(crate) fn fit_support_plane(
     points: &[Vector3<f32>],
+    floor_hint: std::ops::Range<usize>,
     params: &PlaneParams,
     rng: &mut Pcg32,
     mask: &mut Vec<bool>,
 ) -> Option<SupportFit> {
     mask.clear();
     mask.resize(points.len(), true);
-    let mut fit = ransac(points, mask, params, rng)?;
+    let mut fit = ransac(points, mask, floor_hint.clone(), params, rng)?;
     // A plane with a lot of data under it is a box top or a flank: look below it, twice
     // at most (floor under a box under a drill is as deep as scenes get).
     for _ in 0..2 {
@@ -96,13 +100,16 @@ pub(crate) fn fit_support_plane(
         if below < 30 || below * 6 < fit.inliers {
             break;
         }
-        match ransac(points, mask, params, rng) {
+        match ransac(points, mask, floor_hint.clone(), params, rng) {
             Some(lower) if lower.inliers >= 30 => fit = lower,
             _ => break,
         }
     }
     Some(fit)
 }
+
+/// Fewest active hinted points worth drawing hypotheses from alone.
+const MIN_HINT: usize = 30;
 
 /// Most points a RANSAC hypothesis is scored on (about 500 are picked).
 const SCORE_SAMPLE: usize = 1024;
@@ -111,6 +118,7 @@ const SCORE_SAMPLE: usize = 1024;
 fn ransac(
     points: &[Vector3<f32>],
     mask: &[bool],
+    hint: std::ops::Range<usize>,
     params: &PlaneParams,
     rng: &mut Pcg32,
 ) -> Option<SupportFit> {
@@ -138,14 +146,25 @@ fn ransac(
     }
     let subset = &subset[..m];
     let mut best: Option<(Plane, usize)> = None;
-    let pick = |rng: &mut Pcg32| loop {
-        let i = rng.random_range(0..n);
+    let hint = hint.start.min(n)..hint.end.min(n);
+    let use_hint = mask[hint.clone()].iter().filter(|m| **m).count() >= MIN_HINT;
+    let pick = |rng: &mut Pcg32, from: std::ops::Range<usize>| loop {
+        let i = rng.random_range(from.clone());
         if mask[i] {
             return i;
         }
     };
-    for _ in 0..params.iterations {
-        let (i, j, k) = (pick(rng), pick(rng), pick(rng));
+    for it in 0..params.iterations {
+        let from = if use_hint && it % 2 == 1 {
+            hint.clone()
+        } else {
+            0..n
+        };
+        let (i, j, k) = (
+            pick(rng, from.clone()),
+            pick(rng, from.clone()),
+            pick(rng, from),
+        );
         if i == j || j == k || i == k {
             continue;
         }
@@ -212,8 +231,54 @@ mod tests {
             min_up_cos: 0.64,
         };
         let mut rng = Pcg32::seed_from_u64(1);
-        let fit = fit_support_plane(&pts, &params, &mut rng, &mut Vec::new()).unwrap();
+        let fit = fit_support_plane(&pts, 0..0, &params, &mut rng, &mut Vec::new()).unwrap();
         assert!((fit.plane.normal - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-6);
         assert!((fit.plane.offset_m - 0.5).abs() < 1e-6);
+    }
+
+    /// Far away with a low camera, the floor is a tenth of the points among clutter: three
+    /// random points are all on it once in a thousand draws. Drawn from the rows below the
+    /// box (the hint), it is found whatever the seed.
+    #[test]
+    fn finds_a_sparse_floor_from_the_hint() {
+        let mut pts = Vec::new();
+        let mut r = Pcg32::seed_from_u64(7);
+        for _ in 0..2000 {
+            // Clutter: a cloud in front of the floor, nowhere planar.
+            pts.push(Vector3::new(
+                r.random_range(-0.3..0.3),
+                r.random_range(-0.2..0.3),
+                r.random_range(1.2..1.6),
+            ));
+        }
+        let hint_from = pts.len();
+        for i in 0..200 {
+            let x = -0.3 + 0.6 * (i % 20) as f32 / 20.0;
+            let z = 1.2 + 0.4 * (i / 20) as f32 / 10.0;
+            pts.push(Vector3::new(x, 0.35, z));
+        }
+        let params = PlaneParams {
+            iterations: 120,
+            tol_m: 0.005,
+            tol_per_m2: 0.0,
+            min_up_cos: 0.64,
+        };
+        for seed in 0..10 {
+            let mut rng = Pcg32::seed_from_u64(seed);
+            let fit = fit_support_plane(
+                &pts,
+                hint_from..pts.len(),
+                &params,
+                &mut rng,
+                &mut Vec::new(),
+            )
+            .unwrap();
+            assert!(
+                (fit.plane.normal - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-3,
+                "seed {seed}: {:?}",
+                fit.plane
+            );
+            assert!((fit.plane.offset_m - 0.35).abs() < 1e-3, "seed {seed}");
+        }
     }
 }

@@ -137,12 +137,22 @@ pub(crate) fn estimate(
         v1: (rect.v1 + below).min(h),
     };
     let band_stride = stride_for(band.area() - rect.area(), cfg.max_band_samples);
-    for_each_point(depth, &band, band_stride, |u, v, p| {
-        let inside = u >= rect.u0 && u < rect.u1 && v >= rect.v0 && v < rect.v1;
-        if !inside {
+    let beside = PixelRect {
+        v1: rect.v1,
+        ..band
+    };
+    for_each_point(depth, &beside, band_stride, |u, _, p| {
+        if u < rect.u0 || u >= rect.u1 {
             buf.plane_pts.push(p);
         }
     });
+    // Below the box is mostly the floor in front of the drill: RANSAC draws from it too.
+    let below_from = buf.plane_pts.len();
+    let below = PixelRect {
+        v0: rect.v1,
+        ..band
+    };
+    for_each_point(depth, &below, band_stride, |_, _, p| buf.plane_pts.push(p));
     let params = PlaneParams {
         iterations: cfg.plane_iterations,
         tol_m: cfg.plane_tol_m,
@@ -150,9 +160,15 @@ pub(crate) fn estimate(
         min_up_cos: cfg.max_plane_tilt_deg.to_radians().cos(),
     };
     let mut rng = Pcg32::seed_from_u64(cfg.seed);
-    let support = fit_support_plane(&buf.plane_pts, &params, &mut rng, &mut buf.mask)
-        .filter(|f| f.inliers >= 30)
-        .ok_or(EstimateError::NoSupportPlane)?;
+    let support = fit_support_plane(
+        &buf.plane_pts,
+        below_from..buf.plane_pts.len(),
+        &params,
+        &mut rng,
+        &mut buf.mask,
+    )
+    .filter(|f| f.inliers >= 30)
+    .ok_or(EstimateError::NoSupportPlane)?;
     let plane = support.plane;
     let basis =
         PlaneBasis::new(&plane.normal, plane.offset_m).ok_or(EstimateError::NoSupportPlane)?;
