@@ -12,7 +12,7 @@ use shared_types::CameraIntrinsics;
 
 /// (drill name, position max in m, orientation mean and max in degrees). Measured when the
 /// side-view sections were taken by consensus and the ridge trusted less there: A 0.57°
-/// max, B 1.04°, DFKI 1.66°, Gazebo 2.99°, YCB 1.55°; all positions within 9.5 mm.
+/// max, B 1.04°, DFKI 1.66°, Gazebo 2.99°, YCB 1.55°; all positions within 9.8 mm.
 const BOUNDS: [(&str, f64, f64, f64); 5] = [
     ("A", 0.006, 0.4, 1.0),
     ("B", 0.006, 0.4, 1.5),
