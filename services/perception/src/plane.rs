@@ -111,7 +111,8 @@ pub(crate) fn fit_support_plane(
 /// Fewest active hinted points worth drawing hypotheses from alone.
 const MIN_HINT: usize = 30;
 
-/// Most points a RANSAC hypothesis is scored on (about 500 are picked).
+/// Most points a RANSAC hypothesis is scored on (about 340 are picked: 120 hypotheses on
+/// them cost what 80 did on 500).
 const SCORE_SAMPLE: usize = 1024;
 
 /// RANSAC over the points whose `mask` is set, then least-squares refinement.
@@ -129,7 +130,7 @@ fn ransac(
     }
     // Score hypotheses on a sparse subset, gathered once (walking every point for each
     // hypothesis cost more than the scoring); refinement uses everything.
-    let score_step = (active / 500).max(1);
+    let score_step = (active / 340).max(1);
     let mut subset = [(Vector3::<f32>::zeros(), 0.0f64); SCORE_SAMPLE];
     let mut m = 0;
     for (p, _) in points
