@@ -32,13 +32,25 @@ pub(crate) struct MirrorFit {
     pub score: f64,
 }
 
-/// The grids of [`fit_plane`]: (half range and step of the angle in degrees, of the offset
-/// in metres, every how many sample points). The first grid on a quarter of the sample
-/// finds the peak, about a millimetre wide in offset and a few degrees in angle; the
-/// second, on all of it, places it. A wider tolerance would not widen the peak but bias it
-/// (reflections just behind the visible surface would count as on it).
-const GRIDS: [(f64, f64, f64, f64, usize); 2] =
-    [(7.5, 1.5, 0.006, 0.001, 4), (1.0, 0.5, 0.001, 0.0005, 1)];
+/// The steps of a [`fit_plane`] search, coarse to fine: (half range and step of the angle
+/// in degrees, of the offset in metres, every how many sample points). Each grid is
+/// centred on the best of the one before.
+pub(crate) type Grids = [(f64, f64, f64, f64, usize)];
+
+/// Within ±7.5° and ±6 mm of the input. The first grid on a quarter of the sample finds the
+/// peak, about a millimetre wide in offset and a few degrees in angle; the second, on all
+/// of it, places it. A wider tolerance would not widen the peak but bias it (reflections
+/// just behind the visible surface would count as on it).
+pub(crate) const NEAR: &Grids = &[(7.5, 1.5, 0.006, 0.001, 4), (1.0, 0.5, 0.001, 0.0005, 1)];
+
+/// Within ±51°: every 3° and 2 mm on an eighth of the sample, then narrowing to the steps
+/// of [`NEAR`]. For when no plane agrees near the candidate lines; about as costly as one
+/// near search more.
+pub(crate) const WIDE: &Grids = &[
+    (51.0, 3.0, 0.006, 0.002, 8),
+    (3.0, 1.5, 0.002, 0.001, 4),
+    (1.0, 0.5, 0.001, 0.0005, 1),
+];
 
 /// At most this many points take part in a mirror fit.
 const SAMPLE: usize = 512;
@@ -52,44 +64,15 @@ const SELF_MIRROR_M: f32 = 0.01;
 const MAX_HALF_WIDTH_M: f32 = 0.05;
 
 /// The mirror plane near the vertical plane through `g` (plane coordinates) along `d`,
-/// within ±7.5° and ±6 mm of it; `tau_m` is how near the observed surface a reflection must
-/// land to agree. `d`'s sign is kept.
+/// searched over `grids`; `tau_m` is how near the observed surface a reflection must land
+/// to agree. `d`'s sign is kept.
 pub(crate) fn fit_plane(
     fs: &FreeSpace,
     pts: &[Pt],
     g: Vector2<f64>,
     d: Vector2<f64>,
     tau_m: f64,
-) -> MirrorFit {
-    fit_grids(fs, pts, g, d, tau_m, &GRIDS)
-}
-
-/// [`fit_plane`] over ±51° of `d`: first every 3° and 2 mm on an eighth of the sample, then
-/// narrowing to the usual steps. For when the fits near the candidate lines find no plane
-/// at all: about as costly as one fit more.
-pub(crate) fn fit_plane_wide(
-    fs: &FreeSpace,
-    pts: &[Pt],
-    g: Vector2<f64>,
-    d: Vector2<f64>,
-    tau_m: f64,
-) -> MirrorFit {
-    fit_grids(fs, pts, g, d, tau_m, &WIDE_GRIDS)
-}
-
-const WIDE_GRIDS: [(f64, f64, f64, f64, usize); 3] = [
-    (51.0, 3.0, 0.006, 0.002, 8),
-    (3.0, 1.5, 0.002, 0.001, 4),
-    (1.0, 0.5, 0.001, 0.0005, 1),
-];
-
-fn fit_grids(
-    fs: &FreeSpace,
-    pts: &[Pt],
-    g: Vector2<f64>,
-    d: Vector2<f64>,
-    tau_m: f64,
-    grids: &[(f64, f64, f64, f64, usize)],
+    grids: &Grids,
 ) -> MirrorFit {
     let sample = Sample::new(fs, pts, pts.len().div_ceil(SAMPLE));
     // Offsets are along the first direction's normal, so that the grids share them.

@@ -13,7 +13,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::axis::{AxisFit, CameraGeometry, SIDE_VIEW_COS, refine, resolve_sign, strip_score};
-use super::mirror::{fit_plane, fit_plane_wide};
+use super::mirror::{NEAR, WIDE, fit_plane};
 use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band, find_band_in};
 use super::ridge::{RidgeFit, fuse};
 use super::standing_grip::{GripShape, grip_centre, grip_centre_cut};
@@ -298,10 +298,10 @@ impl AxisContext<'_> {
         let obliqueness = ((self.view.dot(&fused).abs() - 0.3) / 0.3).clamp(0.0, 1.0);
         let ridge_backs = ridge.is_some_and(|r| r.is_tight() && r.dir.dot(&fused).abs() > ALT_COS);
         let try_alt = fused.dot(&d1).abs() < ALT_COS && !ridge_backs;
-        let mirror =
-            (obliqueness > 0.0 || try_alt).then(|| fit_plane(self.fs, pts, g, fused, MIRROR_TAU_M));
+        let mirror = (obliqueness > 0.0 || try_alt)
+            .then(|| fit_plane(self.fs, pts, g, fused, MIRROR_TAU_M, NEAR));
         if try_alt {
-            let alt = fit_plane(self.fs, pts, g, d1, MIRROR_TAU_M);
+            let alt = fit_plane(self.fs, pts, g, d1, MIRROR_TAU_M, NEAR);
             let to_beat = mirror.map_or(0.0, |m| m.score.max(0.0)) + ALT_MARGIN;
             if alt.hits >= 100
                 && alt.score > to_beat
@@ -315,7 +315,7 @@ impl AxisContext<'_> {
             // search and the sections further still). A plane that many reflections agree
             // with, along which the body still runs, is then the drill's.
             if alt.hits < NO_PLANE_HITS && mirror.is_none_or(|m| m.hits < NO_PLANE_HITS) {
-                let wide = fit_plane_wide(self.fs, pts, g, d1, MIRROR_TAU_M);
+                let wide = fit_plane(self.fs, pts, g, d1, MIRROR_TAU_M, WIDE);
                 if wide.hits >= 100
                     && wide.score > ALT_MARGIN
                     && self.strip(g, wide.dir) >= 0.8 * self.strip(g, fused)
