@@ -80,7 +80,6 @@ pub(crate) fn robust_line(
     consensus: bool,
 ) -> Option<[f64; 4]> {
     type C = Centre;
-    let base = |c: &C| if c.3 { 2.0 * c.2 } else { c.2 };
     // Weighted least squares for (alpha_chuck, alpha_housing, beta).
     let fit = |weight: &dyn Fn(&C) -> f64| -> Option<[f64; 3]> {
         let mut m = nalgebra::Matrix3::<f64>::zeros();
@@ -123,17 +122,13 @@ pub(crate) fn robust_line(
     };
     let irls = |mut p: [f64; 3], scale: f64| -> Option<[f64; 3]> {
         for _ in 0..3 {
-            let w = |c: &C| {
-                let r = (c.1 - if c.3 { p[0] } else { p[1] } - p[2] * c.0) / scale;
-                base(c) * (1.0 - r * r).max(0.0).powi(2)
-            };
-            p = fit(&w)?;
+            p = fit(&|c: &C| tukey_weight(c, &p, scale))?;
         }
         Some(p)
     };
     // Residual scale: sub-millimetre for clean sections, more with depth noise.
     let mut scale = 4.685 * (0.0015 + sigma_m);
-    let mut p = irls(fit(&base)?, scale)?;
+    let mut p = irls(fit(&base_weight)?, scale)?;
     if consensus && anchor == 0.0 {
         let tol_m = sigma_m.max(0.001);
         // Polished with a scale tight enough to keep the shifted run out.
@@ -145,15 +140,11 @@ pub(crate) fn robust_line(
     }
     // Standard error of the slope from the final weighted residuals: a loose slope is
     // noise (few sections over a short stretch), not a direction.
-    let w = |c: &C| {
-        let r = (c.1 - if c.3 { p[0] } else { p[1] } - p[2] * c.0) / scale;
-        base(c) * (1.0 - r * r).max(0.0).powi(2)
-    };
     let (mut sw, mut st, mut stt, mut sr2, mut n) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for c in centres {
-        let wi = w(c);
+        let wi = tukey_weight(c, &p, scale);
         if wi > 0.0 {
-            let r = c.1 - if c.3 { p[0] } else { p[1] } - p[2] * c.0;
+            let r = residual(c, &p);
             sw += wi;
             st += wi * c.0;
             stt += wi * c.0 * c.0;
@@ -170,13 +161,30 @@ pub(crate) fn robust_line(
     Some([p[0], p[1], p[2], se_beta])
 }
 
+/// A section's weight before reweighting: the chuck's sections are true circles and
+/// count double.
+fn base_weight(c: &Centre) -> f64 {
+    if c.3 { 2.0 * c.2 } else { c.2 }
+}
+
+/// Lateral offset of a section centre from the line (alpha_chuck, alpha_housing, beta).
+fn residual(c: &Centre, p: &[f64; 3]) -> f64 {
+    c.1 - if c.3 { p[0] } else { p[1] } - p[2] * c.0
+}
+
+/// [`base_weight`] times Tukey's biweight of the residual at `scale`.
+fn tukey_weight(c: &Centre, p: &[f64; 3], scale: f64) -> f64 {
+    let r = residual(c, p) / scale;
+    base_weight(c) * (1.0 - r * r).max(0.0).powi(2)
+}
+
 /// How far (in slope, about 3°) the consensus line may lie from the least-squares one.
 const CONSENSUS_REACH: f64 = 0.05;
 
 /// The line (alpha_chuck, alpha_housing, beta) that the most section centres lie within
 /// `tol_m` of: slopes scanned coarsely over ±0.1 and then finely, each scored by the
-/// heaviest 2 `tol_m` window of residuals per part (the chuck's count double, as in
-/// [`robust_line`]) and that window's mean as the part's intercept.
+/// heaviest 2 `tol_m` window of residuals per part (weighted by [`base_weight`]) and that
+/// window's mean as the part's intercept.
 fn consensus_line(centres: &[Centre], tol_m: f64) -> Option<[f64; 3]> {
     const MAX: usize = 64;
     if centres.len() < 4 || centres.len() > MAX {
@@ -189,7 +197,7 @@ fn consensus_line(centres: &[Centre], tol_m: f64) -> Option<[f64; 3]> {
             let mut r = [(0.0f64, 0.0f64); MAX];
             let mut n = 0;
             for c in centres.iter().filter(|c| c.3 == chuck) {
-                r[n] = (c.1 - beta * c.0, if chuck { 2.0 * c.2 } else { c.2 });
+                r[n] = (c.1 - beta * c.0, base_weight(c));
                 n += 1;
             }
             if n == 0 {
