@@ -85,19 +85,12 @@ fn once_far_wrong_now_right_or_refused() {
         let f = Simulator::new(scene.intrinsics).render(&scene);
         let truth = f.truth.drill.as_ref().expect("a drill in view");
         assert_eq!(truth.name, c.drill, "{what} is another scene now");
-        let b = truth.bbox_xyxy.map(|v| v as f32);
-        let r = est.estimate(
-            &DepthImage {
-                depth: &f.image.depth,
-                intrinsics: &scene.intrinsics,
-            },
-            PixelBox {
-                x0: b[0],
-                y0: b[1],
-                x1: b[2],
-                y1: b[3],
-            },
-        );
+        let [x0, y0, x1, y1] = truth.bbox_xyxy.map(|v| v as f32);
+        let depth = DepthImage {
+            depth: &f.image.depth,
+            intrinsics: &scene.intrinsics,
+        };
+        let r = est.estimate(&depth, PixelBox { x0, y0, x1, y1 });
         match r {
             Err(EstimateError::OrientationUndetermined { .. }) if c.may_refuse => {}
             Ok(g) => {
