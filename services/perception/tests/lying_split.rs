@@ -1,7 +1,8 @@
 //! A lying drill seen from low (camera 0.2-0.3 m up): the part in front, battery or body,
 //! hides the grip's foot and the other part's, so the floor grid splits the drill and the
 //! part kept alone shows no grip band. The pieces beside it are joined, and the fit on
-//! them is kept only where they lie as a hidden part would.
+//! them is kept only where they lie as a hidden part would; failing that, the drill is
+//! read as two strips with the grip hidden between them.
 mod support;
 
 use graspline_perception::{
@@ -59,10 +60,12 @@ fn split_drill_is_joined() {
 }
 
 /// Joined fits that read the band on the far part (grip 6-7 cm off, one reversed) before
-/// the grip had to lie between the parts: now refused.
+/// the grip had to lie between the parts: now refused, or placed from the battery with the
+/// grip hidden (`robust/lying_gap.rs`), which must then be right.
 #[test]
 fn joined_grip_on_the_far_part_is_refused() {
     let mut est = GraspEstimator::new(EstimatorConfig::default());
+    let mut placed = 0;
     for (name, drill, h, dist, yaw) in [
         ("A", DrillSpec::A, 0.2, 0.7, 75.0),
         ("A", DrillSpec::A, 0.2, 1.0, 255.0),
@@ -73,10 +76,12 @@ fn joined_grip_on_the_far_part_is_refused() {
         let f = low(drill, h, dist, yaw);
         if let Ok(g) = estimate(&mut est, &f) {
             let (pos, ori) = errors(&g, &f);
-            panic!(
-                "{name} h {h} d {dist} yaw {yaw}: {:.1} mm, {ori:.1} deg",
-                pos * 1e3
-            );
+            let what = format!("{name} h {h} d {dist} yaw {yaw}");
+            assert!(pos < 0.025, "{what}: position error {:.1} mm", pos * 1e3);
+            assert!(ori < 3.0, "{what}: orientation error {ori:.2} deg");
+            placed += 1;
         }
     }
+    // Two of them show body and battery as two clean strips (17-19 mm, under 2 deg).
+    assert_eq!(placed, 2, "frames placed with the grip hidden");
 }

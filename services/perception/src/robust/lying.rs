@@ -13,7 +13,7 @@ use nalgebra::{Vector2, Vector3};
 
 use super::axis::{CameraGeometry, refine};
 use super::lying_sign::chuck_sign;
-use super::profile::{Band, MAX_SLICES, Profile, find_band};
+use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band_in};
 use super::{PartFit, Pt};
 use crate::EstimateError;
 
@@ -30,13 +30,22 @@ pub(crate) fn fit(
         a + Vector2::new(p.x as f64, p.y as f64)
     }) / n;
     let view = centre.try_normalize(1e-9).unwrap_or(Vector2::y());
-    // Coarse 6° search for the clearest grip band, then 1° around it.
+    // Coarse 6° search for the clearest grip band, then 1° around it. Seen from low, the
+    // grip behind the part in front shows only a few points: if no band is found, its
+    // core may be sparse.
     let mut best = (0.0, 0.0f32);
-    for i in 0..30 {
-        let th = i as f64 * 6f64.to_radians();
-        let c = band_contrast(pts, centre, th, slice_m, jump_m, profile);
-        if c > best.1 {
-            best = (th, c);
+    let mut core = CoreSearch::DEFAULT;
+    for sparse_div in [CoreSearch::DEFAULT.sparse_div, SPARSE_CORE_DIV] {
+        core.sparse_div = sparse_div;
+        for i in 0..30 {
+            let th = i as f64 * 6f64.to_radians();
+            let c = band_contrast(pts, core, centre, th, slice_m, jump_m, profile);
+            if c > best.1 {
+                best = (th, c);
+            }
+        }
+        if best.1 > 0.0 {
+            break;
         }
     }
     if best.1 == 0.0 {
@@ -47,13 +56,13 @@ pub(crate) fn fit(
     let coarse = best.0;
     for i in -5..=5 {
         let th = coarse + i as f64 * 1f64.to_radians();
-        let c = band_contrast(pts, centre, th, slice_m, jump_m, profile);
+        let c = band_contrast(pts, core, centre, th, slice_m, jump_m, profile);
         if c > best.1 {
             best = (th, c);
         }
     }
     let d = Vector2::new(best.0.cos(), best.0.sin());
-    let (band, body_above) = profile_along(pts, 1, centre, d, slice_m, jump_m, profile)?;
+    let (band, body_above) = profile_along(pts, core, centre, d, slice_m, jump_m, profile)?;
 
     // Refine the direction on the body's circular sections, through the body's centroid.
     collect_body(pts, centre, d, &band, body_above, body);
@@ -70,7 +79,7 @@ pub(crate) fn fit(
     let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / bn;
     let fit = refine(body, bc, d, h_ref, 0.06, view, cam);
     let d = if fit.refined { fit.dir } else { d };
-    let (band, body_above) = profile_along(pts, 1, centre, d, slice_m, jump_m, profile)?;
+    let (band, body_above) = profile_along(pts, core, centre, d, slice_m, jump_m, profile)?;
     let grip = grip_centre(profile, &band, body_above, centre, d)?;
     collect_body(pts, centre, d, &band, body_above, body);
     let g = grip.xy();
@@ -88,6 +97,10 @@ pub(crate) fn fit(
         axis_evidence: 0.5 + 0.5 * margin,
     })
 }
+
+/// A grip core slice may hold as few as 1 / this of the typical slice's points, where no
+/// band is found otherwise.
+const SPARSE_CORE_DIV: u32 = 8;
 
 /// The points beyond the grip band on the body's side of it, for grip axis `d`'s normal.
 fn collect_body(
@@ -170,7 +183,7 @@ fn grip_centre(
 /// far side of the band.
 fn profile_along(
     pts: &[Pt],
-    stride: usize,
+    core: CoreSearch,
     centre: Vector2<f64>,
     d: Vector2<f64>,
     slice_m: f32,
@@ -183,7 +196,7 @@ fn profile_along(
         .map(|p| rel(p, centre).dot(&m))
         .fold(f64::INFINITY, f64::min);
     profile.reset(u_min as f32 - slice_m, slice_m);
-    for p in pts.iter().step_by(stride.max(1)) {
+    for p in pts {
         let q = rel(p, centre);
         profile.add(q.dot(&m) as f32, q.dot(&d) as f32, p.z);
     }
@@ -193,7 +206,7 @@ fn profile_along(
             *w = s.s_max - s.s_min;
         }
     }
-    let band = find_band(profile, &width[..profile.len], 1.3, jump_m)?;
+    let band = find_band_in(profile, &width[..profile.len], 1.3, jump_m, core)?;
     let ratio = band.above_width / band.below_width;
     if !(0.87..1.15).contains(&ratio) {
         return Ok((band, ratio > 1.0));
@@ -219,6 +232,7 @@ fn profile_along(
 /// How clearly the profile across direction `theta` shows a grip band (0 = none).
 fn band_contrast(
     pts: &[Pt],
+    core: CoreSearch,
     centre: Vector2<f64>,
     theta: f64,
     slice_m: f32,
@@ -226,7 +240,7 @@ fn band_contrast(
     profile: &mut Profile,
 ) -> f32 {
     let d = Vector2::new(theta.cos(), theta.sin());
-    match profile_along(pts, 1, centre, d, slice_m, jump_m, profile) {
+    match profile_along(pts, core, centre, d, slice_m, jump_m, profile) {
         Ok((band, _)) => band.contrast(),
         Err(_) => 0.0,
     }

@@ -23,7 +23,8 @@ pub(super) struct LyingJoin<'a> {
 }
 
 /// The lying fit on the drill's component `pts`, or, where that fails, on it joined with
-/// the pieces beside it; also the number of points used.
+/// the pieces beside it, or, last, as two strips with the grip hidden between them
+/// ([`super::lying_gap`]); also the number of points used.
 pub(super) fn fit_lying(
     pts: &[Pt],
     j: &mut LyingJoin,
@@ -33,36 +34,39 @@ pub(super) fn fit_lying(
     let (slice_m, jump_m) = (j.slice_m, j.jump_m);
     let first = super::lying::fit(pts, slice_m, jump_m, &mut b.profile, &mut b.body, cam)
         .and_then(|f| super::check_footprint(pts, &f.grip).map(|_| f));
-    match first {
-        Ok(f) => Ok((f, pts.len())),
-        Err(e) => {
-            // Seen from low the battery (or the body) in front hides the grip's
-            // foot, and what is seen of the rest stands apart on the floor grid:
-            // join the pieces lifted off the floor next to the part kept.
-            flag_subsequence(j.all, pts, j.flags);
-            let n = pts.len().max(1) as f32;
-            let seed = pts
-                .iter()
-                .fold([0.0f32; 2], |a, p| [a[0] + p.x, a[1] + p.y]);
-            let seed = [seed[0] / n, seed[1] / n];
-            j.segmenter
-                .keep_drill(j.all, j.flags, seed, j.cell_m, j.foot_m, j.merge_cells);
-            let joined = &j.all;
-            if joined.len() <= pts.len() || !drill_sized(joined) {
-                return Err(e);
-            }
-            let f = super::lying::fit(joined, slice_m, jump_m, &mut b.profile, &mut b.body, cam)
-                .map_err(|_| e.clone())?;
-            super::check_footprint(joined, &f.grip).map_err(|_| e.clone())?;
-            if !joined_behind_across(pts, joined, &f.axis)
-                || !grip_on_joined(pts, joined, &f.grip)
-                || !grip_between(pts, joined, &f.grip)
-            {
-                return Err(e);
-            }
-            Ok((f, joined.len()))
+    let e = match first {
+        Ok(f) => return Ok((f, pts.len())),
+        Err(e) => e,
+    };
+    // Seen from low the battery (or the body) in front hides the grip's foot, and what is
+    // seen of the rest stands apart on the floor grid: join the pieces lifted off the floor
+    // next to the part kept.
+    flag_subsequence(j.all, pts, j.flags);
+    let n = pts.len().max(1) as f32;
+    let seed = pts
+        .iter()
+        .fold([0.0f32; 2], |a, p| [a[0] + p.x, a[1] + p.y]);
+    let seed = [seed[0] / n, seed[1] / n];
+    j.segmenter
+        .keep_drill(j.all, j.flags, seed, j.cell_m, j.foot_m, j.merge_cells);
+    let joined = &j.all;
+    let grew = joined.len() > pts.len() && drill_sized(joined);
+    if grew {
+        let f = super::lying::fit(joined, slice_m, jump_m, &mut b.profile, &mut b.body, cam)
+            .and_then(|f| super::check_footprint(joined, &f.grip).map(|_| f));
+        if let Ok(f) = f
+            && joined_behind_across(pts, joined, &f.axis)
+            && grip_on_joined(pts, joined, &f.grip)
+            && grip_between(pts, joined, &f.grip)
+        {
+            return Ok((f, joined.len()));
         }
     }
+    // Last, the grip hidden altogether: two strips with a gap between them.
+    let cloud: &[Pt] = if grew { joined } else { pts };
+    super::lying_gap::fit(cloud, slice_m, &mut b.profile, &mut b.body, cam)
+        .map(|f| (f, cloud.len()))
+        .map_err(|_| e)
 }
 
 /// Sets `flags[i]` where `all[i]` is one of `sub`, an order-kept subsequence of `all`.

@@ -9,13 +9,16 @@
 //!    with most points in the middle of the box, or, where more than a few of those lie
 //!    in front of it (a drill seen end-on, background filling the box beside it), the one
 //!    with most of the nearer points.
-//! 4. Posture from the height of the drill's points; then [`standing`] or [`lying`].
+//! 4. Posture from the height of the drill's points; then [`standing`] or [`lying`] (with
+//!    [`lying_join`] for a drill split on the grid and [`lying_gap`] for one whose grip is
+//!    hidden).
 //!
 //! Internally points are in plane coordinates (x lateral, y forward away from the camera,
 //! z height above the support), converted back to the camera frame at the end.
 
 mod axis;
 mod lying;
+mod lying_gap;
 mod lying_join;
 mod lying_sign;
 mod mirror;

@@ -1,0 +1,344 @@
+//! A lying drill whose grip the camera cannot see.
+//!
+//! Seen from 15-45° above the floor, the part in front (battery or body, 6-9 cm high)
+//! hides the grip lying behind it, and the grip is lower than both: the floor view shows
+//! two parallel strips, body and battery, with a gap where the grip is, empty or holding
+//! a few of its points. Across the strips that gap is widest; the body is the longer
+//! strip. The grip is not measured, so its centre is placed from the battery, which it
+//! meets a fixed distance behind the battery's middle on every drill we know.
+
+use nalgebra::{Vector2, Vector3};
+
+use super::axis::{CameraGeometry, refine};
+use super::lying_sign::chuck_sign;
+use super::profile::{MAX_SLICES, Profile};
+use super::{PartFit, Pt};
+use crate::EstimateError;
+
+/// The grip meets the battery this far behind the battery's middle, along the chuck:
+/// 1.9-2.4 cm on the meshes and the procedural drills.
+const GRIP_BEHIND_BATTERY_M: f64 = 0.022;
+/// Gap between the strips accepted: a grip is 8-9 cm long, and the strips' near edges
+/// hide or add a little of it.
+const GAP_M: std::ops::RangeInclusive<f64> = 0.03..=0.12;
+/// Along the chuck, a slice of the gap is narrower than this (a grip, trigger included,
+/// is 4-6 cm deep) or empty; a slice of a strip is wider than [`PART_M`] (batteries are
+/// 10-14 cm long, bodies 15-25 cm).
+const NARROW_M: f32 = 0.07;
+const PART_M: f32 = 0.08;
+/// Each strip shows at least this many part-wide slices.
+const MIN_PART_SLICES: usize = 3;
+/// Each strip holds at least this share of the points, and the body (the longer, larger
+/// part) this one: 34-76 % where the fit was right; 13 % was only the body's top seen over
+/// the battery, whose ends then gave the wrong sign.
+const MIN_PART_FRAC: f64 = 0.12;
+const MIN_BODY_FRAC: f64 = 0.25;
+/// The body is at least this much longer along the chuck than the battery (15-25 cm
+/// against 10-14 cm; 1.44-2.1 seen on the simulated drills, 1.27 where the split was
+/// 30° off).
+const BODY_OVER_BATTERY: f64 = 1.4;
+/// The sections may turn the split's direction by at most this (cos 15°).
+const MAX_TURN_COS: f64 = 0.966;
+/// Neighbour-to-grip contrast reported: the grip was not measured, so the parts'
+/// confidence is halved.
+const CONTRAST: f64 = 1.65;
+
+/// The two strips and the gap between them, across direction `d` (the chuck's).
+#[derive(Debug, Clone, Copy)]
+struct Split {
+    d: Vector2<f64>,
+    /// Gap limits along `d`'s normal, from the centroid.
+    lo_m: f64,
+    hi_m: f64,
+}
+
+impl Split {
+    fn gap_m(&self) -> f64 {
+        self.hi_m - self.lo_m
+    }
+}
+
+pub(crate) fn fit(
+    pts: &[Pt],
+    slice_m: f32,
+    profile: &mut Profile,
+    body: &mut Vec<Pt>,
+    cam: &CameraGeometry,
+) -> Result<PartFit, EstimateError> {
+    let n = pts.len() as f64;
+    let centre = pts.iter().fold(Vector2::zeros(), |a, p| {
+        a + Vector2::new(p.x as f64, p.y as f64)
+    }) / n;
+    // Widest gap over directions: 3°, then 0.5° around the best.
+    let mut best: Option<Split> = None;
+    let mut consider = |th: f64, best: &mut Option<Split>| {
+        let s = split(pts, centre, th, slice_m, profile);
+        if let Some(s) = s
+            && best.is_none_or(|b| s.gap_m() > b.gap_m())
+        {
+            *best = Some(s);
+        }
+    };
+    for i in 0..60 {
+        consider((i as f64 * 3.0).to_radians(), &mut best);
+    }
+    let coarse = best.map(|b| b.d.y.atan2(b.d.x)).ok_or(not_split())?;
+    for i in -6..=6 {
+        consider(coarse + (i as f64 * 0.5).to_radians(), &mut best);
+    }
+    let s = best.ok_or(not_split())?;
+    if !GAP_M.contains(&s.gap_m()) {
+        return Err(not_split());
+    }
+    let m = Vector2::new(-s.d.y, s.d.x);
+    let across = |p: &Pt| rel(p, centre).dot(&m);
+    let below = Part::of(pts.iter().filter(|p| across(p) < s.lo_m), centre, s.d);
+    let above = Part::of(pts.iter().filter(|p| across(p) > s.hi_m), centre, s.d);
+    let (Some(below), Some(above)) = (below, above) else {
+        return Err(not_split());
+    };
+    if (below.n.min(above.n) as f64) < MIN_PART_FRAC * n {
+        return Err(not_split());
+    }
+    let body_above = if above.length_m > BODY_OVER_BATTERY * below.length_m {
+        true
+    } else if below.length_m > BODY_OVER_BATTERY * above.length_m {
+        false
+    } else {
+        return Err(EstimateError::PartsNotSeparable {
+            why: "lying drill, grip hidden: body and battery look alike",
+        });
+    };
+    let (battery, body_part) = if body_above {
+        (below, above)
+    } else {
+        (above, below)
+    };
+    if (body_part.n as f64) < MIN_BODY_FRAC * n {
+        return Err(not_split());
+    }
+
+    body.clear();
+    body.extend(pts.iter().filter(|p| {
+        let u = across(p);
+        if body_above { u > s.hi_m } else { u < s.lo_m }
+    }));
+
+    // The direction refined on the body's sections, as for a lying drill in full view.
+    let bn = body.len() as f64;
+    let bc = body.iter().fold(Vector2::zeros(), |a, p| {
+        a + Vector2::new(p.x as f64, p.y as f64)
+    }) / bn;
+    let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / bn;
+    let view = centre.try_normalize(1e-9).unwrap_or(Vector2::y());
+    let fit = refine(body, bc, s.d, h_ref, 0.06, view, cam);
+    let d = if fit.refined { fit.dir } else { s.d };
+    // The gap is widest within a few degrees of the strips' normal (at most 8° off on the
+    // simulated drills); sections that turn the line further followed something else.
+    if d.dot(&s.d).abs() < MAX_TURN_COS {
+        return Err(not_split());
+    }
+
+    // The grip spans the gap, at half the battery's thickness (the drill rests on its side).
+    let gap_mid = centre + m * (0.5 * (s.lo_m + s.hi_m));
+    let at_battery = gap_mid + d * (battery.mid_m - (gap_mid - centre).dot(&d));
+    let height = 0.5 * battery.top_m;
+    // The grip sits behind the battery's middle, which way depends on the sign: take the
+    // sign that agrees with itself from the grip it places.
+    let mut chosen: Option<(Vector2<f64>, f64)> = None;
+    let mut consistent = 0;
+    for s in [d, -d] {
+        let g = at_battery - s * GRIP_BEHIND_BATTERY_M;
+        let g_view = g.try_normalize(1e-9).unwrap_or(Vector2::y());
+        if let Some((dir, margin)) = chuck_sign(body, g, d, g_view, 2.0 * height)
+            && dir.dot(&s) > 0.0
+        {
+            consistent += 1;
+            chosen = Some((dir, margin));
+        }
+    }
+    // Both signs can agree with themselves: the body then reaches as far from the
+    // battery's middle both ways, and the reach cannot tell.
+    if consistent != 1 {
+        chosen = None;
+    }
+    let (dir, margin) = chosen.ok_or(EstimateError::OrientationUndetermined {
+        why: "lying drill, grip hidden: neither end of the body looks like the chuck",
+    })?;
+    let g = at_battery - dir * GRIP_BEHIND_BATTERY_M;
+    Ok(PartFit {
+        grip: Vector3::new(g.x, g.y, height),
+        axis: Vector3::new(dir.x, dir.y, 0.0),
+        contrast: CONTRAST,
+        axis_evidence: 0.5 + 0.5 * margin,
+    })
+}
+
+fn not_split() -> EstimateError {
+    EstimateError::PartsNotSeparable {
+        why: "lying drill: no grip band in any direction",
+    }
+}
+
+/// The widest run of narrow or empty slices across direction `theta` with a part-wide
+/// strip on both sides; `None` if there is none.
+fn split(
+    pts: &[Pt],
+    centre: Vector2<f64>,
+    theta: f64,
+    slice_m: f32,
+    profile: &mut Profile,
+) -> Option<Split> {
+    let d = Vector2::new(theta.cos(), theta.sin());
+    let m = Vector2::new(-d.y, d.x);
+    let u_min = pts
+        .iter()
+        .map(|p| rel(p, centre).dot(&m))
+        .fold(f64::INFINITY, f64::min);
+    profile.reset(u_min as f32 - slice_m, slice_m);
+    for p in pts {
+        let q = rel(p, centre);
+        profile.add(q.dot(&m) as f32, q.dot(&d) as f32, p.z);
+    }
+    let len = profile.len.min(MAX_SLICES);
+    // A slice with a stray point or two is empty: noise at the strips' edges.
+    let width = |i: usize| {
+        let s = &profile.slices[i];
+        if s.count >= 3 { s.s_max - s.s_min } else { 0.0 }
+    };
+    let narrow = |i: usize| width(i) < NARROW_M;
+    // Part-wide slices before each index.
+    let mut before = [0usize; MAX_SLICES + 1];
+    for i in 0..len {
+        before[i + 1] = before[i] + (width(i) > PART_M) as usize;
+    }
+    let total = before[len];
+    let (mut run, mut best) = (0usize, (0usize, 0usize));
+    for i in 0..len {
+        if narrow(i) {
+            run += 1;
+            let start = i + 1 - run;
+            let left = before[start];
+            let right = total - before[i + 1];
+            if run > best.1 && left >= MIN_PART_SLICES && right >= MIN_PART_SLICES {
+                best = (start, run);
+            }
+        } else {
+            run = 0;
+        }
+    }
+    (best.1 > 0).then(|| Split {
+        d,
+        lo_m: (profile.origin + best.0 as f32 * slice_m) as f64,
+        hi_m: (profile.origin + (best.0 + best.1) as f32 * slice_m) as f64,
+    })
+}
+
+/// One strip: its point count, length along the chuck (2nd-98th percentile), the middle of
+/// that length (from the centroid) and its top height.
+#[derive(Debug, Clone, Copy)]
+struct Part {
+    n: usize,
+    length_m: f64,
+    mid_m: f64,
+    top_m: f64,
+}
+
+impl Part {
+    fn of<'a>(
+        pts: impl Iterator<Item = &'a Pt> + Clone,
+        centre: Vector2<f64>,
+        d: Vector2<f64>,
+    ) -> Option<Self> {
+        const KEEP: usize = 4096;
+        let n = pts.clone().count();
+        let mut t = [0.0f32; KEEP];
+        let mut tops = [0.0f32; KEEP];
+        let mut k = 0;
+        for p in pts.step_by(n.div_ceil(KEEP).max(1)) {
+            t[k] = rel(p, centre).dot(&d) as f32;
+            tops[k] = p.z;
+            k += 1;
+        }
+        if k < 10 {
+            return None;
+        }
+        let t = &mut t[..k];
+        let (lo_i, hi_i) = (k / 50, k - 1 - k / 50);
+        let lo = *t.select_nth_unstable_by(lo_i, f32::total_cmp).1 as f64;
+        let hi = *t.select_nth_unstable_by(hi_i, f32::total_cmp).1 as f64;
+        let tops = &mut tops[..k];
+        let top = *tops.select_nth_unstable_by(hi_i, f32::total_cmp).1 as f64;
+        Some(Self {
+            n,
+            length_m: hi - lo,
+            mid_m: 0.5 * (lo + hi),
+            top_m: top,
+        })
+    }
+}
+
+#[inline]
+fn rel(p: &Pt, c: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(p.x as f64 - c.x, p.y as f64 - c.y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Seen from the side (camera at the origin, 0.6 m up): a body strip 22 cm long along
+    /// x (chuck toward +x, 15 cm ahead of the grip at x = 0), 6 cm across, and a battery
+    /// strip 12 cm long whose middle is 2.2 cm ahead of the grip; the grip between them is
+    /// hidden, leaving a 9 cm gap.
+    fn strips(battery_m: f32) -> Vec<Pt> {
+        let mut pts = Vec::new();
+        let mut grid = |x0: f32, x1: f32, y0: f32, y1: f32, z: f32| {
+            let mut x = x0;
+            while x <= x1 {
+                let mut y = y0;
+                while y <= y1 {
+                    pts.push(Pt::new(x, y, z));
+                    y += 0.004;
+                }
+                x += 0.004;
+            }
+        };
+        grid(-0.07, 0.15, 0.60, 0.66, 0.06);
+        let half = 0.5 * battery_m;
+        grid(0.022 - half, 0.022 + half, 0.75, 0.83, 0.08);
+        pts
+    }
+
+    fn camera() -> CameraGeometry {
+        CameraGeometry {
+            height_m: 0.6,
+            spacing_per_m: 0.002,
+            depth_sigma_m: 0.001,
+        }
+    }
+
+    #[test]
+    fn hidden_grip_is_placed_from_the_battery() {
+        let (mut profile, mut body) = (Profile::new(), Vec::new());
+        let f = fit(&strips(0.12), 0.005, &mut profile, &mut body, &camera()).unwrap();
+        assert!(f.axis.x > 0.99, "chuck toward +x: {:?}", f.axis);
+        assert!(f.grip.x.abs() < 0.005, "along the chuck: {:?}", f.grip);
+        assert!((f.grip.y - 0.705).abs() < 0.01, "in the gap: {:?}", f.grip);
+        assert!(
+            (f.grip.z - 0.04).abs() < 0.005,
+            "half the battery: {:?}",
+            f.grip
+        );
+    }
+
+    #[test]
+    fn strips_alike_are_refused() {
+        let (mut profile, mut body) = (Profile::new(), Vec::new());
+        let r = fit(&strips(0.2), 0.005, &mut profile, &mut body, &camera());
+        assert!(
+            matches!(r, Err(EstimateError::PartsNotSeparable { .. })),
+            "{r:?}"
+        );
+    }
+}
