@@ -16,7 +16,7 @@ struct Case {
     may_refuse: bool,
 }
 
-const CASES: [Case; 6] = [
+const CASES: [Case; 8] = [
     // The coarse mirror search took the plane across the drill and the sections could not
     // leave it (88° and 112° off): the body does not run along that line, so refuse.
     // A procedural A seen from the side at 0.9 m; the DFKI mesh 1.4 m away, far to the
@@ -66,6 +66,22 @@ const CASES: [Case; 6] = [
         seed: 1,
         index: 269,
         drill: "ycb_035_power_drill",
+        ori_deg: 20.0,
+        may_refuse: true,
+    },
+    // A type B 1.3 m away seen from the side, read as seen along its axis (91° and 92°
+    // off): the body spans 21-23 cm across the line, wider than any end face. Refuse.
+    Case {
+        seed: 23,
+        index: 43,
+        drill: "b",
+        ori_deg: 20.0,
+        may_refuse: true,
+    },
+    Case {
+        seed: 4,
+        index: 4,
+        drill: "b",
         ori_deg: 20.0,
         may_refuse: true,
     },

@@ -165,15 +165,20 @@ pub(crate) fn fit(
     // Off the axis, the body shows its length along it: 16 cm or more on every drill we
     // have. A line along which it spans less than 12 cm, and more across, is the plane
     // across the drill, which the coarse search can take from the side (and from afar,
-    // end-on, that plane too sends every reflection behind the drill).
-    if view.dot(&dir).abs() < 0.7 {
-        let along = span_m(body, g, dir, spans);
-        let across = span_m(body, g, Vector2::new(-dir.y, dir.x), spans);
-        if along < 0.12 && across > along + 0.04 {
-            return Err(EstimateError::OrientationUndetermined {
-                why: "the body runs across the chuck line",
-            });
-        }
+    // end-on, that plane too sends every reflection behind the drill). Along the line, the
+    // body shows its end face: 5-7 cm wide, 17 cm at most with a side handle (random
+    // sets); far wider, it is a drill seen from the side whose length runs across it.
+    let along = span_m(body, g, dir, spans);
+    let across = |spans: &mut Vec<f32>| span_m(body, g, Vector2::new(-dir.y, dir.x), spans);
+    let runs_across = if view.dot(&dir).abs() < 0.7 {
+        along < 0.12 && across(spans) > along + 0.04
+    } else {
+        along < 0.06 && across(spans) > MAX_END_ON_WIDTH_M
+    };
+    if runs_across {
+        return Err(EstimateError::OrientationUndetermined {
+            why: "the body runs across the chuck line",
+        });
     }
     let (c, s) = (fit.tilt_rad.cos(), fit.tilt_rad.sin());
     Ok(PartFit {
@@ -431,6 +436,9 @@ const ALT_MARGIN: f64 = 50.0;
 /// Fewer agreeing reflections than this (scaled to all points) is no plane: 24 at most
 /// where the wide search then found nothing on the random sets, 276 where it did.
 const NO_PLANE_HITS: usize = 20;
+
+/// Widest body seen end-on along the chuck line (see [`fit`]).
+const MAX_END_ON_WIDTH_M: f64 = 0.185;
 
 /// Extent of `pts` along `d` from the 2nd to the 98th percentile (a stray point or two
 /// at the box's edge does not count).
