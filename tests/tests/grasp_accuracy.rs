@@ -1,8 +1,7 @@
 //! The robust method on the paper's protocol for every drill we have, rendered by the
 //! simulator (ideal depth, ground-truth boxes): no pattern may fail, and the errors must
 //! stay where they are measured now, so that a change that makes them worse fails here.
-//! The target is 2° for every drill; Gazebo (a side view at 0.8 m and two oblique
-//! ones) is still above it, and its bound says so.
+//! The targets, 1 cm and 2° for every drill, are the loosest bounds.
 
 use graspline_perception::{DepthImage, EstimatorConfig, GraspEstimator, PixelBox, metrics};
 use graspline_sim::drill::{DrillSpec, find_mesh_drills, shared_drills_dir};
@@ -11,14 +10,15 @@ use nalgebra::{Point3, Vector3};
 use shared_types::CameraIntrinsics;
 
 /// (drill name, position max in m, orientation mean and max in degrees). Measured when the
-/// side-view sections were taken by consensus and the ridge trusted less there: A 0.57°
-/// max, B 1.04°, DFKI 1.66°, Gazebo 2.99°, YCB 1.55°; all positions within 9.8 mm.
+/// mirror plane's share was capped at 0.75: orientation max (mean) A 0.52° (0.21), B 1.04°
+/// (0.37), DFKI 1.39° (0.57), Gazebo 1.93° (0.67), YCB 1.55° (0.51); positions within 5.8,
+/// 5.2, 5.4, 9.8 and 9.3 mm.
 const BOUNDS: [(&str, f64, f64, f64); 5] = [
-    ("A", 0.006, 0.4, 1.0),
-    ("B", 0.006, 0.4, 1.5),
-    ("dfki_power_drill_with_grip", 0.008, 1.0, 2.0),
-    ("gazebo_cordless_drill", 0.011, 1.6, 3.3),
-    ("ycb_035_power_drill", 0.011, 1.0, 2.0),
+    ("A", 0.006, 0.3, 1.0),
+    ("B", 0.006, 0.5, 1.5),
+    ("dfki_power_drill_with_grip", 0.008, 0.8, 2.0),
+    ("gazebo_cordless_drill", 0.010, 1.0, 2.0),
+    ("ycb_035_power_drill", 0.010, 0.8, 2.0),
 ];
 
 #[test]

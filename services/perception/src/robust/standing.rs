@@ -283,10 +283,11 @@ impl AxisContext<'_> {
     /// view and its support, or chosen outright from the coarse line `d1`.
     ///
     /// Seen off the side, the sections and the ridge lean with the visible half of a body
-    /// that is not quite round; the mirror plane does not (see [`super::mirror`]). From the
+    /// that is not quite round; the mirror plane much less (see [`super::mirror`]). From the
     /// side it has little to compare, and on the random set it is then worse than the
     /// sections: it takes over from 0.3 to 0.6 of the view along the axis, once 40 to 100
-    /// reflections agree, and is not fitted where its weight would be nil.
+    /// reflections agree, up to [`MAX_MIRROR_WEIGHT`], and is not fitted where its weight
+    /// would be nil.
     ///
     /// The sections can follow a side handle tens of degrees away from the coarse line,
     /// beyond the fine fit's reach: then the mirror plane decides between them, from the
@@ -332,7 +333,7 @@ impl AxisContext<'_> {
         match mirror.filter(|m| m.score > 0.0) {
             Some(m) => {
                 let support = ((m.hits as f64 - 40.0) / 60.0).clamp(0.0, 1.0);
-                slerp(fused, m.dir, obliqueness * support)
+                slerp(fused, m.dir, MAX_MIRROR_WEIGHT * obliqueness * support)
             }
             None => fused,
         }
@@ -410,6 +411,14 @@ impl AxisContext<'_> {
         (g, fit2)
     }
 }
+
+/// The mirror plane's largest share of the final direction. Seen obliquely, it leans
+/// toward the line of sight (where only end faces agree, and on Gazebo's battery, which is
+/// not quite symmetric: 1.3-3° there) and the sections and ridge lean away from it (1-7°):
+/// a quarter left to them cancels part of both. Paper set, orientation max: Gazebo 2.99 ->
+/// 1.93°, DFKI 1.66 -> 1.39°; random p95 lower on all nine seeds. Feasible from about 0.65
+/// (DFKI's sections then tell) to 0.8 (Gazebo's mirror).
+const MAX_MIRROR_WEIGHT: f64 = 0.75;
 
 /// How near the observed surface a reflection must land to agree: depth is quantised to
 /// a millimetre and a reflection lands up to a pixel off its partner. Not widened for
