@@ -25,10 +25,7 @@ pub(crate) fn fit(
     body: &mut Vec<Pt>,
     cam: &CameraGeometry,
 ) -> Result<PartFit, EstimateError> {
-    let n = pts.len() as f64;
-    let centre = pts.iter().fold(Vector2::zeros(), |a, p| {
-        a + Vector2::new(p.x as f64, p.y as f64)
-    }) / n;
+    let centre = centroid_xy(pts);
     let view = centre.try_normalize(1e-9).unwrap_or(Vector2::y());
     // Coarse 6° search for the clearest grip band, then 1° around it. Seen from low, the
     // grip behind the part in front shows only a few points: if no band is found, its
@@ -72,11 +69,8 @@ pub(crate) fn fit(
             needed: 20,
         });
     }
-    let bn = body.len() as f64;
-    let bc = body.iter().fold(Vector2::zeros(), |a, p| {
-        a + Vector2::new(p.x as f64, p.y as f64)
-    }) / bn;
-    let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / bn;
+    let bc = centroid_xy(body);
+    let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / body.len() as f64;
     let fit = refine(body, bc, d, h_ref, 0.06, view, cam);
     let d = if fit.refined { fit.dir } else { d };
     let (band, body_above) = profile_along(pts, core, centre, d, slice_m, jump_m, profile)?;
@@ -190,16 +184,7 @@ fn profile_along(
     jump_m: f32,
     profile: &mut Profile,
 ) -> Result<(Band, bool), EstimateError> {
-    let m = Vector2::new(-d.y, d.x);
-    let u_min = pts
-        .iter()
-        .map(|p| rel(p, centre).dot(&m))
-        .fold(f64::INFINITY, f64::min);
-    profile.reset(u_min as f32 - slice_m, slice_m);
-    for p in pts {
-        let q = rel(p, centre);
-        profile.add(q.dot(&m) as f32, q.dot(&d) as f32, p.z);
-    }
+    fill_across(pts, centre, d, slice_m, profile);
     let mut width = [f32::NAN; MAX_SLICES];
     for (w, s) in width.iter_mut().zip(&profile.slices[..profile.len]) {
         if s.count >= 3 {
@@ -246,8 +231,36 @@ fn band_contrast(
     }
 }
 
+/// Profile across `d` (slices along its normal, from the lowest point), each slice's
+/// extent along `d` and height: the view of the drill both lying fits read.
+pub(super) fn fill_across(
+    pts: &[Pt],
+    centre: Vector2<f64>,
+    d: Vector2<f64>,
+    slice_m: f32,
+    profile: &mut Profile,
+) {
+    let m = Vector2::new(-d.y, d.x);
+    let u_min = pts
+        .iter()
+        .map(|p| rel(p, centre).dot(&m))
+        .fold(f64::INFINITY, f64::min);
+    profile.reset(u_min as f32 - slice_m, slice_m);
+    for p in pts {
+        let q = rel(p, centre);
+        profile.add(q.dot(&m) as f32, q.dot(&d) as f32, p.z);
+    }
+}
+
+/// Mean floor-plane position of `pts` (not empty).
+pub(super) fn centroid_xy(pts: &[Pt]) -> Vector2<f64> {
+    pts.iter().fold(Vector2::zeros(), |a, p| {
+        a + Vector2::new(p.x as f64, p.y as f64)
+    }) / pts.len() as f64
+}
+
 #[inline]
-fn rel(p: &Pt, c: Vector2<f64>) -> Vector2<f64> {
+pub(super) fn rel(p: &Pt, c: Vector2<f64>) -> Vector2<f64> {
     Vector2::new(p.x as f64 - c.x, p.y as f64 - c.y)
 }
 

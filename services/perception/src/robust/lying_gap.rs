@@ -10,6 +10,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::axis::{CameraGeometry, refine};
+use super::lying::{centroid_xy, fill_across, rel};
 use super::lying_sign::chuck_sign;
 use super::profile::{MAX_SLICES, Profile};
 use super::{PartFit, Pt};
@@ -66,9 +67,7 @@ pub(crate) fn fit(
     cam: &CameraGeometry,
 ) -> Result<PartFit, EstimateError> {
     let n = pts.len() as f64;
-    let centre = pts.iter().fold(Vector2::zeros(), |a, p| {
-        a + Vector2::new(p.x as f64, p.y as f64)
-    }) / n;
+    let centre = centroid_xy(pts);
     // Widest gap over directions: 3°, then 0.5° around the best.
     let mut best: Option<Split> = None;
     let mut consider = |th: f64, best: &mut Option<Split>| {
@@ -125,11 +124,8 @@ pub(crate) fn fit(
     }));
 
     // The direction refined on the body's sections, as for a lying drill in full view.
-    let bn = body.len() as f64;
-    let bc = body.iter().fold(Vector2::zeros(), |a, p| {
-        a + Vector2::new(p.x as f64, p.y as f64)
-    }) / bn;
-    let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / bn;
+    let bc = centroid_xy(body);
+    let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / body.len() as f64;
     let view = centre.try_normalize(1e-9).unwrap_or(Vector2::y());
     let fit = refine(body, bc, s.d, h_ref, 0.06, view, cam);
     let d = if fit.refined { fit.dir } else { s.d };
@@ -190,16 +186,7 @@ fn split(
     profile: &mut Profile,
 ) -> Option<Split> {
     let d = Vector2::new(theta.cos(), theta.sin());
-    let m = Vector2::new(-d.y, d.x);
-    let u_min = pts
-        .iter()
-        .map(|p| rel(p, centre).dot(&m))
-        .fold(f64::INFINITY, f64::min);
-    profile.reset(u_min as f32 - slice_m, slice_m);
-    for p in pts {
-        let q = rel(p, centre);
-        profile.add(q.dot(&m) as f32, q.dot(&d) as f32, p.z);
-    }
+    fill_across(pts, centre, d, slice_m, profile);
     let len = profile.len.min(MAX_SLICES);
     // A slice with a stray point or two is empty: noise at the strips' edges.
     let width = |i: usize| {
@@ -276,11 +263,6 @@ impl Part {
             top_m: top,
         })
     }
-}
-
-#[inline]
-fn rel(p: &Pt, c: Vector2<f64>) -> Vector2<f64> {
-    Vector2::new(p.x as f64 - c.x, p.y as f64 - c.y)
 }
 
 #[cfg(test)]
