@@ -16,7 +16,7 @@ struct Case {
     may_refuse: bool,
 }
 
-const CASES: [Case; 8] = [
+const CASES: [Case; 9] = [
     // The coarse mirror search took the plane across the drill and the sections could not
     // leave it (88° and 112° off): the body does not run along that line, so refuse.
     // A procedural A seen from the side at 0.9 m; the DFKI mesh 1.4 m away, far to the
@@ -81,6 +81,16 @@ const CASES: [Case; 8] = [
     Case {
         seed: 4,
         index: 4,
+        drill: "b",
+        ori_deg: 20.0,
+        may_refuse: true,
+    },
+    // A type B seen along its axis from 1.1 m up, its grip placed 3 cm toward the back:
+    // the back then reached 13 cm, as far as a chuck, and was taken for it (180° off)
+    // although the far end reached 14 cm. Both ends chuck-long: refuse.
+    Case {
+        seed: 23,
+        index: 463,
         drill: "b",
         ori_deg: 20.0,
         may_refuse: true,

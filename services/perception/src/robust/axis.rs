@@ -82,6 +82,9 @@ impl ReachHist {
 /// the axis, only the near end's reach is trusted. From the side both ends are in view and
 /// the longer reach is the chuck.
 ///
+/// Seen along the axis with both ends reaching as far as a chuck, within 2 cm of each
+/// other, nothing tells: `None`.
+///
 /// With `near_cut`, the camera's minimum range cut the near end off: its reach is then a
 /// lower bound like the far one's. Either end reaching as far as only a chuck does decides;
 /// two short ends do not (a back cut short, or a chuck; at 0.45 m, chucks toward the camera
@@ -137,6 +140,12 @@ pub(crate) fn resolve_sign(
             }
         } else {
             let chuck_near = near >= near_tip_m;
+            // The far reach can only look shorter than it is: as long as a chuck too, one
+            // of the two ends is not what it seems (the grip misplaced; from 1.1 m up, a
+            // back 13 cm from a grip 3 cm off was taken for the chuck).
+            if chuck_near && far >= near_tip_m {
+                return None;
+            }
             (near_is_pos == chuck_near, (near - near_tip_m).abs() / 0.03)
         }
     } else if n_pos * 100 >= 15 * n && n_neg * 100 >= 15 * n {
@@ -375,9 +384,36 @@ mod tests {
             let (s, _) = resolve_sign(&pts, g, d, view, 0.045, 0.095, false).unwrap();
             assert!(s.y > 0.9, "from {d:?}: {s:?}");
         }
-        // Seen from the front, the chuck's end comes toward the camera, reaching far.
-        let flipped: Vec<Pt> = pts.iter().map(|p| Pt::new(p.x, -1.9 * p.y, p.z)).collect();
+        // Seen from the front, the chuck's end comes toward the camera, reaching far, and
+        // the back of the housing 7 cm the other way.
+        let flipped: Vec<Pt> = pts
+            .iter()
+            .map(|p| Pt::new(p.x, if p.y < 0.0 { -1.9 } else { -0.8 } * p.y, p.z))
+            .collect();
         let (s, _) = resolve_sign(&flipped, g, Vector2::y(), -view, 0.045, 0.095, false).unwrap();
+        assert!(s.y > 0.9, "{s:?}");
+    }
+
+    /// Seen along the axis, a near end as long as a chuck and a far end as long (within
+    /// 2 cm) cannot both be: refused, whatever the starting sign.
+    #[test]
+    fn sign_with_both_ends_chuck_long_is_refused() {
+        // Near end 12.5 cm from the grip, far end 13 cm.
+        let mut pts = Vec::new();
+        for i in 0..=200 {
+            let t = -0.125 + 0.255 * i as f32 / 200.0;
+            pts.push(Pt::new(0.0, t, 0.23));
+        }
+        let (g, view) = (Vector2::zeros(), Vector2::y());
+        for d in [Vector2::y(), -Vector2::y()] {
+            assert!(resolve_sign(&pts, g, d, view, 0.045, 0.095, false).is_none());
+        }
+        // With the far end 4 cm longer, it is the chuck.
+        let longer: Vec<Pt> = pts
+            .iter()
+            .map(|p| Pt::new(p.x, if p.y > 0.0 { 1.3 } else { 1.0 } * p.y, p.z))
+            .collect();
+        let (s, _) = resolve_sign(&longer, g, Vector2::y(), view, 0.045, 0.095, false).unwrap();
         assert!(s.y > 0.9, "{s:?}");
     }
 
