@@ -416,8 +416,8 @@ impl AxisContext<'_> {
 /// toward the line of sight (where only end faces agree, and on Gazebo's battery, which is
 /// not quite symmetric: 1.3-3° there) and the sections and ridge lean away from it (1-7°):
 /// a quarter left to them cancels part of both. Paper set, orientation max: Gazebo 2.99 ->
-/// 1.93°, DFKI 1.66 -> 1.39°; random p95 lower on all nine seeds. Feasible from about 0.65
-/// (DFKI's sections then tell) to 0.8 (Gazebo's mirror).
+/// 1.93°, DFKI 1.66 -> 1.39°; random p95 lower on all nine seeds. 0.7-0.8 keep both under
+/// 2°; at 0.6 DFKI's sections tell (2.22°), at 0.85 Gazebo's mirror (2.17°).
 const MAX_MIRROR_WEIGHT: f64 = 0.75;
 
 /// How near the observed surface a reflection must land to agree: depth is quantised to
