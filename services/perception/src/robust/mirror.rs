@@ -10,9 +10,11 @@
 //! space.
 //!
 //! The section and ridge fits lean with the visible half of a body that is not quite round
-//! (2-7° seen obliquely on the mesh drills); this fit does not, and it is strongest exactly
+//! (1-7° seen obliquely on the mesh drills); this fit leans much less, the other way (toward
+//! the line of sight, up to 3° where only end faces agree), and it is strongest exactly
 //! there. Seen from the side, most reflections land on the hidden far side and it has
-//! little to say: the caller weighs it by its number of agreeing reflections and the view.
+//! little to say: the caller weighs it by its number of agreeing reflections and the view,
+//! and never gives it the whole say (`MAX_MIRROR_WEIGHT` in `standing.rs`).
 
 use nalgebra::Vector2;
 
