@@ -74,8 +74,8 @@ impl ReachHist {
 }
 
 /// Chooses the sign of `d` so that it points from the grip toward the chuck.
-/// Returns the signed direction and a 0..1 margin of the decision; `None` if the ends
-/// cannot tell.
+/// Returns the signed direction and a 0..1 margin of the decision, or why the ends cannot
+/// tell.
 ///
 /// The end of the body nearer the camera is always in view, while the far end hides
 /// behind the body (the chuck is thinner than the housing it sits on): seen within 60° of
@@ -83,12 +83,12 @@ impl ReachHist {
 /// the longer reach is the chuck.
 ///
 /// Seen along the axis with both ends reaching as far as a chuck, within 2 cm of each
-/// other, nothing tells: `None`.
+/// other, nothing tells: [`BOTH_CHUCK_LONG`].
 ///
 /// With `near_cut`, the camera's minimum range cut the near end off: its reach is then a
 /// lower bound like the far one's. Either end reaching as far as only a chuck does decides;
-/// two short ends do not (a back cut short, or a chuck; at 0.45 m, chucks toward the camera
-/// were taken for backs this way).
+/// two short ends do not ([`NEAR_END_CUT`]: a back cut short, or a chuck; at 0.45 m, chucks
+/// toward the camera were taken for backs this way).
 pub(crate) fn resolve_sign(
     pts: &[Pt],
     g: Vector2<f64>,
@@ -97,7 +97,7 @@ pub(crate) fn resolve_sign(
     half_width_m: f64,
     tip_reach_m: f64,
     near_cut: bool,
-) -> Option<(Vector2<f64>, f64)> {
+) -> Result<(Vector2<f64>, f64), &'static str> {
     let mut hist = ReachHist::default();
     let (mut n_pos, mut n_neg, mut n) = (0usize, 0usize, 0usize);
     for p in pts {
@@ -136,7 +136,7 @@ pub(crate) fn resolve_sign(
             } else if far >= near_tip_m {
                 (!near_is_pos, (far - near_tip_m) / 0.03)
             } else {
-                return None;
+                return Err(NEAR_END_CUT);
             }
         } else {
             let chuck_near = near >= near_tip_m;
@@ -144,7 +144,7 @@ pub(crate) fn resolve_sign(
             // of the two ends is not what it seems (the grip misplaced; from 1.1 m up, a
             // back 13 cm from a grip 3 cm off was taken for the chuck).
             if chuck_near && far >= near_tip_m {
-                return None;
+                return Err(BOTH_CHUCK_LONG);
             }
             (near_is_pos == chuck_near, (near - near_tip_m).abs() / 0.03)
         }
@@ -156,8 +156,12 @@ pub(crate) fn resolve_sign(
         let chuck_seen = e >= tip_reach_m;
         (on_pos == chuck_seen, (e - tip_reach_m).abs() / 0.03)
     };
-    Some((if positive { d } else { -d }, margin.min(1.0)))
+    Ok((if positive { d } else { -d }, margin.min(1.0)))
 }
+
+/// Why [`resolve_sign`] could not tell the ends apart.
+const NEAR_END_CUT: &str = "the end toward the camera is cut off by its minimum range";
+const BOTH_CHUCK_LONG: &str = "seen along the axis, both ends reach as far as a chuck";
 
 /// Result of [`refine`].
 #[derive(Debug, Clone, Copy)]
@@ -406,7 +410,8 @@ mod tests {
         }
         let (g, view) = (Vector2::zeros(), Vector2::y());
         for d in [Vector2::y(), -Vector2::y()] {
-            assert!(resolve_sign(&pts, g, d, view, 0.045, 0.095, false).is_none());
+            let r = resolve_sign(&pts, g, d, view, 0.045, 0.095, false);
+            assert!(matches!(r, Err(BOTH_CHUCK_LONG)), "{r:?}");
         }
         // With the far end 4 cm longer, it is the chuck.
         let longer: Vec<Pt> = pts
@@ -434,8 +439,9 @@ mod tests {
         };
         let (g, view) = (Vector2::zeros(), Vector2::y());
         let short = body(0.06);
-        assert!(resolve_sign(&short, g, Vector2::y(), view, 0.045, 0.095, true).is_none());
-        assert!(resolve_sign(&short, g, Vector2::y(), view, 0.045, 0.095, false).is_some());
+        let r = resolve_sign(&short, g, Vector2::y(), view, 0.045, 0.095, true);
+        assert!(matches!(r, Err(NEAR_END_CUT)), "{r:?}");
+        assert!(resolve_sign(&short, g, Vector2::y(), view, 0.045, 0.095, false).is_ok());
         let long = body(0.12);
         let (s, _) = resolve_sign(&long, g, Vector2::y(), view, 0.045, 0.095, true).unwrap();
         assert!(s.y < -0.9, "the near end is the chuck: {s:?}");

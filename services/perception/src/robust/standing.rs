@@ -156,11 +156,8 @@ pub(crate) fn fit(
     // The coarse line can be tens of degrees off; its sign is judged again on the final
     // line, whose view angle decides which end is the trustworthy near one.
     let half_w = cfg.axis_strip_half_width_m;
-    let (signed, _) = resolve_sign(body, g, dir, view, half_w, cfg.tip_reach_m, near_cut).ok_or(
-        EstimateError::OrientationUndetermined {
-            why: "the end toward the camera is cut off by its minimum range",
-        },
-    )?;
+    let (signed, _) = resolve_sign(body, g, dir, view, half_w, cfg.tip_reach_m, near_cut)
+        .map_err(|why| EstimateError::OrientationUndetermined { why })?;
     let dir = aligned(dir, signed);
     // Off the axis, the body shows its length along it: 16 cm or more on every drill we
     // have. A line along which it spans less than 12 cm, and more across, is the plane
