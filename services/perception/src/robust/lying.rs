@@ -14,7 +14,7 @@ use nalgebra::{Vector2, Vector3};
 use super::axis::{CameraGeometry, refine};
 use super::lying_sign::chuck_sign;
 use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band_in};
-use super::{PartFit, Pt};
+use super::{PartFit, Pt, centroid_xy};
 use crate::EstimateError;
 
 pub(crate) fn fit(
@@ -69,10 +69,7 @@ pub(crate) fn fit(
             needed: 20,
         });
     }
-    let bc = centroid_xy(body);
-    let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / body.len() as f64;
-    let fit = refine(body, bc, d, h_ref, 0.06, view, cam);
-    let d = if fit.refined { fit.dir } else { d };
+    let d = refined_on_body(body, d, view, cam);
     let (band, body_above) = profile_along(pts, core, centre, d, slice_m, jump_m, profile)?;
     let grip = grip_centre(profile, &band, body_above, centre, d)?;
     collect_body(pts, centre, d, &band, body_above, body);
@@ -252,12 +249,21 @@ pub(super) fn fill_across(
     }
 }
 
-/// Mean floor-plane position of `pts` (not empty).
-pub(super) fn centroid_xy(pts: &[Pt]) -> Vector2<f64> {
-    pts.iter().fold(Vector2::zeros(), |a, p| {
-        a + Vector2::new(p.x as f64, p.y as f64)
-    }) / pts.len() as f64
+/// `d` refined on the circular cross-sections of the lying drill's body, through the
+/// body's centroid (`d` itself where they do not refine it).
+pub(super) fn refined_on_body(
+    body: &[Pt],
+    d: Vector2<f64>,
+    view: Vector2<f64>,
+    cam: &CameraGeometry,
+) -> Vector2<f64> {
+    let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / body.len() as f64;
+    let fit = refine(body, centroid_xy(body), d, h_ref, CHUCK_LENGTH_M, view, cam);
+    if fit.refined { fit.dir } else { d }
 }
+
+/// Length of the chuck's end of a lying drill's body taken as circular sections.
+const CHUCK_LENGTH_M: f64 = 0.06;
 
 #[inline]
 pub(super) fn rel(p: &Pt, c: Vector2<f64>) -> Vector2<f64> {

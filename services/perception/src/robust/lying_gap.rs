@@ -9,11 +9,11 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::axis::{CameraGeometry, refine};
-use super::lying::{centroid_xy, fill_across, rel};
+use super::axis::CameraGeometry;
+use super::lying::{fill_across, refined_on_body, rel};
 use super::lying_sign::chuck_sign;
 use super::profile::{MAX_SLICES, Profile};
-use super::{PartFit, Pt};
+use super::{PartFit, Pt, centroid_xy, trimmed_range};
 use crate::EstimateError;
 
 /// The grip meets the battery this far behind the battery's middle, along the chuck:
@@ -64,6 +64,7 @@ pub(crate) fn fit(
     slice_m: f32,
     profile: &mut Profile,
     body: &mut Vec<Pt>,
+    scratch: &mut Vec<f32>,
     cam: &CameraGeometry,
 ) -> Result<PartFit, EstimateError> {
     let n = pts.len() as f64;
@@ -91,8 +92,18 @@ pub(crate) fn fit(
     }
     let m = Vector2::new(-s.d.y, s.d.x);
     let across = |p: &Pt| rel(p, centre).dot(&m);
-    let below = Part::of(pts.iter().filter(|p| across(p) < s.lo_m), centre, s.d);
-    let above = Part::of(pts.iter().filter(|p| across(p) > s.hi_m), centre, s.d);
+    let below = Part::of(
+        pts.iter().filter(|p| across(p) < s.lo_m),
+        centre,
+        s.d,
+        scratch,
+    );
+    let above = Part::of(
+        pts.iter().filter(|p| across(p) > s.hi_m),
+        centre,
+        s.d,
+        scratch,
+    );
     let (Some(below), Some(above)) = (below, above) else {
         return Err(not_split());
     };
@@ -124,11 +135,8 @@ pub(crate) fn fit(
     }));
 
     // The direction refined on the body's sections, as for a lying drill in full view.
-    let bc = centroid_xy(body);
-    let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / body.len() as f64;
     let view = centre.try_normalize(1e-9).unwrap_or(Vector2::y());
-    let fit = refine(body, bc, s.d, h_ref, 0.06, view, cam);
-    let d = if fit.refined { fit.dir } else { s.d };
+    let d = refined_on_body(body, s.d, view, cam);
     // The gap is widest within a few degrees of the strips' normal (at most 8° off on the
     // simulated drills); sections that turn the line further followed something else.
     if d.dot(&s.d).abs() < MAX_TURN_COS {
@@ -232,35 +240,28 @@ struct Part {
 }
 
 impl Part {
+    /// Uses `scratch`.
     fn of<'a>(
         pts: impl Iterator<Item = &'a Pt> + Clone,
         centre: Vector2<f64>,
         d: Vector2<f64>,
+        scratch: &mut Vec<f32>,
     ) -> Option<Self> {
-        const KEEP: usize = 4096;
-        let n = pts.clone().count();
-        let mut t = [0.0f32; KEEP];
-        let mut tops = [0.0f32; KEEP];
-        let mut k = 0;
-        for p in pts.step_by(n.div_ceil(KEEP).max(1)) {
-            t[k] = rel(p, centre).dot(&d) as f32;
-            tops[k] = p.z;
-            k += 1;
-        }
-        if k < 10 {
+        scratch.clear();
+        scratch.extend(pts.clone().map(|p| rel(p, centre).dot(&d) as f32));
+        let n = scratch.len();
+        if n < 10 {
             return None;
         }
-        let t = &mut t[..k];
-        let (lo_i, hi_i) = (k / 50, k - 1 - k / 50);
-        let lo = *t.select_nth_unstable_by(lo_i, f32::total_cmp).1 as f64;
-        let hi = *t.select_nth_unstable_by(hi_i, f32::total_cmp).1 as f64;
-        let tops = &mut tops[..k];
-        let top = *tops.select_nth_unstable_by(hi_i, f32::total_cmp).1 as f64;
+        let (lo, hi) = trimmed_range(scratch)?;
+        scratch.clear();
+        scratch.extend(pts.map(|p| p.z));
+        let (_, top) = trimmed_range(scratch)?;
         Some(Self {
             n,
-            length_m: hi - lo,
-            mid_m: 0.5 * (lo + hi),
-            top_m: top,
+            length_m: hi as f64 - lo as f64,
+            mid_m: 0.5 * (lo as f64 + hi as f64),
+            top_m: top as f64,
         })
     }
 }
@@ -303,7 +304,15 @@ mod tests {
     #[test]
     fn hidden_grip_is_placed_from_the_battery() {
         let (mut profile, mut body) = (Profile::new(), Vec::new());
-        let f = fit(&strips(0.12), 0.005, &mut profile, &mut body, &camera()).unwrap();
+        let f = fit(
+            &strips(0.12),
+            0.005,
+            &mut profile,
+            &mut body,
+            &mut Vec::new(),
+            &camera(),
+        )
+        .unwrap();
         assert!(f.axis.x > 0.99, "chuck toward +x: {:?}", f.axis);
         assert!(f.grip.x.abs() < 0.005, "along the chuck: {:?}", f.grip);
         assert!((f.grip.y - 0.705).abs() < 0.01, "in the gap: {:?}", f.grip);
@@ -317,7 +326,14 @@ mod tests {
     #[test]
     fn strips_alike_are_refused() {
         let (mut profile, mut body) = (Profile::new(), Vec::new());
-        let r = fit(&strips(0.2), 0.005, &mut profile, &mut body, &camera());
+        let r = fit(
+            &strips(0.2),
+            0.005,
+            &mut profile,
+            &mut body,
+            &mut Vec::new(),
+            &camera(),
+        );
         assert!(
             matches!(r, Err(EstimateError::PartsNotSeparable { .. })),
             "{r:?}"

@@ -64,9 +64,16 @@ pub(super) fn fit_lying(
     }
     // Last, the grip hidden altogether: two strips with a gap between them.
     let cloud: &[Pt] = if grew { joined } else { pts };
-    super::lying_gap::fit(cloud, slice_m, &mut b.profile, &mut b.body, cam)
-        .map(|f| (f, cloud.len()))
-        .map_err(|_| e)
+    super::lying_gap::fit(
+        cloud,
+        slice_m,
+        &mut b.profile,
+        &mut b.body,
+        &mut b.spans,
+        cam,
+    )
+    .map(|f| (f, cloud.len()))
+    .map_err(|_| e)
 }
 
 /// Sets `flags[i]` where `all[i]` is one of `sub`, an order-kept subsequence of `all`.

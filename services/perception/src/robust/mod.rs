@@ -403,6 +403,26 @@ fn central_seed(pts: &[Pt], central: &[bool], scratch: &mut Vec<f32>) -> [f32; 2
     [coord(0), coord(1)]
 }
 
+/// Mean floor-plane position of `pts` (not empty).
+fn centroid_xy(pts: &[Pt]) -> nalgebra::Vector2<f64> {
+    pts.iter().fold(nalgebra::Vector2::zeros(), |a, p| {
+        a + nalgebra::Vector2::new(p.x as f64, p.y as f64)
+    }) / pts.len() as f64
+}
+
+/// The 2nd and 98th percentiles of `v` (reordered), so that a stray point or two at the
+/// box's edge does not set an extent; `None` if empty.
+fn trimmed_range(v: &mut [f32]) -> Option<(f32, f32)> {
+    let n = v.len();
+    if n == 0 {
+        return None;
+    }
+    let (lo_i, hi_i) = (n / 50, n - 1 - n / 50);
+    let lo = *v.select_nth_unstable_by(lo_i, f32::total_cmp).1;
+    let hi = *v.select_nth_unstable_by(hi_i, f32::total_cmp).1;
+    Some((lo, hi))
+}
+
 /// Median depth of the box samples (uses `scratch`).
 fn median_depth(pts: &[Vector3<f32>], scratch: &mut Vec<f32>) -> f64 {
     scratch.clear();

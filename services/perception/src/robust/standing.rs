@@ -52,10 +52,9 @@ pub(crate) fn fit(
         spans,
     } = bufs;
     // Horizontal viewing direction (from the camera's foot, the plane origin) and lateral.
-    let mean = pts.iter().fold(Vector2::zeros(), |a, p| {
-        a + Vector2::new(p.x as f64, p.y as f64)
-    }) / pts.len() as f64;
-    let view = mean.try_normalize(1e-9).unwrap_or(Vector2::y());
+    let view = super::centroid_xy(pts)
+        .try_normalize(1e-9)
+        .unwrap_or(Vector2::y());
     let lat = Vector2::new(view.y, -view.x);
 
     profile.reset(0.0, slice_m);
@@ -446,20 +445,12 @@ const NO_PLANE_HITS: usize = 20;
 /// Widest body seen end-on along the chuck line (see [`fit`]).
 const MAX_END_ON_WIDTH_M: f64 = 0.185;
 
-/// Extent of `pts` along `d` from the 2nd to the 98th percentile (a stray point or two
-/// at the box's edge does not count).
+/// Extent of `pts` along `d` from the 2nd to the 98th percentile.
 fn span_m(pts: &[Pt], g: Vector2<f64>, d: Vector2<f64>, scratch: &mut Vec<f32>) -> f64 {
     scratch.clear();
     let (gx, gy, dx, dy) = (g.x as f32, g.y as f32, d.x as f32, d.y as f32);
     scratch.extend(pts.iter().map(|p| (p.x - gx) * dx + (p.y - gy) * dy));
-    let n = scratch.len();
-    if n == 0 {
-        return 0.0;
-    }
-    let (lo_i, hi_i) = (n / 50, n - 1 - n / 50);
-    let lo = *scratch.select_nth_unstable_by(lo_i, f32::total_cmp).1;
-    let hi = *scratch.select_nth_unstable_by(hi_i, f32::total_cmp).1;
-    (hi - lo) as f64
+    super::trimmed_range(scratch).map_or(0.0, |(lo, hi)| (hi - lo) as f64)
 }
 
 /// `d` signed to point the way of `like`.
