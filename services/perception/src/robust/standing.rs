@@ -28,7 +28,7 @@ pub(crate) struct StandingBuffers {
     pub grip: Box<Profile>,
     pub body: Vec<Pt>,
     pub lower: Vec<Pt>,
-    /// Scratch for [`span_m`].
+    /// Scratch for [`span_m`] and the hidden-grip fit's strip lengths.
     pub spans: Vec<f32>,
 }
 
