@@ -301,18 +301,22 @@ mod tests {
         }
     }
 
-    #[test]
-    fn hidden_grip_is_placed_from_the_battery() {
-        let (mut profile, mut body) = (Profile::new(), Vec::new());
-        let f = fit(
-            &strips(0.12),
+    fn fit_strips(battery_m: f32) -> Result<PartFit, EstimateError> {
+        let (mut profile, mut body, mut scratch) = (Profile::new(), Vec::new(), Vec::new());
+        let pts = strips(battery_m);
+        fit(
+            &pts,
             0.005,
             &mut profile,
             &mut body,
-            &mut Vec::new(),
+            &mut scratch,
             &camera(),
         )
-        .unwrap();
+    }
+
+    #[test]
+    fn hidden_grip_is_placed_from_the_battery() {
+        let f = fit_strips(0.12).unwrap();
         assert!(f.axis.x > 0.99, "chuck toward +x: {:?}", f.axis);
         assert!(f.grip.x.abs() < 0.005, "along the chuck: {:?}", f.grip);
         assert!((f.grip.y - 0.705).abs() < 0.01, "in the gap: {:?}", f.grip);
@@ -325,15 +329,7 @@ mod tests {
 
     #[test]
     fn strips_alike_are_refused() {
-        let (mut profile, mut body) = (Profile::new(), Vec::new());
-        let r = fit(
-            &strips(0.2),
-            0.005,
-            &mut profile,
-            &mut body,
-            &mut Vec::new(),
-            &camera(),
-        );
+        let r = fit_strips(0.2);
         assert!(
             matches!(r, Err(EstimateError::PartsNotSeparable { .. })),
             "{r:?}"
