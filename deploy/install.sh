@@ -11,7 +11,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 bin_dir=target/release
-model=services/detector/models/drill_detector.onnx
+model=services/detection/models/drill_detector.onnx
 start=1
 while [[ $# -gt 0 ]]; do
     case "$1" in

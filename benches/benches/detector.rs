@@ -7,9 +7,9 @@ use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use graspline_benches::{drill_with_triangles, paper_scene};
-use graspline_detector::letterbox::Letterbox;
-use graspline_detector::preprocess::Preprocessor;
-use graspline_detector::{AdapterKind, Detector, DetectorConfig, OrtDetector, RgbView};
+use graspline_detection::letterbox::Letterbox;
+use graspline_detection::preprocess::Preprocessor;
+use graspline_detection::{AdapterKind, Detector, DetectorConfig, OrtDetector, RgbView};
 use graspline_sim::Simulator;
 
 fn model_path() -> (PathBuf, &'static str) {

@@ -3,7 +3,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use graspline_benches::{drill_with_triangles, paper_scene};
-use graspline_sim::drill::{DrillSpec, find_mesh_drills, shared_drills_dir};
+use graspline_sim::drill::{DrillSpec, default_drills_dir, find_mesh_drills};
 use graspline_sim::{NoiseModel, Simulator};
 
 fn render(c: &mut Criterion) {
@@ -23,7 +23,7 @@ fn render(c: &mut Criterion) {
         b.iter(|| sim.render(&scene))
     });
 
-    if let Some(path) = find_mesh_drills(&shared_drills_dir())
+    if let Some(path) = find_mesh_drills(&default_drills_dir())
         .ok()
         .and_then(|v| v.into_iter().find(|p| p.to_string_lossy().contains("dfki")))
     {

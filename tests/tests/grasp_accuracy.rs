@@ -4,7 +4,7 @@
 //! The targets, 1 cm and 2° for every drill, are the loosest bounds.
 
 use graspline_perception::{DepthImage, EstimatorConfig, GraspEstimator, PixelBox, metrics};
-use graspline_sim::drill::{DrillSpec, find_mesh_drills, shared_drills_dir};
+use graspline_sim::drill::{DrillSpec, default_drills_dir, find_mesh_drills};
 use graspline_sim::{NoiseModel, Simulator, scenario};
 use nalgebra::{Point3, Vector3};
 use shared_types::CameraIntrinsics;
@@ -28,8 +28,11 @@ fn paper_protocol_every_drill() {
         ("A".to_string(), DrillSpec::A),
         ("B".to_string(), DrillSpec::B),
     ];
-    let dir = shared_drills_dir();
-    for p in find_mesh_drills(&dir).unwrap_or_default() {
+    let dir = default_drills_dir();
+    let found = find_mesh_drills(&dir).unwrap_or_else(|e| {
+        panic!("the mesh drills ship in data/drills (or set GRASPLINE_DRILLS_DIR): {e}")
+    });
+    for p in found {
         let name = p
             .parent()
             .and_then(|d| d.file_name())
@@ -37,9 +40,12 @@ fn paper_protocol_every_drill() {
             .unwrap_or_default();
         drills.push((name, DrillSpec::File(p)));
     }
-    if drills.len() == 2 {
-        eprintln!(
-            "note: no mesh drills under {}; procedural drills only",
+    // Every drill of BOUNDS is evaluated: a missing mesh is a failure, not a smaller test.
+    let names: Vec<&str> = drills.iter().map(|(n, _)| n.as_str()).collect();
+    for (name, ..) in BOUNDS {
+        assert!(
+            names.contains(&name),
+            "drill {name} missing under {}",
             dir.display()
         );
     }

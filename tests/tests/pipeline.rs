@@ -171,7 +171,7 @@ fn pipeline_poses_match_ground_truth_with_oracle_boxes() {
 #[test]
 fn pipeline_with_the_detector_model() {
     let model = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../services/detector/models/drill_detector.onnx");
+        .join("../services/detection/models/drill_detector.onnx");
     let runtime_ok = std::env::var_os("ORT_DYLIB_PATH").is_some_and(|p| Path::new(&p).is_file())
         || Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../third_party/onnxruntime/libonnxruntime.so.1.32.0")
@@ -351,7 +351,7 @@ fn child_named(parent: u32, name: &str) -> Option<u32> {
 /// process's settings, and its documented values are the built-in defaults.
 #[test]
 fn deploy_config_parses_and_shows_the_defaults() {
-    use graspline_transport::process::ConfigFile;
+    use graspline_node::ConfigFile;
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/graspline.toml");
     let file = ConfigFile::load(Some(&path)).unwrap();
     let t = file.transport(&Default::default()).unwrap();
@@ -367,11 +367,11 @@ fn deploy_config_parses_and_shows_the_defaults() {
     assert_eq!(robot, graspline_grasp_estimator::RobotConfig::default());
     let arm: graspline_arm_controller::ArmConfig = file.section("arm").unwrap();
     assert_eq!(arm, graspline_arm_controller::ArmConfig::default());
-    let det: graspline_detector::DetectorConfig = file.section("detector").unwrap();
-    let defaults = graspline_detector::DetectorConfig::default();
+    let det: graspline_detection::DetectorConfig = file.section("detector").unwrap();
+    let defaults = graspline_detection::DetectorConfig::default();
     // Only the install location differs from the in-repository default.
     assert_eq!(
-        graspline_detector::DetectorConfig {
+        graspline_detection::DetectorConfig {
             model_path: defaults.model_path.clone(),
             ..det
         },

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use graspline_framedir::{FrameDir, FrameDirWriter};
-use graspline_sim::drill::{DrillSpec, find_mesh_drills, shared_drills_dir};
+use graspline_sim::drill::{DrillSpec, default_drills_dir, find_mesh_drills};
 use graspline_sim::scenario::{self, RandomOptions, RandomScenes};
 use graspline_sim::scene::PlacedDrill;
 use graspline_sim::{CameraPose, NoiseModel, Posture, Scene, SimFrame, Simulator};
@@ -14,18 +14,14 @@ fn k() -> CameraIntrinsics {
     CameraIntrinsics::default()
 }
 
+/// The product's mesh drills (data/drills); their absence fails the test.
 fn mesh_drills() -> Vec<DrillSpec> {
-    let dir = shared_drills_dir();
-    match find_mesh_drills(&dir) {
-        Ok(v) if !v.is_empty() => v.into_iter().map(DrillSpec::File).collect(),
-        _ => {
-            eprintln!(
-                "note: no mesh drills under {}; testing procedural drills only",
-                dir.display()
-            );
-            Vec::new()
-        }
-    }
+    let dir = default_drills_dir();
+    let found = find_mesh_drills(&dir).unwrap_or_else(|e| {
+        panic!("the mesh drills ship in data/drills (or set GRASPLINE_DRILLS_DIR): {e}")
+    });
+    assert!(!found.is_empty(), "no */drill.toml under {}", dir.display());
+    found.into_iter().map(DrillSpec::File).collect()
 }
 
 /// Distance from `p` to triangle (a, b, c) (Ericson, Real-Time Collision Detection, 5.1.5).

@@ -5,8 +5,8 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use graspline_arm_controller::{ArmConfig, RunOptions, run};
+use graspline_node::{CommonArgs, ConfigFile};
 use graspline_transport::Node;
-use graspline_transport::process::{self, CommonArgs, ConfigFile};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -61,5 +61,5 @@ fn main_run(args: Args) -> anyhow::Result<()> {
 }
 
 fn main() -> ExitCode {
-    process::run_main(|| main_run(Args::parse()))
+    graspline_node::run_main(|| main_run(Args::parse()))
 }

@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use graspline_camera_ingest::{CameraConfig, RunOptions, SourceSpec, run};
-use graspline_transport::process::{self, CommonArgs, ConfigFile};
+use graspline_node::{CommonArgs, ConfigFile};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -49,5 +49,5 @@ fn main_run(args: Args) -> anyhow::Result<()> {
 }
 
 fn main() -> ExitCode {
-    process::run_main(|| main_run(Args::parse()))
+    graspline_node::run_main(|| main_run(Args::parse()))
 }

@@ -1,52 +1,187 @@
-//! Drill detection on RGB frames: the camera's RGB8 frame in, drill boxes in frame pixels out.
+//! The `detector` process: frames in (read in place from shared memory), boxes out.
 //!
-//! The crate is a pure core plus a thin ONNX Runtime layer:
-//!
-//! ```text
-//!  RgbView (RGB8, any stride)
-//!     │ preprocess::Preprocessor::fill   letterbox + /255 into a reused NCHW f32 tensor, one pass
-//!     ▼
-//!  ort Session::run                      (OrtDetector, the only part that needs the runtime)
-//!     │ decode::{graspline, yolo_v5, yolo_v8, faster_rcnn}   per AdapterKind, score + class filter
-//!     ▼
-//!  nms::finish                           undo letterbox, clip, sort, per-class NMS
-//!     ▼
-//!  &[Detection]  (source pixels, best first)
-//! ```
-//!
-//! Everything but [`OrtDetector`] is pure and unit-tested without a runtime. The runtime library
-//! is loaded at run time (see [`runtime`] for where it is looked for); `scripts/setup.sh`
-//! installs it.
-//!
-//! The product's model contract ([`AdapterKind::Graspline`]): input `images` float32
-//! `[1, 3, 240, 320]`, RGB, `pixel / 255`, the frame letterboxed to 320x240 keeping its aspect
-//! (640x480 is an exact half: no padding; otherwise centred, padded with 114/255); output
-//! `detections` float32 `[1, N, 6]`, rows `x0, y0, x1, y1, score, class_id` in input-tensor
-//! pixels (pixel-edge convention: the tensor spans `[0, 320]`), score after the sigmoid, class
-//! 0 = drill. [`Detection::bbox`] comes back in the ground truth's convention instead, pixel
-//! centres at integers (see [`letterbox`]).
+//! Box sources ([`BoxMode`]), both a [`Detector`] of `graspline-detection`:
+//! - `model` (the default, the product): the trained ONNX model through [`OrtDetector`].
+//! - `oracle`: the simulator's ground-truth box of the drill, score 1 ([`OracleDetector`]).
+//!   Clearly labelled in every message (`source = oracle`) and refused for frames without
+//!   *simulator* ground truth, so it can only run on the synthetic camera: tests and demos
+//!   where the model or the ONNX Runtime library is not available.
 
-mod config;
-pub mod decode;
-mod detection;
-mod error;
-mod frame;
-pub mod letterbox;
-pub mod nms;
-mod ort_backend;
-pub mod preprocess;
-pub mod runtime;
-pub mod signature;
+use graspline_detection::{
+    Detector, DetectorConfig, LoadError, OracleDetector, OrtDetector, RgbView, SimulatorTruth,
+};
+use graspline_transport::{
+    CallbackProgression, FrameSubscriber, MsgPublisher, Node, SeqTracker, TransportError,
+    WaitSetRunResult, clock, drain, service, waitset,
+};
+use serde::{Deserialize, Serialize};
+use shared_types::messages::{BoxSource, Detection, Detections, RgbdFrame, StageStamps};
 
-pub use config::{AdapterKind, DetectorConfig};
-pub use detection::{Detection, area, iou};
-pub use error::{DetectError, LoadError};
-pub use frame::RgbView;
-pub use ort_backend::OrtDetector;
+/// Where the boxes come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum BoxMode {
+    /// The trained detector model.
+    #[default]
+    Model,
+    /// Ground-truth boxes of the synthetic camera (tests/demos without a model).
+    Oracle,
+}
 
-/// Something that finds drills in a frame.
-pub trait Detector {
-    /// Detections in `frame`, best first. The slice is the detector's own buffer, reused by the
-    /// next call.
-    fn detect(&mut self, frame: &RgbView) -> Result<&[Detection], DetectError>;
+/// The `[detector_node]` section (the model itself is configured in `[detector]`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NodeConfig {
+    pub boxes: BoxMode,
+}
+
+/// Counters written at exit.
+#[derive(Debug, Default, Clone, Serialize)]
+pub struct NodeStats {
+    pub frames_received: u64,
+    /// Frames replaced by a newer one before the detector took them (gaps in `frame_id`).
+    pub frames_skipped: u64,
+    pub detections_sent: u64,
+    /// Frames with no box.
+    pub empty: u64,
+    /// Frames the detector could not process (counted and skipped).
+    pub errors: u64,
+    /// Detections whose `send` reached no subscriber.
+    pub undelivered: u64,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StepError {
+    #[error("bad frame: {0}")]
+    Frame(#[from] shared_types::messages::FrameError),
+    #[error(transparent)]
+    Detect(#[from] graspline_detection::DetectError),
+}
+
+/// The stage.
+pub struct DetectorNode {
+    detector: Box<dyn Detector>,
+    source: BoxSource,
+    pub stats: NodeStats,
+}
+
+impl DetectorNode {
+    /// Loads the model (model mode); all buffers are allocated here.
+    pub fn new(node_cfg: &NodeConfig, det_cfg: &DetectorConfig) -> Result<Self, LoadError> {
+        let (detector, source): (Box<dyn Detector>, _) = match node_cfg.boxes {
+            BoxMode::Model => (
+                Box::new(OrtDetector::new(det_cfg.clone())?),
+                BoxSource::MODEL,
+            ),
+            BoxMode::Oracle => {
+                tracing::warn!(
+                    "ORACLE BOXES: detections are the simulator's ground truth, not a model"
+                );
+                (Box::new(OracleDetector::new()), BoxSource::ORACLE)
+            }
+        };
+        Ok(Self {
+            detector,
+            source,
+            stats: NodeStats::default(),
+        })
+    }
+
+    pub fn source(&self) -> BoxSource {
+        self.source
+    }
+
+    /// Finds the drill boxes of one frame into `out` (best first).
+    pub fn step(
+        &mut self,
+        frame: &RgbdFrame,
+        payload: &[u8],
+        out: &mut Detections,
+    ) -> Result<(), StepError> {
+        let rgb = frame.rgb(payload)?;
+        let t = &frame.truth;
+        let truth = match (t.valid != 0 && t.simulated != 0, t.has_drill != 0) {
+            (false, _) => SimulatorTruth::Unknown,
+            (true, false) => SimulatorTruth::NoDrill,
+            (true, true) => SimulatorTruth::Drill(t.bbox_xyxy_px),
+        };
+        let view = RgbView::packed(rgb, frame.width(), frame.height()).with_truth(truth);
+        for d in self.detector.detect(&view)? {
+            if !out.push(Detection {
+                bbox_xyxy_px: d.bbox,
+                score: d.score,
+                class_id: d.class_id,
+            }) {
+                break;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs the stage until SIGINT / SIGTERM.
+pub fn run(node: &Node, stage: &mut DetectorNode) -> Result<(), TransportError> {
+    let frames: FrameSubscriber = node.frame_subscriber(service::FRAMES)?;
+    let detections: MsgPublisher<Detections> = node.publisher(service::DETECTIONS)?;
+    let ws = waitset()?;
+    let _guard = ws
+        .attach_notification(frames.listener())
+        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+    let mut seq = SeqTracker::default();
+    tracing::info!(boxes = stage.source().name(), "detector ready");
+    loop {
+        let r = ws
+            .wait_and_process_once(|_| CallbackProgression::Continue)
+            .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+        if matches!(
+            r,
+            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
+        ) {
+            break;
+        }
+        drain(frames.listener());
+        // Newest wins: a frame that was overwritten while we worked shows up as a gap.
+        let Some((sample, _)) = frames.receive_newest()? else {
+            continue;
+        };
+        let received_ns = clock::monotonic_ns();
+        let h = sample.user_header();
+        let span = tracing::info_span!("frame", id = h.frame_id);
+        let _entered = span.enter();
+        stage.stats.frames_received += 1;
+        stage.stats.frames_skipped += seq.observe(h.frame_id);
+        let stamps = StageStamps {
+            capture_ns: h.capture_time_ns,
+            ingest_sent_ns: h.publish_time_ns,
+            detector_received_ns: received_ns,
+            ..StageStamps::default()
+        };
+        let mut out = Detections::new(h.frame_id, stage.source(), stamps);
+        if let Err(e) = stage.step(h, sample.payload(), &mut out) {
+            stage.stats.errors += 1;
+            if stage.stats.errors.is_power_of_two() {
+                tracing::warn!(count = stage.stats.errors, "frame not detected: {e}");
+            }
+            // An empty message still lets the estimator release the frame.
+            out.count = 0;
+        }
+        drop(sample);
+        stage.stats.empty += u64::from(out.count == 0);
+        tracing::debug!(boxes = out.count, "detections");
+        out.stamps.detector_sent_ns = clock::monotonic_ns();
+        if detections.send(&out)? == 0 {
+            stage.stats.undelivered += 1;
+        }
+        stage.stats.detections_sent += 1;
+    }
+    let s = &stage.stats;
+    tracing::info!(
+        frames = s.frames_received,
+        skipped = s.frames_skipped,
+        empty = s.empty,
+        errors = s.errors,
+        "detector stopped"
+    );
+    Ok(())
 }

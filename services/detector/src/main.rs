@@ -1,15 +1,13 @@
-//! `detector`: the pipeline's detection process (see `node.rs`).
-
-mod node;
+//! `detector`: the pipeline's detection process (see the library).
 
 use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Parser;
-use graspline_detector::DetectorConfig;
+use graspline_detection::DetectorConfig;
+use graspline_detector::{BoxMode, DetectorNode, NodeConfig};
+use graspline_node::{CommonArgs, ConfigFile};
 use graspline_transport::Node;
-use graspline_transport::process::{self, CommonArgs, ConfigFile};
-use node::{BoxMode, DetectorNode, NodeConfig};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -41,11 +39,11 @@ fn main_run(args: Args) -> anyhow::Result<()> {
     }
     let mut stage = DetectorNode::new(&node_cfg, &det_cfg).context("loading the detector")?;
     let node = Node::new(&transport, "detector")?;
-    node::run(&node, &mut stage)?;
+    graspline_detector::run(&node, &mut stage)?;
     args.common.write_stats(&stage.stats)?;
     Ok(())
 }
 
 fn main() -> ExitCode {
-    process::run_main(|| main_run(Args::parse()))
+    graspline_node::run_main(|| main_run(Args::parse()))
 }

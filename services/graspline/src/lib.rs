@@ -51,10 +51,5 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 
 /// Logs go to stderr; `RUST_LOG` sets the level (default: warnings only).
 pub fn init_tracing() {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .try_init();
+    graspline_node::init_tracing_with_default("warn");
 }

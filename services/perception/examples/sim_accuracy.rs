@@ -12,7 +12,7 @@ use graspline_framedir::GroundTruth;
 use graspline_perception::{
     DepthImage, EstimatorConfig, GraspEstimator, Method, PixelBox, metrics,
 };
-use graspline_sim::drill::{DrillSpec, find_mesh_drills, shared_drills_dir};
+use graspline_sim::drill::{DrillSpec, default_drills_dir, find_mesh_drills};
 use graspline_sim::scenario::{self, RandomOptions, RandomScenes};
 use graspline_sim::{NoiseModel, Simulator};
 use nalgebra::{Point3, Vector3};
@@ -138,7 +138,7 @@ fn main() {
 
     let mut drills = vec![DrillSpec::A, DrillSpec::B];
     drills.extend(
-        find_mesh_drills(&shared_drills_dir())
+        find_mesh_drills(&default_drills_dir())
             .expect("mesh drills")
             .into_iter()
             .map(DrillSpec::File),

@@ -3,7 +3,7 @@
 use std::time::Instant;
 
 use graspline_perception::{DepthImage, EstimatorConfig, GraspEstimator, Method, PixelBox};
-use graspline_sim::drill::{DrillSpec, find_mesh_drills, shared_drills_dir};
+use graspline_sim::drill::{DrillSpec, default_drills_dir, find_mesh_drills};
 use graspline_sim::scenario::{self, RandomOptions, RandomScenes};
 use graspline_sim::{NoiseModel, Simulator};
 use shared_types::CameraIntrinsics;
@@ -14,7 +14,7 @@ fn main() {
     let mut frames = Vec::new();
     let mut drills = vec![DrillSpec::A, DrillSpec::B];
     drills.extend(
-        find_mesh_drills(&shared_drills_dir())
+        find_mesh_drills(&default_drills_dir())
             .unwrap()
             .into_iter()
             .map(DrillSpec::File),

@@ -4,8 +4,8 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Parser;
+use graspline_node::{CommonArgs, ConfigFile};
 use graspline_sim_camera::{Scenario, SimFrames, SimOptions, driver};
-use graspline_transport::process::{self, CommonArgs, ConfigFile};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -46,5 +46,5 @@ fn run(args: Args) -> anyhow::Result<()> {
 }
 
 fn main() -> ExitCode {
-    process::run_main(|| run(Args::parse()))
+    graspline_node::run_main(|| run(Args::parse()))
 }

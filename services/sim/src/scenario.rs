@@ -33,6 +33,11 @@ pub enum ScenarioError {
     #[error("no drill to place: the drill list is empty")]
     NoDrills,
     #[error(
+        "no mesh drill (*/drill.toml) under {}: the repository ships them in data/drills; set GRASPLINE_DRILLS_DIR or pass another folder",
+        .0.display()
+    )]
+    NoMeshDrills(PathBuf),
+    #[error(
         "scene {index}: found no placement that keeps the whole drill in view after {tries} tries"
     )]
     NoPlacement { index: usize, tries: usize },
@@ -114,7 +119,7 @@ impl Default for RandomOptions {
             seed: 0,
             intrinsics: CameraIntrinsics::default(),
             drills: Vec::new(),
-            mesh_drills_dir: Some(crate::drill::shared_drills_dir()),
+            mesh_drills_dir: Some(crate::drill::default_drills_dir()),
             noise: NoiseModel::StructuredLight,
             distance_m: (0.4, 1.5),
             camera_height_m: (0.15, 1.2),
@@ -146,8 +151,17 @@ impl RandomScenes {
         let mut specs = opts.drills.clone();
         if specs.is_empty() {
             specs = vec![DrillSpec::A, DrillSpec::B];
-            if let Some(dir) = opts.mesh_drills_dir.as_deref().filter(|d| d.is_dir()) {
-                specs.extend(find_mesh_drills(dir)?.into_iter().map(DrillSpec::File));
+            // A named folder that is missing or empty is an error, not a set of scenes
+            // quietly without the real drills.
+            if let Some(dir) = opts.mesh_drills_dir.as_deref() {
+                let found = match dir.is_dir() {
+                    true => find_mesh_drills(dir)?,
+                    false => Vec::new(),
+                };
+                if found.is_empty() {
+                    return Err(ScenarioError::NoMeshDrills(dir.to_owned()));
+                }
+                specs.extend(found.into_iter().map(DrillSpec::File));
             }
         }
         let pool = specs

@@ -30,7 +30,6 @@ pub mod clock;
 mod config;
 mod error;
 mod ports;
-pub mod process;
 mod seq;
 
 pub use config::{TransportConfig, service};

@@ -16,8 +16,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use graspline_arm_controller::Percentiles;
+use graspline_node::ConfigFile;
 use graspline_sim_camera::{SimFrames, SimOptions};
-use graspline_transport::process::ConfigFile;
 use graspline_transport::{
     CallbackProgression, Node, TransportConfig, WaitSetRunResult, clock, drain, service, waitset,
 };
@@ -367,7 +367,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     }
     let file = ConfigFile::load(args.config.as_deref())?;
     let instance = format!("bench-{}", std::process::id());
-    let common = graspline_transport::process::CommonArgs {
+    let common = graspline_node::CommonArgs {
         instance: Some(instance.clone()),
         iox2_root: std::env::var("GRASPLINE_IOX2_ROOT").ok(),
         ..Default::default()

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use graspline_detector::{AdapterKind, Detector, DetectorConfig, OrtDetector, RgbView};
+use graspline_detection::{AdapterKind, Detector, DetectorConfig, OrtDetector, RgbView};
 use graspline_framedir::{GroundTruth, RgbdImage};
 use graspline_sim::scenario::{RandomOptions, RandomScenes};
 use graspline_sim::{NoiseModel, Simulator};
@@ -66,7 +66,7 @@ pub struct DetectEvalArgs {
 /// Which model to load and how; shared with `eval --boxes detector`.
 #[derive(Debug, Args)]
 pub struct DetectorArgs {
-    /// The ONNX model (default: the committed services/detector/models/drill_detector.onnx).
+    /// The ONNX model (default: the shipped services/detection/models/drill_detector.onnx).
     #[arg(long)]
     pub model: Option<PathBuf>,
     #[arg(long, value_enum, default_value = "graspline")]
@@ -92,19 +92,9 @@ impl DetectorArgs {
     }
 }
 
-/// The committed model: next to the running binary's workspace (`target/<profile>/graspline`
-/// → `../../services/...`) if there, else in the workspace this binary was built from.
+/// The shipped model, found from any working directory (see `graspline-assets`).
 pub fn default_model_path() -> PathBuf {
-    const REL: &str = "services/detector/models/drill_detector.onnx";
-    let from_exe = std::env::current_exe()
-        .ok()
-        .and_then(|e| e.parent().map(|d| d.join("../..").join(REL)))
-        .filter(|p| p.is_file());
-    from_exe.unwrap_or_else(|| {
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../..")
-            .join(REL)
-    })
+    graspline_assets::default_path(graspline_assets::Asset::DetectorModel)
 }
 
 #[derive(Debug, Serialize)]

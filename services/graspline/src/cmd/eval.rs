@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use graspline_detector::{Detector, OrtDetector, RgbView};
+use graspline_detection::{Detector, OrtDetector, RgbView};
 use graspline_framedir::{GroundTruth, RgbdImage};
 use graspline_perception::{
     DepthImage, EstimatorConfig, GraspEstimator, Method, PixelBox, metrics,
@@ -25,7 +25,7 @@ pub enum BoxSource {
     /// The ground-truth box of the visible drill: isolates the point-cloud stage.
     Oracle,
     /// The project's trained detector's top-scored box (--model, default the committed
-    /// services/detector/models/drill_detector.onnx); a frame without one is a miss.
+    /// services/detection/models/drill_detector.onnx); a frame without one is a miss.
     Detector,
 }
 
@@ -45,7 +45,7 @@ pub struct EvalArgs {
     /// Where to write the per-pattern results and the summary.
     #[arg(long)]
     pub json: PathBuf,
-    /// The paper's tables (default: ../shared/paper/paper_tables.json).
+    /// The paper's tables (default: the repository's data/paper/paper_tables.json).
     #[arg(long)]
     pub paper_tables: Option<PathBuf>,
     /// The detector used by --boxes detector.

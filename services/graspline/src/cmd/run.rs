@@ -15,8 +15,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
+use graspline_node::ConfigFile;
 use graspline_transport::iceoryx2::node::NodeState;
-use graspline_transport::process::ConfigFile;
 use graspline_transport::{Ipc, Node, TransportConfig};
 
 /// Where the detector's boxes come from.
@@ -372,7 +372,7 @@ pub fn resolve_boxes(
         .get("model_path")
         .and_then(|v| v.as_str())
         .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("services/detector/models/drill_detector.onnx"));
+        .unwrap_or_else(super::detect_eval::default_model_path);
     match boxes {
         Boxes::Model => Ok("model"),
         Boxes::Oracle if simulated => Ok("oracle"),
@@ -501,7 +501,7 @@ pub fn start_pipeline(
 
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let file = ConfigFile::load(args.config.as_deref())?;
-    let common = graspline_transport::process::CommonArgs {
+    let common = graspline_node::CommonArgs {
         instance: args.instance.clone(),
         iox2_root: std::env::var("GRASPLINE_IOX2_ROOT").ok(),
         ..Default::default()

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use graspline_framedir::{FrameDir, FrameDirWriter, GroundTruth, RgbdImage};
-use graspline_sim::drill::{DrillSpec, find_mesh_drills, shared_drills_dir};
+use graspline_sim::drill::{DrillSpec, default_drills_dir, find_mesh_drills};
 use graspline_sim::scenario::{self, RandomOptions, RandomScenes};
 use graspline_sim::scene::PlacedDrill;
 use graspline_sim::{NoiseModel, Posture, Scene, Simulator};
@@ -41,7 +41,8 @@ pub struct ScenarioArgs {
     /// Depth noise; default ideal for the paper set, structured-light for the random one.
     #[arg(long)]
     pub noise: Option<NoiseModel>,
-    /// Where mesh drills are found (default: $GRASPLINE_DRILLS_DIR or ../shared/data/drills).
+    /// Where mesh drills are found (default: $GRASPLINE_DRILLS_DIR, else the repository's
+    /// data/drills).
     #[arg(long)]
     pub drills_dir: Option<PathBuf>,
     /// Fraction of random/train scenes whose drill lies on its side (default 0 for random,
@@ -52,7 +53,7 @@ pub struct ScenarioArgs {
 
 impl ScenarioArgs {
     pub fn drills_dir(&self) -> PathBuf {
-        self.drills_dir.clone().unwrap_or_else(shared_drills_dir)
+        self.drills_dir.clone().unwrap_or_else(default_drills_dir)
     }
 
     /// The `--drill` values with `all` expanded.

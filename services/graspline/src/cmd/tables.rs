@@ -39,9 +39,10 @@ impl PaperTables {
     }
 }
 
-/// `../shared/paper/paper_tables.json` beside the workspace.
+/// The repository's copy of the paper's tables (`data/paper/paper_tables.json`), found from
+/// any working directory; `$GRASPLINE_PAPER_TABLES` overrides it.
 pub fn default_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/paper/paper_tables.json")
+    graspline_assets::default_path(graspline_assets::Asset::PaperTables)
 }
 
 /// Which of the paper's drills a drill of ours is compared with: B (side handle) or A.

@@ -1,4 +1,4 @@
-//! Real drill meshes described by a `drill.toml` (see `shared/data/drills/README.md`):
+//! Real drill meshes described by a `drill.toml` (see `data/drills/README.md`):
 //! a textured OBJ, a vertex-coloured PLY of the same geometry, and measured ground truth.
 
 use std::path::{Path, PathBuf};
@@ -80,21 +80,11 @@ struct DrillToml {
     side_handle_bbox_min: Option<[f64; 3]>,
 }
 
-/// Default folder of the shared real drills: `$GRASPLINE_DRILLS_DIR` if set, else
-/// `<workspace root>/../shared/data/drills` as seen from this crate's source tree.
-///
-/// The fallback is baked in at compile time, so installed binaries should take the folder
-/// (or a drill.toml) as an explicit argument and use this only as the default.
-pub fn shared_drills_dir() -> PathBuf {
-    if let Some(dir) = std::env::var_os("GRASPLINE_DRILLS_DIR").filter(|d| !d.is_empty()) {
-        return PathBuf::from(dir);
-    }
-    // services/sim -> workspace root -> its parent.
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    match manifest.ancestors().nth(3) {
-        Some(above_root) => above_root.join("shared/data/drills"),
-        None => manifest.join("../../../shared/data/drills"),
-    }
+/// Default folder of the real drills: `$GRASPLINE_DRILLS_DIR` if set, else the product's own
+/// copy (`data/drills/` of the repository, `share/drills/` of an installation), found from
+/// any working directory (see `graspline-assets`).
+pub fn default_drills_dir() -> PathBuf {
+    graspline_assets::default_path(graspline_assets::Asset::Drills)
 }
 
 /// `*/drill.toml` under `dir`, sorted.

@@ -28,8 +28,8 @@ use serde::{Deserialize, Serialize};
 use crate::mesh::Mesh;
 
 pub use mesh_file::{
-    DrillLoadError, MeshSource, find_mesh_drills, load_drill_toml, load_drill_toml_with,
-    shared_drills_dir,
+    DrillLoadError, MeshSource, default_drills_dir, find_mesh_drills, load_drill_toml,
+    load_drill_toml_with,
 };
 pub use ply::load_ply;
 pub use procedural::DrillParams;

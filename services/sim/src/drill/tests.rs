@@ -153,13 +153,14 @@ fn spec_parsing_and_loading() {
     );
 }
 
-fn shared_drills() -> Option<Vec<PathBuf>> {
-    let dir = shared_drills_dir();
-    if !dir.is_dir() {
-        println!("skipping: no shared drills at {}", dir.display());
-        return None;
-    }
-    Some(find_mesh_drills(&dir).unwrap())
+/// The product's mesh drills; their absence fails the test (they ship in data/drills).
+fn mesh_drills() -> Vec<PathBuf> {
+    let dir = default_drills_dir();
+    let found = find_mesh_drills(&dir).unwrap_or_else(|e| {
+        panic!("the mesh drills ship in data/drills (or set GRASPLINE_DRILLS_DIR): {e}")
+    });
+    assert!(!found.is_empty(), "no */drill.toml under {}", dir.display());
+    found
 }
 
 fn toml_bbox(path: &Path) -> (Point3<f32>, Point3<f32>) {
@@ -176,8 +177,8 @@ fn assert_bounds_near(mesh: &crate::mesh::Mesh, bbox: (Point3<f32>, Point3<f32>)
 }
 
 #[test]
-fn shared_mesh_drills_load() {
-    let Some(paths) = shared_drills() else { return };
+fn the_products_mesh_drills_load() {
+    let paths = mesh_drills();
     let names: Vec<_> = paths
         .iter()
         .map(|p| p.parent().unwrap().file_name().unwrap().to_owned())
@@ -222,7 +223,7 @@ fn shared_mesh_drills_load() {
 
 #[test]
 fn falls_back_to_ply_and_reports_bad_files() {
-    let Some(paths) = shared_drills() else { return };
+    let paths = mesh_drills();
     let gazebo = paths
         .iter()
         .find(|p| p.to_string_lossy().contains("gazebo"))

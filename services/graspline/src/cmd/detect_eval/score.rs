@@ -2,7 +2,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use graspline_detector::{Detection, iou};
+use graspline_detection::{Detection, iou};
 use serde::Serialize;
 use serde_json::{Map, Value};
 

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# Renders the detector's training / validation / evaluation frame directories with the
+# simulator CLI, with fixed seeds, under $DATA (default <repo>/out/detector_data, gitignored).
+# Depth images are deleted (the detector is RGB-only). Existing complete chunks are kept.
+#
+#   train/train_SSSS   --scenario train,  seeds 1001..(1000+TRAIN_CHUNKS), 1000 frames each
+#   train/random_SSSS  --scenario random, seeds 2001..(2000+RANDOM_CHUNKS), 1000 frames each
+#   val/random_s7      --scenario random, seed 7, 300 frames      (model selection)
+#   val/empty_s3001    --scenario train,  seed 3001, 2500 frames  (~250 drill-free ones used)
+#   val/empty_s5001    --scenario train,  seed 5001, 2500 frames  (2nd FP check, model choice)
+#   eval/random_s0     --scenario random, seed 0, 1000 frames     (reported metrics)
+#   eval/paper_all     --scenario paper --drill all (80 frames: 16 per drill a, b + 3 meshes)
+#   eval/empty_s4001   --scenario train,  seed 4001, 2500 frames  (first 200 drill-free used)
+#
+# Usage: services/detection/training/make_dataset.sh
+# Env:   DATA, TRAIN_CHUNKS (16), RANDOM_CHUNKS (3), GRASPLINE_DRILLS_DIR (/work/shared/data/drills)
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
+DATA="${DATA:-$ROOT/out/detector_data}"
+TRAIN_CHUNKS="${TRAIN_CHUNKS:-16}"
+RANDOM_CHUNKS="${RANDOM_CHUNKS:-3}"
+export GRASPLINE_DRILLS_DIR="${GRASPLINE_DRILLS_DIR:-/work/shared/data/drills}"
+BIN="$ROOT/target/release/graspline"
+
+if [ ! -x "$BIN" ]; then
+  (cd "$ROOT" && cargo build --release -p graspline)
+fi
+
+render() { # dir scenario seed count [extra args...]
+  local dir="$1" scenario="$2" seed="$3" count="$4"; shift 4
+  if [ -f "$dir/.done" ]; then return; fi
+  rm -rf "$dir"
+  mkdir -p "$(dirname "$dir")"
+  if [ "$scenario" = paper ]; then
+    "$BIN" sim --scenario paper --seed "$seed" --out "$dir" "$@"
+  else
+    "$BIN" sim --scenario "$scenario" --seed "$seed" --count "$count" --out "$dir" "$@"
+  fi
+  rm -rf "$dir/depth"
+  touch "$dir/.done"
+}
+
+for i in $(seq 1 "$TRAIN_CHUNKS"); do
+  s=$((1000 + i)); render "$DATA/train/train_$s" train "$s" 1000
+done
+# The shipped model was trained when the random set laid 10 % of its drills down; the random
+# set now stands them all (lying is its own option), so ask for those 10 % explicitly.
+for i in $(seq 1 "$RANDOM_CHUNKS"); do
+  s=$((2000 + i)); render "$DATA/train/random_$s" random "$s" 1000 --lying 0.1
+done
+render "$DATA/val/random_s7" random 7 300 --lying 0.1
+render "$DATA/val/empty_s3001" train 3001 2500
+render "$DATA/val/empty_s5001" train 5001 2500
+render "$DATA/eval/random_s0" random 0 1000 --lying 0.1
+render "$DATA/eval/paper_all" paper 0 0 --drill all
+render "$DATA/eval/empty_s4001" train 4001 2500
+echo "dataset ready under $DATA"

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# End-to-end retraining of the drill detector, CPU only:
+#   1. virtualenv at <repo>/.venv          (setup_venv.sh)
+#   2. simulator renders, fixed seeds      (make_dataset.sh -> out/detector_data)
+#   3. training, 1 thread                  (train.py -> out/detector/run/last.pt, 5000 iters)
+#      + hard-negative fine-tune             (train.py --init ... -> out/detector/ft/last.pt, 400 iters)
+#   4. ONNX export + onnxruntime check     (export.py -> services/detection/models/drill_detector.onnx)
+#   5. evaluation + latency at 2 threads   (evaluate.py -> out/detector/eval.json)
+#
+# Usage (from anywhere):  services/detection/training/retrain.sh
+# Env: ITERS (5000), FT_ITERS (400), RUN (out/detector/run), FT (out/detector/ft), ONNX (services/detection/models/drill_detector.onnx),
+#      plus make_dataset.sh's DATA / TRAIN_CHUNKS / RANDOM_CHUNKS.
+# Wall time on the 2-core dev machine: ~2 min venv, ~9 min renders, ~84 + 5 min training
+# (1 thread, while others compiled), ~3 min cache/export/eval.
+set -euo pipefail
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+ROOT="$(cd "$HERE/../../.." && pwd)"
+RUN="${RUN:-$ROOT/out/detector/run}"
+FT="${FT:-$ROOT/out/detector/ft}"
+ONNX="${ONNX:-$ROOT/services/detection/models/drill_detector.onnx}"
+export DATA="${DATA:-$ROOT/out/detector_data}"
+# training must leave the second core to others
+export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+
+"$HERE/setup_venv.sh"
+PY="$ROOT/.venv/bin/python"
+"$HERE/make_dataset.sh"
+"$PY" "$HERE/train.py" --data "$DATA" --out "$RUN" --iters "${ITERS:-5000}" --threads 1
+"$PY" "$HERE/train.py" --data "$DATA" --out "$FT" --init "$RUN/last.pt" --iters "${FT_ITERS:-400}" \
+  --lr 3e-4 --warmup 20 --empty-frac 0.3 --eval-every 400 --seed 1 --threads 1
+"$PY" "$HERE/export.py" --ckpt "$FT/last.pt" --onnx "$ONNX" --data "$DATA"
+# accuracy at 1 thread, the speed check at 2 intra-op threads
+"$PY" "$HERE/evaluate.py" --onnx "$ONNX" --threads 2 --json "$FT/eval.json" \
+  --set "paper=$DATA/eval/paper_all" \
+  --set "random=$DATA/eval/random_s0" \
+  --set "empty=$DATA/eval/empty_s4001:empty200"
+echo "model: $ONNX   metrics: $FT/eval.json"

@@ -1,0 +1,179 @@
+//! What every pipeline process does the same way: flags shared by all of them, the
+//! configuration file, logging, the exit report.
+//!
+//! The configuration file is one TOML file for the whole pipeline; each process reads its
+//! own sections (`[transport]` for all, `[camera]`, `[detector]`, ... for one) and ignores
+//! the others. `deploy/graspline.toml` documents every key with its default.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use graspline_transport::TransportConfig;
+
+/// Flags every process takes.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct CommonArgs {
+    /// The pipeline's TOML configuration (default: built-in defaults).
+    #[arg(long, env = "GRASPLINE_CONFIG")]
+    pub config: Option<PathBuf>,
+    /// Overrides `[transport] instance`: processes of one pipeline share it.
+    #[arg(long, env = "GRASPLINE_INSTANCE")]
+    pub instance: Option<String>,
+    /// Overrides `[transport] root_dir`.
+    #[arg(long, env = "GRASPLINE_IOX2_ROOT")]
+    pub iox2_root: Option<String>,
+    /// Write this process's counters (and histograms) as JSON here at exit.
+    #[arg(long)]
+    pub stats_out: Option<PathBuf>,
+}
+
+impl CommonArgs {
+    /// Writes `stats` as JSON to `--stats-out`, where one was given.
+    pub fn write_stats(&self, stats: &impl Serialize) -> Result<(), StatsError> {
+        match &self.stats_out {
+            Some(path) => write_json(path, stats).map_err(|source| StatsError {
+                path: path.clone(),
+                source,
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+/// `--stats-out` could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("writing {}", path.display())]
+pub struct StatsError {
+    path: PathBuf,
+    #[source]
+    source: std::io::Error,
+}
+
+/// Why the configuration could not be read.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    #[error("reading {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {source}")]
+    Parse {
+        path: PathBuf,
+        source: toml::de::Error,
+    },
+    #[error("{path}: section [{section}]: {reason}")]
+    Section {
+        path: PathBuf,
+        section: String,
+        reason: String,
+    },
+}
+
+/// The parsed file (empty without `--config`).
+#[derive(Debug, Clone, Default)]
+pub struct ConfigFile {
+    path: Option<PathBuf>,
+    table: toml::Table,
+}
+
+impl ConfigFile {
+    pub fn load(path: Option<&Path>) -> Result<Self, ConfigError> {
+        let Some(path) = path else {
+            return Ok(Self::default());
+        };
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.into(),
+            source,
+        })?;
+        let table = text
+            .parse::<toml::Table>()
+            .map_err(|source| ConfigError::Parse {
+                path: path.into(),
+                source,
+            })?;
+        Ok(Self {
+            path: Some(path.into()),
+            table,
+        })
+    }
+
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
+    }
+
+    /// Section `name`, with defaults for what it does not set (all of it when absent).
+    pub fn section<T: DeserializeOwned + Default>(&self, name: &str) -> Result<T, ConfigError> {
+        match self.table.get(name) {
+            None => Ok(T::default()),
+            Some(v) => v
+                .clone()
+                .try_into()
+                .map_err(|e: toml::de::Error| ConfigError::Section {
+                    path: self.path.clone().unwrap_or_default(),
+                    section: name.into(),
+                    reason: e.message().to_string(),
+                }),
+        }
+    }
+
+    /// `[transport]` with the command-line overrides applied.
+    pub fn transport(&self, args: &CommonArgs) -> Result<TransportConfig, ConfigError> {
+        let mut t: TransportConfig = self.section("transport")?;
+        if let Some(i) = &args.instance {
+            t.instance = i.clone();
+        }
+        if let Some(r) = &args.iox2_root {
+            t.root_dir = r.clone();
+        }
+        t.validate().map_err(|e| ConfigError::Section {
+            path: self.path.clone().unwrap_or_default(),
+            section: "transport".into(),
+            reason: e.to_string(),
+        })?;
+        Ok(t)
+    }
+}
+
+/// A stage's `main`: logging set up first, then `main_run`; an error is logged with its
+/// causes (`{:#}`) and gives exit status 1.
+pub fn run_main<E: std::fmt::Display>(
+    main_run: impl FnOnce() -> Result<(), E>,
+) -> std::process::ExitCode {
+    init_tracing();
+    match main_run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!("{e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+/// Logs to stderr; `RUST_LOG` sets the level (default `info`: start, stop and periodic
+/// summaries only; per-frame events are `debug` and `trace`). iceoryx2's own log goes
+/// through `tracing` too.
+pub fn init_tracing() {
+    init_tracing_with_default("info");
+}
+
+/// [`init_tracing`] with another level when `RUST_LOG` is unset (the `graspline` command
+/// shows only warnings by default).
+pub fn init_tracing_with_default(level: &str) {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}
+
+/// Writes `value` as pretty JSON to `path` (atomically: a reader never sees half a file).
+pub fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result<()> {
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, serde_json::to_vec_pretty(value)?)?;
+    std::fs::rename(&tmp, path)
+}
