@@ -16,7 +16,7 @@
 //! with payload `[u8]` (type name `u8`), user header `graspline.RgbdFrame.v1`
 //! ([`RgbdFrame`], `#[repr(C)]`), payload alignment 64, history 0, subscriber buffer 1,
 //! 1 subscriber, 1 borrowed sample, at most 2 publishers, safe overflow, and the attribute
-//! `graspline.layout = 1`; and the event service of the same name. For each frame it loans
+//! `graspline.layout = 2`; and the event service of the same name. For each frame it loans
 //! a slice of [`FrameLayout::for_size`] bytes, fills the header (`layout_version`,
 //! `rgb_format = 1` (RGB8), `depth_format = 2` (depth16), `source_seq` = its own counter,
 //! `capture_time_ns` = exposure time on `CLOCK_MONOTONIC`, intrinsics, plane offsets and

@@ -2,12 +2,13 @@
 //!
 //! Each frame is written exactly once, straight into a loaned shared-memory sample
 //! ([`Ingest::step`]: `loan` → write the planes in place → `send`, counting frames that reached
-//! no subscriber), and then read in place by every later stage. For simulated sources the
-//! frame's ground truth also goes out, just before the frame, on the small `truth` service.
+//! no subscriber), and then read in place by every later stage. A simulated or labelled
+//! frame's ground truth travels in its header.
 //!
 //! Sources ([`SourceSpec`]):
-//! - `sim`: the built-in synthetic camera; a scenario set is rendered once at start and cycled,
-//!   paced by a WaitSet interval at `fps`.
+//! - `sim`: the synthetic camera, which is the reference driver `sim-camera` (beside this
+//!   executable) run through the driver protocol below: camera-ingest carries no simulator.
+//!   It reads its scenes from the configuration's `[sim_camera]` section.
 //! - `dir:PATH`: a frame directory (`graspline sim --out`), decoded frame by frame at `fps`.
 //! - `driver:CMD`: an external camera driver process, started here with `sh -c CMD`; it
 //!   publishes raw frames on the driver service (see [`driver`] for the protocol) and
@@ -20,14 +21,13 @@ mod source;
 use std::time::{Duration, Instant};
 
 use graspline_transport::{
-    FramePublisher, MsgPublisher, Node, Tick, TransportConfig, TransportError, clock, drain,
-    service, wait_tick, waitset,
+    FramePublisher, Node, Tick, TransportConfig, TransportError, clock, drain, service, wait_tick,
+    waitset,
 };
 use serde::{Deserialize, Serialize};
 use shared_types::CameraIntrinsics;
 use shared_types::messages::{FrameError, FrameTruth, RgbdFrame};
 
-pub use graspline_sim_camera::{Scenario, SimOptions};
 pub use source::{SourceError, SourceSpec, TimedSource};
 
 /// The `[camera]` section of the configuration file.
@@ -36,11 +36,9 @@ pub use source::{SourceError, SourceSpec, TimedSource};
 pub struct CameraConfig {
     /// `sim`, `dir:PATH` or `driver:CMD` (see [`SourceSpec`]).
     pub source: String,
-    /// Frames per second of `sim` and `dir:` sources (a driver sets its own rate; it gets
-    /// this value in `$GRASPLINE_FPS`).
+    /// Frames per second of a `dir:` source (a driver, `sim` included, sets its own rate;
+    /// it gets this value in `$GRASPLINE_FPS`).
     pub fps: f64,
-    /// The synthetic camera's scenes.
-    pub sim: SimOptions,
     /// Replay a frame directory from the start when it ends (otherwise stop).
     pub dir_loop: bool,
     /// The camera's calibration, replacing the intrinsics a source reports (e.g. a driver
@@ -56,7 +54,6 @@ impl Default for CameraConfig {
         Self {
             source: "sim".into(),
             fps: 30.0,
-            sim: SimOptions::default(),
             dir_loop: true,
             intrinsics: None,
             wait_for_subscribers_s: 5.0,
@@ -70,7 +67,6 @@ pub struct IngestStats {
     pub frames_sent: u64,
     /// Frames whose `send` reached no subscriber.
     pub undelivered: u64,
-    pub truth_sent: u64,
     /// Frames a source could not produce (unreadable file, ...).
     pub source_errors: u64,
     /// Driver frames replaced by a newer one before camera-ingest took them.
@@ -122,11 +118,10 @@ pub struct StepReport {
     pub delivered: usize,
 }
 
-/// The stage: owns the frame and truth publishers.
+/// The stage: owns the frame publisher.
 pub struct Ingest {
     calibration: Option<CameraIntrinsics>,
     frames: FramePublisher,
-    truth: MsgPublisher<FrameTruth>,
     size: (u32, u32),
     next_id: u64,
     pub stats: IngestStats,
@@ -149,7 +144,6 @@ impl Ingest {
             )));
         }
         let frames = node.frame_publisher(service::FRAMES, intrinsics.width, intrinsics.height)?;
-        let truth = node.publisher::<FrameTruth>(service::TRUTH)?;
         tracing::info!(
             width = intrinsics.width,
             height = intrinsics.height,
@@ -162,7 +156,6 @@ impl Ingest {
         Ok(Self {
             calibration,
             frames,
-            truth,
             size: (intrinsics.width, intrinsics.height),
             next_id: 0,
             stats: IngestStats::default(),
@@ -189,7 +182,7 @@ impl Ingest {
         true
     }
 
-    /// Publishes one frame: loan, write both planes in place, send, notify; then its truth.
+    /// Publishes one frame: loan, write both planes in place, send, notify.
     pub fn step(&mut self, input: FrameInput<'_>) -> Result<StepReport, StepError> {
         let mut k = input.intrinsics;
         if (k.width, k.height) != self.size {
@@ -232,12 +225,6 @@ impl Ingest {
                 loan.write_payload(p);
             }
         }
-        // Truth first: on two cores the frame's consumers may preempt this process right
-        // after the frame is sent, and the arm controller must have the truth before the pose.
-        if header.truth.valid != 0 {
-            self.truth.send(&header.truth)?;
-            self.stats.truth_sent += 1;
-        }
         let delivered = self.frames.send(loan)?;
         self.next_id += 1;
         self.stats.frames_sent += 1;
@@ -268,6 +255,10 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<IngestStats> {
     let node = Node::new(&opts.transport, "camera-ingest")?;
     match &opts.source {
         SourceSpec::Driver(cmd) => driver::run(&node, opts, cmd),
+        SourceSpec::Sim => {
+            let exe = graspline_assets::sibling_binary("sim-camera")?;
+            driver::run(&node, opts, &shell_quote(&exe.to_string_lossy()))
+        }
         timed => {
             let mut src = TimedSource::open(timed, &opts.camera)?;
             run_timed(&node, opts, &mut src)
@@ -347,6 +338,11 @@ fn log_summary(s: &IngestStats) {
         bad_driver_frames = s.bad_driver_frames,
         "camera-ingest stopped"
     );
+}
+
+/// `s` as one word for `sh -c`.
+fn shell_quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', "'\\''"))
 }
 
 /// Used by the driver loop.

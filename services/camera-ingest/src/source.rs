@@ -3,7 +3,6 @@ use std::path::PathBuf;
 use std::str::FromStr;
 
 use graspline_framedir::FrameDir;
-use graspline_sim_camera::{SimFrames, truth_message};
 use shared_types::CameraIntrinsics;
 use shared_types::messages::FrameTruth;
 
@@ -12,6 +11,8 @@ use crate::CameraConfig;
 /// Where frames come from: `sim`, `dir:PATH` or `driver:CMD`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum SourceSpec {
+    /// The synthetic camera: the `sim-camera` driver beside this executable (camera-ingest
+    /// itself carries no simulator).
     Sim,
     Dir(PathBuf),
     Driver(String),
@@ -62,13 +63,11 @@ impl fmt::Display for SourceSpec {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SourceError {
-    #[error("synthetic camera: {0}")]
-    Sim(#[from] graspline_sim_camera::SimFramesError),
     #[error("frame directory: {0}")]
     Dir(#[from] graspline_framedir::FrameDirError),
     #[error("frame directory {0} has no frames")]
     EmptyDir(PathBuf),
-    #[error("a driver source is not paced by camera-ingest")]
+    #[error("a driver source (and `sim`, the sim-camera driver) is not paced by camera-ingest")]
     NotTimed,
 }
 
@@ -80,12 +79,8 @@ pub struct SourceFrame<'a> {
     pub truth: FrameTruth,
 }
 
-/// A source that camera-ingest paces itself (`sim`, `dir:`).
+/// A source that camera-ingest paces itself (`dir:`).
 pub enum TimedSource {
-    Sim {
-        frames: SimFrames,
-        seq: u64,
-    },
     Dir {
         dir: FrameDir,
         looped: bool,
@@ -99,10 +94,6 @@ pub enum TimedSource {
 impl TimedSource {
     pub fn open(spec: &SourceSpec, cfg: &CameraConfig) -> Result<Self, SourceError> {
         match spec {
-            SourceSpec::Sim => Ok(Self::Sim {
-                frames: SimFrames::render(&cfg.sim)?,
-                seq: 0,
-            }),
             SourceSpec::Dir(p) => {
                 let dir = FrameDir::open(p)?;
                 if dir.is_empty() {
@@ -117,13 +108,12 @@ impl TimedSource {
                     depth: Vec::new(),
                 })
             }
-            SourceSpec::Driver(_) => Err(SourceError::NotTimed),
+            SourceSpec::Sim | SourceSpec::Driver(_) => Err(SourceError::NotTimed),
         }
     }
 
     pub fn intrinsics(&self) -> CameraIntrinsics {
         match self {
-            Self::Sim { frames, .. } => frames.intrinsics,
             Self::Dir { dir, .. } => *dir.intrinsics(),
         }
     }
@@ -131,17 +121,6 @@ impl TimedSource {
     /// The next frame; `None` at the end of a directory that is not looped.
     pub fn next_frame(&mut self) -> Result<Option<SourceFrame<'_>>, SourceError> {
         match self {
-            Self::Sim { frames, seq } => {
-                let s = *seq;
-                *seq += 1;
-                let f = &frames.frames[(s % frames.frames.len() as u64) as usize];
-                Ok(Some(SourceFrame {
-                    seq: s,
-                    rgb: &f.rgb,
-                    depth: &f.depth,
-                    truth: f.truth,
-                }))
-            }
             Self::Dir {
                 dir,
                 looped,
@@ -168,7 +147,7 @@ impl TimedSource {
                 // carried for the error report, but oracle boxes stay refused for `dir:`.
                 let truth = gt
                     .as_ref()
-                    .map_or(FrameTruth::NONE, |gt| truth_message(gt, false));
+                    .map_or(FrameTruth::NONE, |gt| gt.to_message(false));
                 Ok(Some(SourceFrame {
                     seq: s,
                     rgb,

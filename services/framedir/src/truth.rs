@@ -22,6 +22,29 @@ pub struct GroundTruth {
     pub params: Map<String, Value>,
 }
 
+impl GroundTruth {
+    /// The message form that travels in a frame's header; `simulated` says whether a
+    /// simulator made it (exact, may feed oracle boxes) or it is a recorded label.
+    pub fn to_message(&self, simulated: bool) -> shared_types::messages::FrameTruth {
+        use shared_types::messages::{FrameTruth, LAYOUT_VERSION};
+        let mut t = FrameTruth {
+            layout_version: LAYOUT_VERSION,
+            valid: 1,
+            simulated: simulated.into(),
+            floor_normal: self.floor_normal,
+            floor_offset_m: self.floor_offset_m,
+            ..FrameTruth::NONE
+        };
+        if let Some(d) = &self.drill {
+            t.has_drill = 1;
+            t.bbox_xyxy_px = d.bbox_xyxy.map(|v| v as f32);
+            t.grasp_position_m = d.grasp_position_m;
+            t.chuck_axis = d.chuck_axis;
+        }
+        t
+    }
+}
+
 /// The drill in view.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DrillTruth {

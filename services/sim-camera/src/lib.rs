@@ -10,12 +10,11 @@
 
 use std::time::Instant;
 
-use graspline_framedir::GroundTruth;
 use graspline_sim::scenario::{self, RandomOptions, RandomScenes};
 use graspline_sim::{NoiseModel, Simulator};
 use serde::{Deserialize, Serialize};
 use shared_types::CameraIntrinsics;
-use shared_types::messages::{FrameTruth, LAYOUT_VERSION};
+use shared_types::messages::FrameTruth;
 
 /// Which scenes to render.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
@@ -28,7 +27,8 @@ pub enum Scenario {
     Random,
 }
 
-/// What [`SimFrames::render`] renders.
+/// What [`SimFrames::render`] renders: the `[sim_camera]` section of the pipeline's
+/// configuration file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimOptions {
@@ -102,7 +102,7 @@ impl SimFrames {
             .map(|scene| {
                 let f = sim.render(scene);
                 PreparedFrame {
-                    truth: truth_message(&f.truth, true),
+                    truth: f.truth.to_message(true),
                     rgb: f.image.rgb,
                     depth: f.image.depth,
                 }
@@ -119,26 +119,6 @@ impl SimFrames {
             frames,
         })
     }
-}
-
-/// The ground truth of a frame directory or simulator frame as it travels in messages;
-/// `simulated` says which of the two it is.
-pub fn truth_message(gt: &GroundTruth, simulated: bool) -> FrameTruth {
-    let mut t = FrameTruth {
-        layout_version: LAYOUT_VERSION,
-        valid: 1,
-        simulated: simulated.into(),
-        floor_normal: gt.floor_normal,
-        floor_offset_m: gt.floor_offset_m,
-        ..FrameTruth::NONE
-    };
-    if let Some(d) = &gt.drill {
-        t.has_drill = 1;
-        t.bbox_xyxy_px = d.bbox_xyxy.map(|v| v as f32);
-        t.grasp_position_m = d.grasp_position_m;
-        t.chuck_axis = d.chuck_axis;
-    }
-    t
 }
 
 /// The reference driver: publishes pre-rendered frames on the driver service at `fps`

@@ -16,30 +16,31 @@ use graspline_sim_camera::{Scenario, SimFrames, SimOptions, driver};
 struct Args {
     #[command(flatten)]
     common: CommonArgs,
-    /// Frames per second.
+    /// Frames per second (camera-ingest passes `[camera] fps` in $GRASPLINE_FPS).
     #[arg(long, env = "GRASPLINE_FPS", default_value_t = 30.0)]
     fps: f64,
     /// Stop after this many frames (default: run until stopped).
     #[arg(long)]
     frames: Option<u64>,
-    #[arg(long, value_enum, default_value = "paper")]
-    scenario: Scenario,
-    /// Distinct frames to render and cycle.
-    #[arg(long, default_value_t = 32)]
-    sim_frames: usize,
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Overrides `[sim_camera] scenario`.
+    #[arg(long, value_enum)]
+    scenario: Option<Scenario>,
+    /// Overrides `[sim_camera] frames`: distinct frames to render and cycle.
+    #[arg(long)]
+    sim_frames: Option<usize>,
+    /// Overrides `[sim_camera] seed`.
+    #[arg(long)]
+    seed: Option<u64>,
 }
 
 fn run(args: Args) -> anyhow::Result<()> {
     let file = ConfigFile::load(args.common.config.as_deref())?;
     let transport = file.transport(&args.common)?;
-    let frames = SimFrames::render(&SimOptions {
-        scenario: args.scenario,
-        frames: args.sim_frames,
-        seed: args.seed,
-    })
-    .context("rendering synthetic frames")?;
+    let mut opts: SimOptions = file.section("sim_camera")?;
+    opts.scenario = args.scenario.unwrap_or(opts.scenario);
+    opts.frames = args.sim_frames.unwrap_or(opts.frames);
+    opts.seed = args.seed.unwrap_or(opts.seed);
+    let frames = SimFrames::render(&opts).context("rendering synthetic frames")?;
     let stats = driver::run(&transport, &frames, args.fps, args.frames)?;
     args.common.write_stats(&stats)?;
     Ok(())
