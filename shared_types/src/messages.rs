@@ -11,9 +11,12 @@
 //! |---|---|---|
 //! | `…/driver/frames` | `[u8]` with user header [`RgbdFrame`] | the camera driver process (`sim-camera`, or a real one) |
 //! | `…/frames` | `[u8]` with user header [`RgbdFrame`] | `camera-ingest` |
-//! | `…/truth` | [`FrameTruth`] | `camera-ingest`, for simulated sources only |
 //! | `…/detections` | [`Detections`] | `detector` |
 //! | `…/poses` | [`GraspPose`] | `grasp-estimator` |
+//!
+//! Ground truth ([`FrameTruth`], simulated sources and labelled frame directories only)
+//! travels once, in the frame's header; the grasp estimator scores its pose against it and
+//! the pose carries only the two errors.
 //!
 //! Times are `CLOCK_MONOTONIC` nanoseconds (`*_ns`), lengths metres (`*_m`), pixel
 //! coordinates `*_px` with pixel centres at integer coordinates. Rotations are unit
@@ -34,7 +37,7 @@ pub use pose::{GraspPose, PoseStatus, REASON_LEN, StageStamps};
 
 /// Bumped whenever any message of this module changes its layout or meaning. Together with
 /// the `.vN` suffix of the type names it keeps old and new processes apart.
-pub const LAYOUT_VERSION: u32 = 1;
+pub const LAYOUT_VERSION: u32 = 2;
 
 /// The service attribute that carries [`LAYOUT_VERSION`].
 pub const LAYOUT_ATTRIBUTE: &str = "graspline.layout";

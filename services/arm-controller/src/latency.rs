@@ -3,9 +3,9 @@
 use std::fmt::Write as _;
 
 use hdrhistogram::Histogram;
-use serde::{Deserialize, Serialize};
 use shared_types::messages::StageStamps;
 
+use graspline_node::Percentiles;
 use graspline_transport::clock::us_between;
 
 /// The stages, in pipeline order: name and the two stamps that bound it (the last one's
@@ -34,33 +34,6 @@ fn durations(s: &StageStamps, received_ns: u64) -> [Option<u64>; 8] {
         d(s.ingest_sent_ns, s.estimator_frame_ns),
         d(s.capture_ns, received_ns),
     ]
-}
-
-/// Percentiles of one histogram, microseconds.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct Percentiles {
-    pub count: u64,
-    pub p50: u64,
-    pub p90: u64,
-    pub p99: u64,
-    pub p999: u64,
-    pub max: u64,
-}
-
-impl Percentiles {
-    pub fn of(h: &Histogram<u64>) -> Self {
-        if h.is_empty() {
-            return Self::default();
-        }
-        Self {
-            count: h.len(),
-            p50: h.value_at_quantile(0.50),
-            p90: h.value_at_quantile(0.90),
-            p99: h.value_at_quantile(0.99),
-            p999: h.value_at_quantile(0.999),
-            max: h.max(),
-        }
-    }
 }
 
 /// One histogram per stage; 1 µs to 60 s at 3 significant digits (allocated once).

@@ -11,23 +11,21 @@
 
 pub mod latency;
 
-use std::collections::VecDeque;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::time::Duration;
 
-use graspline_perception::metrics;
 use graspline_transport::{
     CallbackProgression, MsgSubscriber, Node, SeqTracker, TransportError, WaitSetRunResult, clock,
     drain, service, waitset,
 };
-use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
-use shared_types::messages::{FrameTruth, GraspPose, PoseStatus};
+use shared_types::messages::{GraspPose, PoseStatus};
 
-pub use latency::{Latencies, Percentiles, STAGES};
+pub use graspline_node::Percentiles;
+pub use latency::{Latencies, STAGES};
 
 /// The `[arm]` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -71,7 +69,6 @@ pub struct ArmStats {
 pub struct Controller {
     cfg: ArmConfig,
     latencies: Latencies,
-    truths: VecDeque<FrameTruth>,
     seq: SeqTracker,
     poses_out: Option<BufWriter<File>>,
     last_print_ns: u64,
@@ -89,8 +86,6 @@ pub enum Verdict {
     NotAGrasp,
 }
 
-const TRUTH_RING: usize = 128;
-
 impl Controller {
     pub fn new(cfg: &ArmConfig, poses_out: Option<&Path>) -> std::io::Result<Self> {
         let poses_out = match poses_out {
@@ -100,7 +95,6 @@ impl Controller {
         Ok(Self {
             cfg: cfg.clone(),
             latencies: Latencies::new(),
-            truths: VecDeque::with_capacity(TRUTH_RING),
             seq: SeqTracker::default(),
             poses_out,
             last_print_ns: 0,
@@ -110,27 +104,6 @@ impl Controller {
 
     pub fn latencies(&self) -> &Latencies {
         &self.latencies
-    }
-
-    /// Keeps a frame's ground truth until its pose arrives (a bounded ring).
-    pub fn on_truth(&mut self, t: FrameTruth) {
-        if self.truths.back().is_some_and(|b| b.frame_id >= t.frame_id) {
-            self.truths.clear(); // the source restarted
-        }
-        if self.truths.len() == TRUTH_RING {
-            self.truths.pop_front();
-        }
-        self.truths.push_back(t);
-    }
-
-    fn truth_for(&mut self, frame_id: u64) -> Option<FrameTruth> {
-        while self.truths.front().is_some_and(|t| t.frame_id < frame_id) {
-            self.truths.pop_front();
-        }
-        self.truths
-            .front()
-            .filter(|t| t.frame_id == frame_id && t.valid != 0)
-            .copied()
     }
 
     /// Records one pose received at `received_ns`; `newest` says whether it is the newest
@@ -162,19 +135,9 @@ impl Controller {
             // A newer pose came in the same batch; it supersedes this one.
             Verdict::Stale
         };
-        let truth = self.truth_for(p.frame_id);
-        let errors = truth.filter(|t| ok && t.has_drill != 0).map(|t| {
-            let pos = p.position_m().map(f64::from);
-            let axis = Vector3::from(p.chuck_axis_camera.map(f64::from));
-            let e_pos =
-                metrics::position_error_m(&Point3::from(pos), &Point3::from(t.grasp_position_m));
-            let e_ori = metrics::orientation_error_deg(
-                &axis,
-                &Vector3::from(t.chuck_axis),
-                &Vector3::from(t.floor_normal),
-            );
-            (e_pos, e_ori)
-        });
+        // Scored by the grasp estimator against the frame's ground truth (simulated or
+        // labelled frames only); evaluation, never part of the verdict above.
+        let errors = p.truth_errors().filter(|_| ok);
         if let Some((e_pos, e_ori)) = errors {
             self.stats.position_error_m.push(e_pos);
             self.stats.orientation_error_deg.push(e_ori);
@@ -295,13 +258,11 @@ pub struct RunOptions<'a> {
 /// Runs the stage until SIGINT / SIGTERM or `opts.frames`.
 pub fn run(node: &Node, cfg: &ArmConfig, opts: &RunOptions<'_>) -> anyhow::Result<ArmStats> {
     let mut ctl = Controller::new(cfg, opts.poses_out)?;
-    let truths: MsgSubscriber<FrameTruth> = node.subscriber(service::TRUTH)?;
     let poses: MsgSubscriber<GraspPose> = node.subscriber(service::POSES)?;
     let ws = waitset()?;
     let attach = |e: graspline_transport::iceoryx2::waitset::WaitSetAttachmentError| {
         TransportError::WaitSet(e.to_string())
     };
-    let _g_truth = ws.attach_notification(truths.listener()).map_err(attach)?;
     let _g_poses = ws.attach_notification(poses.listener()).map_err(attach)?;
     let report = (cfg.report_interval_s > 0.0)
         .then(|| ws.attach_interval(Duration::from_secs_f64(cfg.report_interval_s)))
@@ -326,11 +287,7 @@ pub fn run(node: &Node, cfg: &ArmConfig, opts: &RunOptions<'_>) -> anyhow::Resul
         ) {
             break;
         }
-        drain(truths.listener());
         drain(poses.listener());
-        while let Some(t) = truths.receive()? {
-            ctl.on_truth(t);
-        }
         batch.clear();
         while let Some(p) = poses.receive()? {
             batch.push(p);

@@ -12,12 +12,12 @@
 
 use std::collections::VecDeque;
 
-use graspline_perception::{DepthImage, EstimatorConfig, GraspEstimator, PixelBox};
+use graspline_perception::{DepthImage, EstimatorConfig, GraspEstimator, PixelBox, metrics};
 use graspline_transport::{
     CallbackProgression, FrameSample, FrameSubscriber, MsgPublisher, MsgSubscriber, Node,
     SeqTracker, TransportError, WaitSetRunResult, clock, drain, service, waitset,
 };
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use shared_types::messages::{Detections, GraspPose, Pose3, PoseStatus, RgbdFrame};
 
@@ -223,6 +223,19 @@ impl Estimator {
                 pose.floor_normal_camera = est.floor_normal.into_inner().map(|v| v as f32).into();
                 pose.confidence = est.confidence as f32;
                 pose.detection_score = best.score;
+                let t = &frame.truth;
+                if t.valid != 0 && t.has_drill != 0 {
+                    let p = est.camera_from_grasp.translation.vector;
+                    pose.truth_position_error_m = metrics::position_error_m(
+                        &Point3::from(p),
+                        &Point3::from(t.grasp_position_m),
+                    ) as f32;
+                    pose.truth_orientation_error_deg = metrics::orientation_error_deg(
+                        &est.chuck_axis,
+                        &Vector3::from(t.chuck_axis),
+                        &Vector3::from(t.floor_normal),
+                    ) as f32;
+                }
                 tracing::debug!(confidence = est.confidence, "grasp");
                 pose
             }

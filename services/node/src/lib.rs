@@ -65,12 +65,18 @@ pub enum ConfigError {
         path: PathBuf,
         source: toml::de::Error,
     },
-    #[error("{path}: section [{section}]: {reason}")]
+    #[error("{}section [{section}]: {reason}", in_file(path.as_deref()))]
     Section {
-        path: PathBuf,
+        /// `None`: the built-in defaults with the command line's overrides.
+        path: Option<PathBuf>,
         section: String,
         reason: String,
     },
+}
+
+fn in_file(path: Option<&Path>) -> String {
+    path.map(|p| format!("{}: ", p.display()))
+        .unwrap_or_default()
 }
 
 /// The parsed file (empty without `--config`).
@@ -113,7 +119,7 @@ impl ConfigFile {
                 .clone()
                 .try_into()
                 .map_err(|e: toml::de::Error| ConfigError::Section {
-                    path: self.path.clone().unwrap_or_default(),
+                    path: self.path.clone(),
                     section: name.into(),
                     reason: e.message().to_string(),
                 }),
@@ -130,7 +136,7 @@ impl ConfigFile {
             t.root_dir = r.clone();
         }
         t.validate().map_err(|e| ConfigError::Section {
-            path: self.path.clone().unwrap_or_default(),
+            path: self.path.clone(),
             section: "transport".into(),
             reason: e.to_string(),
         })?;
@@ -176,4 +182,32 @@ pub fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result<()> {
     let tmp = path.with_extension("json.tmp");
     std::fs::write(&tmp, serde_json::to_vec_pretty(value)?)?;
     std::fs::rename(&tmp, path)
+}
+
+/// Percentiles of one latency histogram, microseconds, as stats files and the latency table
+/// report them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, serde::Deserialize)]
+pub struct Percentiles {
+    pub count: u64,
+    pub p50: u64,
+    pub p90: u64,
+    pub p99: u64,
+    pub p999: u64,
+    pub max: u64,
+}
+
+impl Percentiles {
+    pub fn of(h: &hdrhistogram::Histogram<u64>) -> Self {
+        if h.is_empty() {
+            return Self::default();
+        }
+        Self {
+            count: h.len(),
+            p50: h.value_at_quantile(0.50),
+            p90: h.value_at_quantile(0.90),
+            p99: h.value_at_quantile(0.99),
+            p999: h.value_at_quantile(0.999),
+            max: h.max(),
+        }
+    }
 }

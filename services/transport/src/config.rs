@@ -11,13 +11,14 @@ pub mod service {
     pub const DRIVER_FRAMES: &str = "graspline/driver/frames";
     /// Frames published by `camera-ingest`.
     pub const FRAMES: &str = "graspline/frames";
-    /// Ground truth of simulated frames, published by `camera-ingest`.
-    pub const TRUTH: &str = "graspline/truth";
     /// Detector boxes per frame.
     pub const DETECTIONS: &str = "graspline/detections";
     /// Grasp poses per frame.
     pub const POSES: &str = "graspline/poses";
 }
+
+/// `sun_path` holds 108 bytes with the terminating NUL.
+const MAX_SOCKET_PATH_BYTES: usize = 107;
 
 /// The `[transport]` section of the pipeline's configuration file. Every process of one
 /// pipeline must use the same values (the supervisor passes one file to all of them).
@@ -25,7 +26,9 @@ pub mod service {
 #[serde(default, deny_unknown_fields)]
 pub struct TransportConfig {
     /// Separates pipelines on one machine: it names the iceoryx2 root directory and the
-    /// prefix of every file in /dev/shm. `[a-z0-9_-]`, at most 32 characters.
+    /// prefix of every file in /dev/shm. `[a-z0-9_-]`, at most 32 characters, and short
+    /// enough that `<root_dir>/<instance>/gl_<instance>_<39 digits>.event` fits a Unix
+    /// socket path (107 bytes): 18 characters under the default root_dir.
     pub instance: String,
     /// Where iceoryx2 keeps its node and service records (one subdirectory per instance).
     /// Must be shared by all processes: no systemd `PrivateTmp` when it is under /tmp.
@@ -38,7 +41,7 @@ pub struct TransportConfig {
     pub frame_max_borrowed: usize,
     /// Frame samples a publisher may have loaned at once.
     pub frame_loans: usize,
-    /// Buffer of the small-message subscribers (detections, poses, truth).
+    /// Buffer of the small-message subscribers (detections, poses).
     pub message_buffer: usize,
 }
 
@@ -83,6 +86,19 @@ impl TransportConfig {
                 self.root_dir
             )));
         }
+        let socket = self.longest_socket_path_bytes();
+        if socket > MAX_SOCKET_PATH_BYTES {
+            let room = (MAX_SOCKET_PATH_BYTES + 2 * self.instance.len()).saturating_sub(socket);
+            return Err(TransportError::Config(format!(
+                "instance {:?} under root_dir {:?}: iceoryx2's event sockets \
+                 (<root_dir>/<instance>/gl_<instance>_<id>.event) would need {socket} bytes, \
+                 over the {MAX_SOCKET_PATH_BYTES} a Unix socket path allows; \
+                 use an instance of at most {} characters here, or a shorter root_dir",
+                self.instance,
+                self.root_dir,
+                room / 2
+            )));
+        }
         let counts = [
             ("frame_subscribers", self.frame_subscribers),
             ("frame_max_borrowed", self.frame_max_borrowed),
@@ -93,6 +109,13 @@ impl TransportConfig {
             return Err(TransportError::Config(format!("{name} = {v}: use 1..=16")));
         }
         Ok(())
+    }
+
+    /// The longest path of an iceoryx2 event socket of this instance:
+    /// `<root_dir>/<instance>/gl_<instance>_<id>.event`, the id a `u128` in decimal (at most
+    /// 39 digits; iceoryx2 0.10's naming scheme).
+    pub fn longest_socket_path_bytes(&self) -> usize {
+        self.instance_dir().len() + format!("gl_{}_", self.instance).len() + 39 + ".event".len()
     }
 
     /// The directory that holds this instance's iceoryx2 records.
@@ -140,5 +163,24 @@ mod tests {
         assert!(c.with_instance("Bad Name").validate().is_err());
         let ic = c.with_instance("t_1").iceoryx_config().unwrap();
         assert_eq!(ic.global.prefix.as_bytes(), b"gl_t_1_");
+    }
+
+    #[test]
+    fn an_instance_too_long_for_a_socket_path_is_refused_naming_the_limit() {
+        let c = TransportConfig::default();
+        // /tmp/graspline-iox2/ + 2 x instance + 49 bytes of name: 18 fits, 19 does not.
+        c.with_instance(&"a".repeat(18)).validate().unwrap();
+        let e = c.with_instance(&"a".repeat(19)).validate().unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("at most 18 characters") && msg.contains("107"),
+            "{msg}"
+        );
+        // A shorter root leaves room for a longer name.
+        let short = TransportConfig {
+            root_dir: "/r".into(),
+            ..c.with_instance(&"a".repeat(26))
+        };
+        short.validate().unwrap();
     }
 }

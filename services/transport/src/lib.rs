@@ -4,7 +4,6 @@
 //!
 //! ```text
 //! driver (sim-camera) ─[driver/frames]─▶ camera-ingest ─[frames]─┬─▶ detector ─[detections]─┐
-//!                                              └──────[truth]────┼─▶ (oracle boxes, errors)  │
 //!                                                                └─▶ grasp-estimator ◀───────┘
 //!                                                                         └─[poses]─▶ arm-controller
 //! ```

@@ -45,10 +45,10 @@ impl fmt::Debug for PixelFormat {
     }
 }
 
-/// Ground truth of a simulated frame, in the camera optical frame. Real cameras send
-/// `valid = 0`; nothing in the product path reads it (only the oracle box source of the
-/// detector, which is refused for non-simulated sources, and the arm controller's error
-/// report).
+/// Ground truth of a simulated frame, in the camera optical frame, carried in the frame's
+/// header. Real cameras send `valid = 0`; nothing in the product path reads it (only the
+/// oracle box source of the detector, which is refused for non-simulated sources, and the
+/// grasp estimator's error report).
 #[repr(C)]
 #[derive(Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("graspline.FrameTruth.v1")]

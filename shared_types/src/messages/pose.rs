@@ -91,7 +91,7 @@ impl fmt::Debug for PoseStatus {
 /// plane; z = support normal (up); y = z × x.
 #[repr(C)]
 #[derive(Clone, Copy, ZeroCopySend)]
-#[type_name("graspline.GraspPose.v1")]
+#[type_name("graspline.GraspPose.v2")]
 pub struct GraspPose {
     pub layout_version: u32,
     pub status: PoseStatus,
@@ -110,6 +110,13 @@ pub struct GraspPose {
     pub confidence: f32,
     /// Score of the detector box the grasp came from.
     pub detection_score: f32,
+    /// Evaluation only, never control: the grasp's position error against the ground truth
+    /// the frame came with (a simulator's, or a frame directory's label), equation (1) of the
+    /// paper; NaN when the frame had none or the pose is not OK.
+    pub truth_position_error_m: f32,
+    /// Evaluation only: the floor-plane chuck angle against that ground truth, degrees,
+    /// equation (2) of the paper; NaN as above.
+    pub truth_orientation_error_deg: f32,
     pub stamps: StageStamps,
 }
 
@@ -127,6 +134,8 @@ impl GraspPose {
             floor_normal_camera: [0.0; 3],
             confidence: 0.0,
             detection_score: 0.0,
+            truth_position_error_m: f32::NAN,
+            truth_orientation_error_deg: f32::NAN,
             stamps,
         };
         p.set_reason(reason);
@@ -154,6 +163,14 @@ impl GraspPose {
 
     pub fn position_m(&self) -> [f32; 3] {
         self.camera_from_grasp.translation_m
+    }
+
+    /// `(position m, orientation deg)` against the frame's ground truth, when it was scored.
+    pub fn truth_errors(&self) -> Option<(f64, f64)> {
+        (self.truth_position_error_m.is_finite()).then_some((
+            f64::from(self.truth_position_error_m),
+            f64::from(self.truth_orientation_error_deg),
+        ))
     }
 }
 

@@ -15,8 +15,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use graspline_arm_controller::Percentiles;
-use graspline_node::ConfigFile;
+use graspline_node::{ConfigFile, Percentiles};
 use graspline_sim_camera::{SimFrames, SimOptions};
 use graspline_transport::{
     CallbackProgression, Node, TransportConfig, WaitSetRunResult, clock, drain, service, waitset,
