@@ -59,6 +59,15 @@ else
     echo "install.sh: note: no ONNX Runtime at $ort (scripts/setup.sh fetches it)" >&2
 fi
 install -m 0644 deploy/README.md "$prefix/share/README.md"
+# What `graspline sim` / `eval` read by default (found beside bin/, see graspline-assets):
+# the mesh drills with their licences, and the paper's tables.
+for d in data/drills/*/; do
+    name=$(basename "$d")
+    install -d "$prefix/share/drills/$name"
+    install -m 0644 "$d"* "$prefix/share/drills/$name/"
+done
+install -m 0644 data/drills/README.md "$prefix/share/drills/README.md"
+install -m 0644 data/paper/paper_tables.json "$prefix/share/paper_tables.json"
 
 # 3. Configuration: never overwrite an edited one; iceoryx2 records go to /run/graspline.
 install -d "$dest/etc/graspline"

@@ -4,10 +4,9 @@
 # Extra arguments go to `graspline run` (see `graspline run --help`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# The detector's ONNX Runtime library (fetched once into third_party/, see setup.sh).
+# The detector's ONNX Runtime library (fetched once into third_party/, see setup.sh); the
+# model and the drill meshes ship with the repository.
 scripts/setup.sh
-export ORT_DYLIB_PATH="${ORT_DYLIB_PATH:-$PWD/third_party/onnxruntime/libonnxruntime.so.1.32.0}"
-export GRASPLINE_DRILLS_DIR="${GRASPLINE_DRILLS_DIR:-$(cd .. && pwd)/shared/data/drills}"
 cargo build --release --locked --workspace --bins
 mkdir -p out
 ./target/release/graspline run --frames 600 --poses-out out/poses.jsonl "$@"

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The README's test command: everything a fresh machine needs, then the whole test suite.
-# Reads the drill meshes from ../shared/data/drills (or $GRASPLINE_DRILLS_DIR).
+# The repository carries what the tests read (drill meshes, the paper's tables, the model);
+# setup.sh fetches the one thing it cannot carry, ONNX Runtime's library.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# The detector's ONNX Runtime library (fetched once into third_party/, see setup.sh).
 scripts/setup.sh
-export ORT_DYLIB_PATH="${ORT_DYLIB_PATH:-$PWD/third_party/onnxruntime/libonnxruntime.so.1.32.0}"
-export GRASPLINE_DRILLS_DIR="${GRASPLINE_DRILLS_DIR:-$(cd .. && pwd)/shared/data/drills}"
+# The multi-process tests start the stage binaries from target/debug: build them first, so a
+# test never runs cargo itself and never finds a stale binary.
+cargo build --workspace --bins --locked
 cargo test --workspace --locked "$@"

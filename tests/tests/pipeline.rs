@@ -4,7 +4,8 @@
 //!
 //! Each test has its own iceoryx2 instance, a hard timeout, and checks that nothing of its
 //! instance is left in /dev/shm. The stage binaries come from this build's target
-//! directory (`cargo test --workspace` builds them; they are built here if missing).
+//! directory: `scripts/test.sh` builds them (`cargo build --workspace --bins`) before the
+//! tests run; without them these tests fail and say so.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -26,26 +27,16 @@ fn bin_dir() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     // target/<profile>/deps/pipeline-<hash>
     let dir = exe.parent().unwrap().parent().unwrap().to_path_buf();
-    if BINS.iter().any(|b| !dir.join(b).is_file()) {
-        let profile = dir.file_name().unwrap().to_string_lossy().to_string();
-        let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-        c.args(["build", "--bins"]);
-        for p in [
-            "graspline",
-            "graspline-sim-camera",
-            "graspline-camera-ingest",
-            "graspline-detector",
-            "graspline-grasp-estimator",
-            "graspline-arm-controller",
-        ] {
-            c.args(["-p", p]);
-        }
-        if profile == "release" {
-            c.arg("--release");
-        }
-        let ok = c.status().map(|s| s.success()).unwrap_or(false);
-        assert!(ok, "building the stage binaries failed");
-    }
+    let missing: Vec<&str> = BINS
+        .iter()
+        .copied()
+        .filter(|b| !dir.join(b).is_file())
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "{missing:?} not built in {}: run scripts/test.sh, or `cargo build --workspace --bins` before `cargo test`",
+        dir.display()
+    );
     dir
 }
 
@@ -167,21 +158,13 @@ fn pipeline_poses_match_ground_truth_with_oracle_boxes() {
     );
 }
 
-/// The real detector on the same frames, when the model and ONNX Runtime are present.
+/// The real detector on the same frames: the shipped model through ONNX Runtime. Either one
+/// missing fails the test with what to run.
 #[test]
 fn pipeline_with_the_detector_model() {
-    let model = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../services/detection/models/drill_detector.onnx");
-    let runtime_ok = std::env::var_os("ORT_DYLIB_PATH").is_some_and(|p| Path::new(&p).is_file())
-        || Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../third_party/onnxruntime/libonnxruntime.so.1.32.0")
-            .is_file();
-    if !model.is_file() || !runtime_ok {
-        eprintln!(
-            "note: no detector model or ONNX Runtime here; the model pipeline test is skipped"
-        );
-        return;
-    }
+    use graspline_assets::{Asset, locate};
+    let model = locate(Asset::DetectorModel).unwrap_or_else(|e| panic!("{e}"));
+    locate(Asset::OnnxRuntime).unwrap_or_else(|e| panic!("{e}"));
     let tmp = tempfile::tempdir().unwrap();
     let instance = format!("t-model-{}", std::process::id());
     let poses_path = tmp.path().join("poses.jsonl");

@@ -138,7 +138,21 @@ mod tests {
         let len = readme[start..].find("```").expect("block end");
         let table: toml::Table = toml::from_str(&readme[start..start + len]).unwrap();
         let cfg: DetectorConfig = table["detector"].clone().try_into().unwrap();
-        assert_eq!(cfg, DetectorConfig::default());
+        let default = DetectorConfig::default();
+        // The README names the shipped model by its repository path; the default resolves
+        // that same file from wherever the process runs.
+        assert!(
+            default.model_path.ends_with(&cfg.model_path),
+            "{:?}",
+            default.model_path
+        );
+        assert_eq!(
+            DetectorConfig {
+                model_path: default.model_path.clone(),
+                ..cfg
+            },
+            default
+        );
     }
 
     #[test]

@@ -13,13 +13,12 @@
 #   eval/empty_s4001   --scenario train,  seed 4001, 2500 frames  (first 200 drill-free used)
 #
 # Usage: services/detection/training/make_dataset.sh
-# Env:   DATA, TRAIN_CHUNKS (16), RANDOM_CHUNKS (3), GRASPLINE_DRILLS_DIR (/work/shared/data/drills)
+# Env:   DATA, TRAIN_CHUNKS (16), RANDOM_CHUNKS (3), GRASPLINE_DRILLS_DIR (default: the repository's data/drills)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
 DATA="${DATA:-$ROOT/out/detector_data}"
 TRAIN_CHUNKS="${TRAIN_CHUNKS:-16}"
 RANDOM_CHUNKS="${RANDOM_CHUNKS:-3}"
-export GRASPLINE_DRILLS_DIR="${GRASPLINE_DRILLS_DIR:-/work/shared/data/drills}"
 BIN="$ROOT/target/release/graspline"
 
 if [ ! -x "$BIN" ]; then

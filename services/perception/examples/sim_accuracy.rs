@@ -3,7 +3,7 @@
 //! `cargo run --release -p graspline-perception --example sim_accuracy -- [RANDOM_FRAMES] [BOX_GROW]`
 //!
 //! Paper scenario (level camera 0.22 m, 0.6 / 0.8 m, yaw 0..315, ideal depth) for drills
-//! a, b and every mesh drill in shared/data/drills; then the default random scenario
+//! a, b and every mesh drill in data/drills; then the default random scenario
 //! (structured-light noise, distractors, lying drills). `BOX_GROW` loosens the ground-truth
 //! box by that fraction on every side (default 0).
 use std::time::Instant;

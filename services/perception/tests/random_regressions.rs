@@ -106,7 +106,7 @@ fn once_far_wrong_now_right_or_refused() {
             seed: c.seed,
             ..Default::default()
         })
-        .expect("random scenes (the mesh drills must be in ../shared/data/drills)");
+        .expect("random scenes (the mesh drills ship in data/drills)");
         let scene = scenes.scene(c.index).expect("scene");
         let f = Simulator::new(scene.intrinsics).render(&scene);
         let truth = f.truth.drill.as_ref().expect("a drill in view");

@@ -30,13 +30,13 @@ fn pattern(id: u64) -> (u8, u16) {
     ((id % 251) as u8, (id % 60_000) as u16 + 1)
 }
 
-/// The subscriber side; does nothing unless started by `frame_hop_between_two_processes`.
+/// The subscriber side, run in a child process by `frame_hop_between_two_processes` (which
+/// passes `--ignored`): ignored in a plain run, so it never counts as a pass there.
 #[test]
+#[ignore = "the subscriber process of frame_hop_between_two_processes, which runs it"]
 fn hop_child() {
-    // Only the child started below has HOP_CHILD_INSTANCE; in the parent this test is empty.
-    let Ok(instance) = std::env::var("HOP_CHILD_INSTANCE") else {
-        return;
-    };
+    let instance = std::env::var("HOP_CHILD_INSTANCE")
+        .expect("hop_child is the subscriber of frame_hop_between_two_processes; run that test");
     let cfg = config(&instance);
     let node = Node::new(&cfg, "hop-subscriber").unwrap();
     let frames = node.frame_subscriber(service::FRAMES).unwrap();
@@ -109,7 +109,14 @@ fn frame_hop_between_two_processes() {
         .frame_publisher(service::FRAMES, k.width, k.height)
         .unwrap();
     let mut child = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "hop_child", "--nocapture", "--test-threads", "1"])
+        .args([
+            "--exact",
+            "hop_child",
+            "--ignored",
+            "--nocapture",
+            "--test-threads",
+            "1",
+        ])
         .env("HOP_CHILD_INSTANCE", &instance)
         .stdout(Stdio::piped())
         .spawn()

@@ -3,7 +3,7 @@
 //! Canonical drill frame: metres, Z up with the drill standing on its battery (lowest point
 //! z = 0), chuck toward +X, mid-plane = X-Z, x = y = 0 at the centre of the battery
 //! footprint; a side handle sticks out toward +Y. This is the frame of
-//! `shared/data/drills/*/drill.toml`, so ground truth means the same thing for both kinds.
+//! `data/drills/*/drill.toml`, so ground truth means the same thing for both kinds.
 //!
 //! - [`DrillParams`] builds type A (plain) and type B (DRC-style side handle) drills from
 //!   primitives, nominal or with randomized dimensions and colours.

@@ -1,5 +1,5 @@
 //! Minimal reader for binary little-endian PLY meshes with vertex colours, the layout of
-//! `shared/data/drills/*/drill.ply` (float x,y,z[,nx,ny,nz] + uchar red,green,blue; faces as
+//! `data/drills/*/drill.ply` (float x,y,z[,nx,ny,nz] + uchar red,green,blue; faces as
 //! `list uchar int`). Other scalar vertex properties are skipped; anything else is an error
 //! rather than a guess.
 
