@@ -2,28 +2,33 @@
 //!
 //! It receives every grasp pose, records the latency of each stage and end to end
 //! (capture → pose received here) in HdrHistograms, prints a percentile table every few
-//! seconds and at exit, optionally writes each pose as a JSON line, and hands the newest
-//! valid pose to the arm, but never one older than `max_pose_age_ms`: a stale pose is
-//! counted and dropped (the arm holds position).
+//! seconds and at exit, optionally appends each pose as a flushed JSON line, and hands the
+//! newest pose to the arm only when the [`SafetyGate`] passes it: a grasp, finite, a proper
+//! rotation, inside the workspace, confident enough, and fresh on the pipeline's one clock.
+//! Every refusal is counted by its reason; the arm holds position.
 //!
 //! The arm's motion interface is not part of this repository: [`Controller::forward`] is
 //! where it plugs in (today it logs the command at `debug`).
 
+pub mod gate;
 pub mod latency;
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::collections::BTreeMap;
+use std::fs::{File, OpenOptions};
+use std::io::Write;
 use std::path::Path;
 use std::time::Duration;
 
 use graspline_transport::{
-    CallbackProgression, MsgSubscriber, Node, SeqTracker, TransportError, WaitSetRunResult, clock,
-    drain, service, waitset,
+    CallbackProgression, MsgSubscriber, Node, SeqTracker, TransportError, clock, drain, service,
+    waitset,
 };
+use hdrhistogram::Histogram;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use shared_types::messages::{GraspPose, PoseStatus};
 
+pub use gate::{Refusal, SafetyConfig, SafetyConfigError, SafetyGate};
 pub use graspline_node::Percentiles;
 pub use latency::{Latencies, STAGES};
 
@@ -33,6 +38,12 @@ pub use latency::{Latencies, STAGES};
 pub struct ArmConfig {
     /// A pose whose frame was captured longer ago than this is never forwarded.
     pub max_pose_age_ms: f64,
+    /// Poses below this confidence (0..1) are never forwarded.
+    pub min_confidence: f64,
+    /// The box, in the robot base frame, a grasp position must lie in (metres): the arm's
+    /// reach. The default suits the default camera mount (`[robot]`); set it on the robot.
+    pub workspace_min_m: [f64; 3],
+    pub workspace_max_m: [f64; 3],
     /// Seconds between two latency tables on stdout (0: only at exit).
     pub report_interval_s: f64,
     /// Seconds between two pose lines on stdout (0: none).
@@ -41,37 +52,80 @@ pub struct ArmConfig {
 
 impl Default for ArmConfig {
     fn default() -> Self {
+        let s = SafetyConfig::default();
         Self {
-            max_pose_age_ms: 100.0,
+            max_pose_age_ms: s.max_pose_age_ms,
+            min_confidence: s.min_confidence,
+            workspace_min_m: s.workspace_min_m,
+            workspace_max_m: s.workspace_max_m,
             report_interval_s: 5.0,
             print_pose_interval_s: 0.0,
         }
     }
 }
 
-/// Counters and histograms written at exit.
+impl ArmConfig {
+    pub fn safety(&self) -> SafetyConfig {
+        SafetyConfig {
+            max_pose_age_ms: self.max_pose_age_ms,
+            min_confidence: self.min_confidence,
+            workspace_min_m: self.workspace_min_m,
+            workspace_max_m: self.workspace_max_m,
+        }
+    }
+
+    /// Every problem of the section at once.
+    pub fn validate(&self) -> Result<(), SafetyConfigError> {
+        let mut problems = Vec::new();
+        if let Err(e) = self.safety().validate() {
+            problems.push(e.to_string());
+        }
+        for (name, v) in [
+            ("report_interval_s", self.report_interval_s),
+            ("print_pose_interval_s", self.print_pose_interval_s),
+        ] {
+            if !(v.is_finite() && (0.0..=86_400.0).contains(&v)) {
+                problems.push(format!(
+                    "[arm] {name} = {v}: use a number of seconds in [0, 86400]"
+                ));
+            }
+        }
+        match problems.is_empty() {
+            true => Ok(()),
+            false => Err(SafetyConfigError::new(problems.join("; "))),
+        }
+    }
+}
+
+/// Counters and summaries written at exit.
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]
 pub struct ArmStats {
     pub poses_received: u64,
     pub poses_ok: u64,
     /// Poses handed to the arm.
     pub forwarded: u64,
-    /// OK poses refused for their age.
-    pub stale: u64,
+    /// Poses not handed to the arm, by [`Refusal::name`] (every reason listed, 0 included).
+    pub refused: BTreeMap<String, u64>,
     /// Gaps in the frame ids of received poses (frames that produced no pose here).
     pub skipped: u64,
-    pub position_error_m: Vec<f64>,
-    pub orientation_error_deg: Vec<f64>,
-    pub stages_us: std::collections::BTreeMap<String, Percentiles>,
+    /// Errors of OK poses against the frames' ground truth (simulated or labelled frames),
+    /// micrometres and millidegrees.
+    pub position_error_um: Percentiles,
+    pub orientation_error_mdeg: Percentiles,
+    pub stages_us: BTreeMap<String, Percentiles>,
 }
 
 /// The stage.
 pub struct Controller {
     cfg: ArmConfig,
+    gate: SafetyGate,
     latencies: Latencies,
     seq: SeqTracker,
-    poses_out: Option<BufWriter<File>>,
+    poses_out: Option<File>,
+    line: Vec<u8>,
     last_print_ns: u64,
+    position_error_um: Histogram<u64>,
+    orientation_error_mdeg: Histogram<u64>,
     pub stats: ArmStats,
 }
 
@@ -80,25 +134,62 @@ pub struct Controller {
 pub enum Verdict {
     /// Handed to the arm.
     Forwarded,
-    /// Valid but too old.
-    Stale,
-    /// Not a grasp (no detection, estimate failed, bad frame).
-    NotAGrasp,
+    /// Not handed to the arm, and why.
+    Refused(Refusal),
+}
+
+/// Why the stage could not start.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ControllerError {
+    #[error(transparent)]
+    Config(#[from] SafetyConfigError),
+    #[error("opening the poses file {}: {source}", path.display())]
+    PosesFile {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+}
+
+fn histogram() -> Histogram<u64> {
+    // 1 unit to 10^9 units (1 km, 1000 degrees) at 3 significant digits; allocated once.
+    Histogram::new_with_bounds(1, 1_000_000_000, 3).expect("valid histogram bounds")
 }
 
 impl Controller {
-    pub fn new(cfg: &ArmConfig, poses_out: Option<&Path>) -> std::io::Result<Self> {
+    /// `poses_out` is opened for appending: a restarted arm controller adds to the file its
+    /// predecessor wrote, and every line is written whole and flushed as the pose arrives.
+    pub fn new(cfg: &ArmConfig, poses_out: Option<&Path>) -> Result<Self, ControllerError> {
+        cfg.validate()?;
+        let gate = SafetyGate::new(cfg.safety())?;
         let poses_out = match poses_out {
-            Some(p) => Some(BufWriter::new(File::create(p)?)),
+            Some(p) => Some(
+                OpenOptions::new()
+                    .create(true)
+                    .append(true)
+                    .open(p)
+                    .map_err(|source| ControllerError::PosesFile {
+                        path: p.into(),
+                        source,
+                    })?,
+            ),
             None => None,
         };
+        let mut stats = ArmStats::default();
+        for r in Refusal::ALL {
+            stats.refused.insert(r.name().into(), 0);
+        }
         Ok(Self {
             cfg: cfg.clone(),
+            gate,
             latencies: Latencies::new(),
             seq: SeqTracker::default(),
             poses_out,
+            line: Vec::with_capacity(512),
             last_print_ns: 0,
-            stats: ArmStats::default(),
+            position_error_um: histogram(),
+            orientation_error_mdeg: histogram(),
+            stats,
         })
     }
 
@@ -119,40 +210,50 @@ impl Controller {
         self.stats.poses_received += 1;
         self.stats.skipped += self.seq.observe(p.frame_id);
         self.latencies.record(&p.stamps, received_ns);
-        let age_ms = clock::us_between(p.stamps.capture_ns, received_ns) as f64 / 1000.0;
         let ok = p.status == PoseStatus::OK;
         self.stats.poses_ok += u64::from(ok);
-        let verdict = if !ok {
-            Verdict::NotAGrasp
-        } else if p.stamps.capture_ns == 0 || age_ms > self.cfg.max_pose_age_ms {
-            self.stats.stale += 1;
-            tracing::debug!(age_ms, "stale pose not forwarded");
-            Verdict::Stale
-        } else if newest {
-            self.forward(p);
-            Verdict::Forwarded
-        } else {
-            // A newer pose came in the same batch; it supersedes this one.
-            Verdict::Stale
+        let verdict = match self.gate.check(p, received_ns) {
+            Ok(()) if newest => {
+                self.forward(p);
+                Verdict::Forwarded
+            }
+            Ok(()) => Verdict::Refused(Refusal::Superseded),
+            Err(r) => Verdict::Refused(r),
         };
+        if let Verdict::Refused(r) = verdict {
+            *self.stats.refused.entry(r.name().into()).or_default() += 1;
+            if r != Refusal::NotAGrasp {
+                tracing::debug!(reason = r.name(), "pose not forwarded");
+            }
+        }
         // Scored by the grasp estimator against the frame's ground truth (simulated or
         // labelled frames only); evaluation, never part of the verdict above.
         let errors = p.truth_errors().filter(|_| ok);
         if let Some((e_pos, e_ori)) = errors {
-            self.stats.position_error_m.push(e_pos);
-            self.stats.orientation_error_deg.push(e_ori);
+            let _ = self
+                .position_error_um
+                .record((e_pos * 1e6).round().max(1.0) as u64);
+            if e_ori.is_finite() {
+                let _ = self
+                    .orientation_error_mdeg
+                    .record((e_ori.abs() * 1e3).round().max(1.0) as u64);
+            }
         }
-        let e2e_us = clock::us_between(p.stamps.capture_ns, received_ns);
-        if let Some(w) = &mut self.poses_out {
+        let e2e_us = SafetyGate::age_ms(p, received_ns).map(|ms| (ms * 1000.0) as u64);
+        if let Some(f) = &mut self.poses_out {
             let mut line = json!({
                 "frame_id": p.frame_id,
                 "status": p.status.name(),
                 "position_m": ok.then(|| p.position_m()),
+                "base_position_m": ok.then_some(p.base_from_grasp.translation_m),
                 "chuck_axis": ok.then_some(p.chuck_axis_camera),
                 "confidence": p.confidence,
                 "e2e_latency_us": e2e_us,
                 "forwarded": verdict == Verdict::Forwarded,
             });
+            if let Verdict::Refused(r) = verdict {
+                line["refused"] = r.name().into();
+            }
             if !ok {
                 line["failure_reason"] = p.reason().into();
             }
@@ -164,15 +265,19 @@ impl Controller {
                     serde_json::Value::Null
                 };
             }
-            serde_json::to_writer(&mut *w, &line)?;
-            w.write_all(b"\n")?;
+            // One write per line on an O_APPEND file: a crash loses at most the pose being
+            // written, never what was written before.
+            self.line.clear();
+            serde_json::to_writer(&mut self.line, &line)?;
+            self.line.push(b'\n');
+            f.write_all(&self.line)?;
         }
         if self.cfg.print_pose_interval_s > 0.0
             && received_ns.saturating_sub(self.last_print_ns) as f64
                 >= self.cfg.print_pose_interval_s * 1e9
         {
             self.last_print_ns = received_ns;
-            println!("{}", pose_line(p, e2e_us, errors));
+            println!("{}", pose_line(p, e2e_us, errors, verdict));
         }
         Ok(verdict)
     }
@@ -187,16 +292,11 @@ impl Controller {
         );
     }
 
-    pub fn flush(&mut self) -> std::io::Result<()> {
-        if let Some(w) = &mut self.poses_out {
-            w.flush()?;
-        }
-        Ok(())
-    }
-
-    /// The counters plus the percentiles of every stage.
+    /// The counters plus the percentiles of every stage and of the errors.
     pub fn summary(&self) -> ArmStats {
         let mut s = self.stats.clone();
+        s.position_error_um = Percentiles::of(&self.position_error_um);
+        s.orientation_error_mdeg = Percentiles::of(&self.orientation_error_mdeg);
         s.stages_us = self
             .latencies
             .all()
@@ -208,40 +308,56 @@ impl Controller {
 
     pub fn report(&self) -> String {
         let s = &self.stats;
+        let refused: Vec<String> = s
+            .refused
+            .iter()
+            .filter(|(k, v)| **v > 0 && k.as_str() != Refusal::NotAGrasp.name())
+            .map(|(k, v)| format!("{k} {v}"))
+            .collect();
         format!(
-            "poses {} (ok {}), forwarded {}, stale {}, skipped {}\n{}",
+            "poses {} (ok {}), forwarded {}, refused: {}, skipped {}\n{}",
             s.poses_received,
             s.poses_ok,
             s.forwarded,
-            s.stale,
+            if refused.is_empty() {
+                "none".into()
+            } else {
+                refused.join(", ")
+            },
             s.skipped,
             self.latencies.table()
         )
     }
 }
 
-fn pose_line(p: &GraspPose, e2e_us: u64, errors: Option<(f64, f64)>) -> String {
+fn pose_line(
+    p: &GraspPose,
+    e2e_us: Option<u64>,
+    errors: Option<(f64, f64)>,
+    verdict: Verdict,
+) -> String {
+    let e2e = match e2e_us {
+        Some(us) => format!("e2e {:.1} ms", us as f64 / 1000.0),
+        None => "e2e unknown (capture time on another clock)".into(),
+    };
     if p.status != PoseStatus::OK {
         return format!(
-            "frame {:>6}: {} ({}), e2e {:.1} ms",
+            "frame {:>6}: {} ({}), {e2e}",
             p.frame_id,
             p.status.name(),
             p.reason(),
-            e2e_us as f64 / 1000.0
         );
     }
     let [x, y, z] = p.position_m();
     let [ax, ay, az] = p.chuck_axis_camera;
     let b = p.base_from_grasp.translation_m;
     let mut s = format!(
-        "frame {:>6}: grasp at ({x:+.3}, {y:+.3}, {z:+.3}) m camera, ({:+.3}, {:+.3}, {:+.3}) m base, chuck ({ax:+.2}, {ay:+.2}, {az:+.2}), confidence {:.2}, e2e {:.1} ms",
-        p.frame_id,
-        b[0],
-        b[1],
-        b[2],
-        p.confidence,
-        e2e_us as f64 / 1000.0
+        "frame {:>6}: grasp at ({x:+.3}, {y:+.3}, {z:+.3}) m camera, ({:+.3}, {:+.3}, {:+.3}) m base, chuck ({ax:+.2}, {ay:+.2}, {az:+.2}), confidence {:.2}, {e2e}",
+        p.frame_id, b[0], b[1], b[2], p.confidence,
     );
+    if let Verdict::Refused(r) = verdict {
+        s += &format!(", NOT FORWARDED ({})", r.name());
+    }
     if let Some((e_pos, e_ori)) = errors {
         s += &format!(" [error {:.1} mm, {e_ori:.1} deg]", e_pos * 1000.0);
     }
@@ -270,6 +386,9 @@ pub fn run(node: &Node, cfg: &ArmConfig, opts: &RunOptions<'_>) -> anyhow::Resul
         .map_err(attach)?;
     tracing::info!(
         max_pose_age_ms = cfg.max_pose_age_ms,
+        min_confidence = cfg.min_confidence,
+        workspace_min_m = ?cfg.workspace_min_m,
+        workspace_max_m = ?cfg.workspace_max_m,
         "arm-controller ready"
     );
     let mut batch: Vec<GraspPose> = Vec::with_capacity(node.config().message_buffer + 1);
@@ -281,10 +400,7 @@ pub fn run(node: &Node, cfg: &ArmConfig, opts: &RunOptions<'_>) -> anyhow::Resul
                 CallbackProgression::Continue
             })
             .map_err(|e| TransportError::WaitSet(e.to_string()))?;
-        if matches!(
-            r,
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-        ) {
+        if graspline_transport::stop_requested(r) {
             break;
         }
         drain(poses.listener());
@@ -297,22 +413,21 @@ pub fn run(node: &Node, cfg: &ArmConfig, opts: &RunOptions<'_>) -> anyhow::Resul
         for (i, p) in batch.iter().enumerate() {
             ctl.on_pose(p, now, i + 1 == n)?;
             if let Some(frames) = opts.frames
-                && (p.frame_id + 1 >= frames || ctl.stats.poses_received >= frames)
+                && (graspline_transport::frame_seq(p.frame_id) + 1 >= frames
+                    || ctl.stats.poses_received >= frames)
             {
                 break 'run;
             }
         }
         if tick {
-            ctl.flush()?;
             println!("{}", ctl.report());
         }
     }
-    ctl.flush()?;
     println!("{}", ctl.report());
     tracing::info!(
         poses = ctl.stats.poses_received,
         forwarded = ctl.stats.forwarded,
-        stale = ctl.stats.stale,
+        refused = ?ctl.stats.refused,
         skipped = ctl.stats.skipped,
         "arm-controller stopped"
     );

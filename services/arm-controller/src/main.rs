@@ -26,6 +26,9 @@ struct Args {
     /// Overrides `[arm] max_pose_age_ms`.
     #[arg(long)]
     max_pose_age_ms: Option<f64>,
+    /// Overrides `[arm] min_confidence`.
+    #[arg(long)]
+    min_confidence: Option<f64>,
     /// Overrides `[arm] report_interval_s`.
     #[arg(long)]
     report_interval_s: Option<f64>,
@@ -46,6 +49,14 @@ fn main_run(args: Args) -> anyhow::Result<()> {
     }
     if let Some(v) = args.print_pose_interval_s {
         cfg.print_pose_interval_s = v;
+    }
+    if let Some(v) = args.min_confidence {
+        cfg.min_confidence = v;
+    }
+    // The file and the flags pass the same checks, before anything is created.
+    cfg.validate()?;
+    if args.common.check_config {
+        return Ok(());
     }
     let node = Node::new(&transport, "arm-controller")?;
     let stats = run(

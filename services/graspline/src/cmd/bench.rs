@@ -18,7 +18,7 @@ use clap::{Args, ValueEnum};
 use graspline_node::{ConfigFile, Percentiles};
 use graspline_sim_camera::{SimFrames, SimOptions};
 use graspline_transport::{
-    CallbackProgression, Node, TransportConfig, WaitSetRunResult, clock, drain, service, waitset,
+    CallbackProgression, Node, TransportConfig, clock, drain, service, waitset,
 };
 use hdrhistogram::Histogram;
 use serde::Serialize;
@@ -165,10 +165,7 @@ fn run_peer(kind: PeerKind, addr: &str, out: &Path) -> anyhow::Result<()> {
                         Duration::from_secs(30),
                     )
                     .map_err(|e| anyhow::anyhow!("{e}"))?;
-                if matches!(
-                    r,
-                    WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-                ) {
+                if graspline_transport::stop_requested(r) {
                     break;
                 }
                 drain(frames.listener());
@@ -527,12 +524,11 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "grasp-estimator_detections": u(&est, "detections_skipped"),
         "arm-controller": u(&arm, "skipped"),
     });
-    let mut pos_err: Vec<f64> = arm
-        .get("position_error_m")
-        .and_then(Value::as_array)
-        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+    let pos_err: Percentiles = arm
+        .get("position_error_um")
+        .cloned()
+        .and_then(|v| serde_json::from_value(v).ok())
         .unwrap_or_default();
-    pos_err.sort_by(f64::total_cmp);
 
     // 2. The transport baselines, same frames, same rate, nothing else running.
     let base_s = args.baseline_seconds.unwrap_or(args.seconds.min(10.0));
@@ -557,7 +553,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "poses_ok": u(&arm, "poses_ok"),
         "skipped": frames_sent.saturating_sub(poses_received),
         "skipped_by_stage": skipped_by_stage,
-        "stale": u(&arm, "stale"),
+        "refused": arm.get("refused").cloned().unwrap_or_default(),
         "e2e_us": out(&e2e),
         "stages_us": stages_out,
         "transport_us": {
@@ -572,9 +568,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "idle_cpu_pct": idle_cpu_pct,
         "rss_mb": rss_mb,
         "position_error_m": {
-            "count": pos_err.len(),
-            "p50": pos_err.get(pos_err.len() / 2),
-            "max": pos_err.last(),
+            "count": pos_err.count,
+            "p50": pos_err.p50 as f64 / 1e6,
+            "max": pos_err.max as f64 / 1e6,
         },
     });
     std::fs::write(&json_path, serde_json::to_vec_pretty(&report)?)
