@@ -11,8 +11,8 @@ use graspline_detection::{
     Detector, DetectorConfig, LoadError, OracleDetector, OrtDetector, RgbView, SimulatorTruth,
 };
 use graspline_transport::{
-    CallbackProgression, FrameSubscriber, MsgPublisher, Node, SeqTracker, TransportError,
-    WaitSetRunResult, clock, drain, service, waitset,
+    CallbackProgression, FrameSubscriber, MsgPublisher, Node, SeqTracker, TransportError, clock,
+    drain, service, waitset,
 };
 use serde::{Deserialize, Serialize};
 use shared_types::messages::{BoxSource, Detection, Detections, RgbdFrame, StageStamps};
@@ -134,10 +134,7 @@ pub fn run(node: &Node, stage: &mut DetectorNode) -> Result<(), TransportError> 
         let r = ws
             .wait_and_process_once(|_| CallbackProgression::Continue)
             .map_err(|e| TransportError::WaitSet(e.to_string()))?;
-        if matches!(
-            r,
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-        ) {
+        if graspline_transport::stop_requested(r) {
             break;
         }
         drain(frames.listener());

@@ -19,13 +19,23 @@ pub type FrameSample = Sample<Ipc, [u8], RgbdFrame>;
 /// A received small message.
 pub type MsgSample<T> = Sample<Ipc, T, ()>;
 
-/// A WaitSet that returns on SIGINT / SIGTERM (`WaitSetRunResult::TerminationRequest` or
-/// `Interrupt`), so every stage stops cleanly on either.
+/// A WaitSet that returns `WaitSetRunResult::TerminationRequest` on SIGINT / SIGTERM, so
+/// every stage stops cleanly on either. Use [`stop_requested`] on its results.
 pub fn waitset() -> Result<WaitSet<Ipc>, TransportError> {
     WaitSetBuilder::new()
         .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
         .create::<Ipc>()
         .map_err(|e| TransportError::WaitSet(e.to_string()))
+}
+
+/// Whether a WaitSet's result means "stop": SIGINT or SIGTERM only.
+///
+/// `Interrupt` is not a stop: iceoryx2 returns it whenever the wait was interrupted (EINTR),
+/// which SIGCONT after SIGSTOP, a debugger or strace attaching, or any handled signal causes.
+/// A SIGINT that arrived during the wait is seen by the next wait, which returns
+/// `TerminationRequest` at once.
+pub fn stop_requested(r: WaitSetRunResult) -> bool {
+    r == WaitSetRunResult::TerminationRequest
 }
 
 /// Consumes a listener's pending events; returns how many there were. Must be called after
@@ -58,7 +68,7 @@ pub fn wait_tick(
         })
         .map_err(|e| TransportError::WaitSet(e.to_string()))?;
     Ok(match r {
-        WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => Tick::Stop,
+        r if stop_requested(r) => Tick::Stop,
         _ if due => Tick::Due,
         _ => Tick::Other,
     })
@@ -150,6 +160,21 @@ impl Node {
         }
     }
 
+    fn publisher_error(
+        &self,
+        service: &str,
+        e: iceoryx2::port::publisher::PublisherCreateError,
+    ) -> TransportError {
+        use iceoryx2::port::publisher::PublisherCreateError as E;
+        match e {
+            E::ExceedsMaxSupportedPublishers => TransportError::SecondWriter {
+                service: service.into(),
+                instance: self.cfg.instance.clone(),
+            },
+            e => port_error(service, "publisher")(e),
+        }
+    }
+
     fn frame_service(
         &self,
         service: &str,
@@ -167,7 +192,8 @@ impl Node {
             .history_size(0)
             .subscriber_max_buffer_size(1)
             .subscriber_max_borrowed_samples(qos.borrowed)
-            .max_publishers(2)
+            // One writer per stream (see TransportError::SecondWriter).
+            .max_publishers(1)
             .max_subscribers(qos.subscribers)
             .max_nodes(qos.subscribers + 4)
             .open_or_create_with_attributes(&Self::layout_verifier(service)?)
@@ -226,7 +252,7 @@ impl Node {
             .allocation_strategy(AllocationStrategy::Static)
             .max_loaned_samples(self.cfg.frame_loans)
             .create()
-            .map_err(port_error(service, "publisher"))?;
+            .map_err(|e| self.publisher_error(service, e))?;
         let notifier = self.notifier(service, qos.subscribers)?;
         tracing::debug!(
             service,
@@ -251,7 +277,17 @@ impl Node {
             .subscriber_builder()
             .buffer_size(1)
             .create()
-            .map_err(port_error(service, "subscriber"))?;
+            .map_err(|e| {
+                use iceoryx2::port::subscriber::SubscriberCreateError as E;
+                match e {
+                    E::ExceedsMaxSupportedSubscribers => TransportError::SubscriberLimit {
+                        service: service.into(),
+                        instance: self.cfg.instance.clone(),
+                        max: qos.subscribers,
+                    },
+                    e => port_error(service, "subscriber")(e),
+                }
+            })?;
         let listener = self.listener(service, qos.subscribers)?;
         let s = FrameSubscriber {
             subscriber,
@@ -278,7 +314,7 @@ impl Node {
             .history_size(0)
             .subscriber_max_buffer_size(self.cfg.message_buffer)
             .subscriber_max_borrowed_samples(1)
-            .max_publishers(2)
+            .max_publishers(1)
             .max_subscribers(4)
             .max_nodes(8)
             .open_or_create_with_attributes(&Self::layout_verifier(service)?)
@@ -294,7 +330,7 @@ impl Node {
             .publisher_builder()
             .max_loaned_samples(1)
             .create()
-            .map_err(port_error(service, "publisher"))?;
+            .map_err(|e| self.publisher_error(service, e))?;
         let notifier = self.notifier(service, 4)?;
         Ok(MsgPublisher {
             publisher,

@@ -8,7 +8,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use graspline_transport::{
-    CallbackProgression, Node, TransportConfig, WaitSetRunResult, clock, drain, service, waitset,
+    CallbackProgression, Node, TransportConfig, clock, drain, service, waitset,
 };
 use shared_types::CameraIntrinsics;
 use shared_types::messages::RgbdFrame;
@@ -57,10 +57,7 @@ fn hop_child() {
                 Duration::from_millis(500),
             )
             .unwrap();
-        if matches!(
-            r,
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-        ) {
+        if graspline_transport::stop_requested(r) {
             break;
         }
         drain(frames.listener());
