@@ -8,7 +8,7 @@
 mod camera;
 pub mod messages;
 
-pub use camera::CameraIntrinsics;
+pub use camera::{CameraIntrinsics, IntrinsicsError};
 pub use messages::{
     Detection, Detections, FrameLayout, FrameTruth, GraspPose, LAYOUT_VERSION, PixelFormat, Pose3,
     PoseStatus, RgbdFrame, StageStamps,

@@ -15,7 +15,7 @@
 //! The driver opens (or creates) the publish-subscribe service `GRASPLINE_DRIVER_SERVICE`
 //! with payload `[u8]` (type name `u8`), user header `graspline.RgbdFrame.v1`
 //! ([`RgbdFrame`], `#[repr(C)]`), payload alignment 64, history 0, subscriber buffer 1,
-//! 1 subscriber, 1 borrowed sample, at most 2 publishers, safe overflow, and the attribute
+//! 1 subscriber, 1 borrowed sample, exactly 1 publisher (the driver), safe overflow, and the attribute
 //! `graspline.layout = 2`; and the event service of the same name. For each frame it loans
 //! a slice of [`FrameLayout::for_size`] bytes, fills the header (`layout_version`,
 //! `rgb_format = 1` (RGB8), `depth_format = 2` (depth16), `source_seq` = its own counter,
@@ -37,9 +37,7 @@ use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use graspline_transport::{
-    CallbackProgression, Node, TransportError, WaitSetRunResult, service, waitset,
-};
+use graspline_transport::{CallbackProgression, Node, TransportError, service, waitset};
 use shared_types::messages::{FrameLayout, RgbdFrame};
 
 use crate::{
@@ -129,6 +127,21 @@ fn check_driver_frame(h: &RgbdFrame, payload_len: usize) -> Result<(), String> {
     Ok(())
 }
 
+/// Whether a capture stamp is on camera-ingest's clock: no further than `max_skew_ms` from
+/// `now_ns` either way.
+pub fn check_capture_time(capture_ns: u64, now_ns: u64, max_skew_ms: f64) -> Result<(), String> {
+    let skew_ms = (now_ns as f64 - capture_ns as f64) / 1e6;
+    if capture_ns == 0 {
+        return Err("no capture time".into());
+    }
+    if skew_ms.abs() > max_skew_ms {
+        return Err(format!(
+            "capture time {capture_ns} ns is {skew_ms:.0} ms from this host's CLOCK_MONOTONIC (limit {max_skew_ms} ms): stamp frames on CLOCK_MONOTONIC"
+        ));
+    }
+    Ok(())
+}
+
 pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<IngestStats> {
     let frames_in = node.frame_subscriber(service::DRIVER_FRAMES)?;
     let mut driver =
@@ -158,10 +171,7 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
                 CallbackProgression::Continue
             })
             .map_err(|e| TransportError::WaitSet(e.to_string()))?;
-        if matches!(
-            r,
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-        ) {
+        if graspline_transport::stop_requested(r) {
             break Ok(());
         }
         if tick && let Some(status) = driver.exited() {
@@ -205,6 +215,19 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
             // Frames the driver sent while we waited are stale: take the next one.
             continue;
         }
+        let now = graspline_transport::clock::monotonic_ns();
+        if let Err(why) =
+            check_capture_time(h.capture_time_ns, now, opts.camera.max_capture_skew_ms)
+        {
+            stats_before.bad_capture_time += 1;
+            if stats_before.bad_capture_time.is_power_of_two() {
+                tracing::warn!(
+                    count = stats_before.bad_capture_time,
+                    "driver frame refused: {why}"
+                );
+            }
+            continue;
+        }
         let i = ingest.as_mut().expect("created above");
         let input = FrameInput {
             intrinsics: h.intrinsics,
@@ -226,6 +249,23 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
     let mut stats = ingest.map(|i| i.stats).unwrap_or_default();
     stats.driver_frames_skipped = driver_seq.skipped;
     stats.bad_driver_frames = stats_before.bad_driver_frames;
+    stats.bad_capture_time = stats_before.bad_capture_time;
     log_summary(&stats);
     result.map(|()| stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_capture_time;
+
+    #[test]
+    fn a_capture_stamp_from_another_clock_is_refused() {
+        let now = 5_000_000_000_000; // 5000 s after boot
+        assert!(check_capture_time(now - 30_000_000, now, 500.0).is_ok());
+        // CLOCK_REALTIME: decades ahead of the monotonic clock.
+        let e = check_capture_time(1_797_000_000_000_000_000, now, 500.0).unwrap_err();
+        assert!(e.contains("CLOCK_MONOTONIC"), "{e}");
+        assert!(check_capture_time(now - 2_000_000_000, now, 500.0).is_err());
+        assert!(check_capture_time(0, now, 500.0).is_err());
+    }
 }

@@ -47,6 +47,11 @@ pub struct CameraConfig {
     /// Before the first frame, wait up to this long for `[transport] frame_subscribers`
     /// subscribers (detector, grasp estimator), so that no frame goes to nobody. 0: don't.
     pub wait_for_subscribers_s: f64,
+    /// A driver frame whose `capture_time_ns` is further than this from camera-ingest's own
+    /// `CLOCK_MONOTONIC` when it arrives (older, or in the future) is refused and counted
+    /// (`bad_capture_time`): a driver stamping another clock would otherwise make every
+    /// pose look fresh, or stale, downstream.
+    pub max_capture_skew_ms: f64,
 }
 
 impl Default for CameraConfig {
@@ -57,6 +62,42 @@ impl Default for CameraConfig {
             dir_loop: true,
             intrinsics: None,
             wait_for_subscribers_s: 5.0,
+            max_capture_skew_ms: 500.0,
+        }
+    }
+}
+
+impl CameraConfig {
+    /// Every problem of the section at once.
+    pub fn validate(&self) -> Result<(), String> {
+        let mut p = Vec::new();
+        if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0) {
+            p.push(format!(
+                "fps = {}: frames per second in (0, 1000]",
+                self.fps
+            ));
+        }
+        let w = self.wait_for_subscribers_s;
+        if !(w.is_finite() && (0.0..=600.0).contains(&w)) {
+            p.push(format!("wait_for_subscribers_s = {w}: seconds in [0, 600]"));
+        }
+        let k = self.max_capture_skew_ms;
+        if !(k.is_finite() && k > 0.0 && k <= 60_000.0) {
+            p.push(format!(
+                "max_capture_skew_ms = {k}: milliseconds in (0, 60000]"
+            ));
+        }
+        if let Err(e) = self.source.parse::<SourceSpec>() {
+            p.push(e);
+        }
+        if let Some(k) = &self.intrinsics
+            && let Err(e) = k.validate()
+        {
+            p.push(format!("intrinsics: {}", e.0));
+        }
+        match p.is_empty() {
+            true => Ok(()),
+            false => Err(format!("[camera] {}", p.join("; "))),
         }
     }
 }
@@ -71,8 +112,11 @@ pub struct IngestStats {
     pub source_errors: u64,
     /// Driver frames replaced by a newer one before camera-ingest took them.
     pub driver_frames_skipped: u64,
-    /// Driver frames refused (layout version, size, planes).
+    /// Driver frames refused (layout version, size, planes, intrinsics).
     pub bad_driver_frames: u64,
+    /// Driver frames refused because their capture time is not on this clock (see
+    /// `max_capture_skew_ms`).
+    pub bad_capture_time: u64,
 }
 
 /// Why a frame could not be published.
@@ -123,7 +167,7 @@ pub struct Ingest {
     calibration: Option<CameraIntrinsics>,
     frames: FramePublisher,
     size: (u32, u32),
-    next_id: u64,
+    ids: graspline_transport::FrameIds,
     pub stats: IngestStats,
 }
 
@@ -135,6 +179,10 @@ impl Ingest {
         intrinsics: &CameraIntrinsics,
         calibration: Option<CameraIntrinsics>,
     ) -> Result<Self, TransportError> {
+        if let Some(c) = calibration {
+            c.validate()
+                .map_err(|e| TransportError::Config(format!("[camera] intrinsics: {e}")))?;
+        }
         if let Some(c) = calibration
             && (c.width, c.height) != (intrinsics.width, intrinsics.height)
         {
@@ -157,7 +205,7 @@ impl Ingest {
             calibration,
             frames,
             size: (intrinsics.width, intrinsics.height),
-            next_id: 0,
+            ids: graspline_transport::FrameIds::new(clock::monotonic_ns()),
             stats: IngestStats::default(),
         })
     }
@@ -196,7 +244,7 @@ impl Ingest {
         if let Some(c) = self.calibration {
             k = c;
         }
-        let frame_id = self.next_id;
+        let frame_id = self.ids.next(clock::monotonic_ns());
         let span = tracing::info_span!("frame", id = frame_id);
         let _entered = span.enter();
         let mut header = RgbdFrame::new(k);
@@ -226,7 +274,6 @@ impl Ingest {
             }
         }
         let delivered = self.frames.send(loan)?;
-        self.next_id += 1;
         self.stats.frames_sent += 1;
         if delivered == 0 {
             self.stats.undelivered += 1;
@@ -270,7 +317,7 @@ fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::R
     let k = src.intrinsics();
     let mut ingest = Ingest::new(node, &k, opts.camera.intrinsics)?;
     let ws = waitset()?;
-    let fps = opts.camera.fps.clamp(0.1, 1000.0);
+    let fps = opts.camera.fps;
     let tick = ws
         .attach_interval(Duration::from_secs_f64(1.0 / fps))
         .map_err(|e| TransportError::WaitSet(e.to_string()))?;
@@ -336,6 +383,7 @@ fn log_summary(s: &IngestStats) {
         source_errors = s.source_errors,
         driver_skipped = s.driver_frames_skipped,
         bad_driver_frames = s.bad_driver_frames,
+        bad_capture_time = s.bad_capture_time,
         "camera-ingest stopped"
     );
 }

@@ -33,10 +33,14 @@ fn main_run(args: Args) -> anyhow::Result<()> {
     if let Some(f) = args.fps {
         camera.fps = f;
     }
+    camera.validate().map_err(anyhow::Error::msg)?;
     let source = match args.source {
         Some(s) => s,
         None => camera.source.parse().map_err(anyhow::Error::msg)?,
     };
+    if args.common.check_config {
+        return Ok(());
+    }
     let stats = run(&RunOptions {
         transport,
         camera,

@@ -20,28 +20,11 @@ pub(crate) fn write(path: &Path, intrinsics: &CameraIntrinsics) -> Result<(), Fr
     crate::writer::write_file_atomically(path, &json)
 }
 
-/// Rejects intrinsics no image could have, so that later size arithmetic and depth
-/// conversion cannot go wrong.
+/// Rejects intrinsics no real camera could have (see [`CameraIntrinsics::validate`]): a
+/// principal point outside the image or a wrong focal length would put every grasp off.
 pub(crate) fn check(k: &CameraIntrinsics, path: &Path) -> Result<(), FrameDirError> {
-    let reason = if k.width == 0 || k.height == 0 {
-        "width and height must be positive"
-    } else if (k.width as usize)
-        .checked_mul(k.height as usize)
-        .and_then(|n| n.checked_mul(3))
-        .is_none()
-    {
-        "image too large"
-    } else if !(k.fx.is_finite() && k.fy.is_finite() && k.fx > 0.0 && k.fy > 0.0) {
-        "fx and fy must be positive"
-    } else if !(k.cx.is_finite() && k.cy.is_finite()) {
-        "cx and cy must be finite"
-    } else if !(k.depth_scale_m.is_finite() && k.depth_scale_m > 0.0) {
-        "depth_scale_m must be positive"
-    } else {
-        return Ok(());
-    };
-    Err(FrameDirError::InvalidIntrinsics {
+    k.validate().map_err(|e| FrameDirError::InvalidIntrinsics {
         path: path.to_owned(),
-        reason,
+        reason: e.0,
     })
 }

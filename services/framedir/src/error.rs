@@ -29,7 +29,7 @@ pub enum FrameDirError {
     },
 
     #[error("{path}: invalid camera intrinsics: {reason}")]
-    InvalidIntrinsics { path: PathBuf, reason: &'static str },
+    InvalidIntrinsics { path: PathBuf, reason: String },
 
     #[error("{path}: ground truth cannot be written: {reason}")]
     InvalidGroundTruth { path: PathBuf, reason: String },

@@ -23,6 +23,16 @@ fn main_run(args: Args) -> anyhow::Result<()> {
     let transport = file.transport(&args.common)?;
     let cfg: EstimatorStageConfig = file.section("estimator")?;
     let robot: RobotConfig = file.section("robot")?;
+    let problems: Vec<String> = [cfg.validate(&transport), robot.validate()]
+        .into_iter()
+        .filter_map(Result::err)
+        .collect();
+    if !problems.is_empty() {
+        anyhow::bail!("{}", problems.join("; "));
+    }
+    if args.common.check_config {
+        return Ok(());
+    }
     let node = Node::new(&transport, "grasp-estimator")?;
     let stats = run(&node, &cfg, &robot)?;
     args.common.write_stats(&stats)?;

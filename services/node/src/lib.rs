@@ -27,6 +27,11 @@ pub struct CommonArgs {
     /// Write this process's counters (and histograms) as JSON here at exit.
     #[arg(long)]
     pub stats_out: Option<PathBuf>,
+    /// Check this process's configuration (file and flags) and exit: 0 and nothing printed
+    /// when it is usable, 1 and every problem otherwise. `graspline run` asks every stage
+    /// this before it starts any.
+    #[arg(long)]
+    pub check_config: bool,
 }
 
 impl CommonArgs {
@@ -65,6 +70,13 @@ pub enum ConfigError {
         path: PathBuf,
         source: toml::de::Error,
     },
+    #[error(
+        "{}unknown section(s) {}: the pipeline reads {}",
+        in_file(Some(path)),
+        unknown.join(", "),
+        SECTIONS.join(", ")
+    )]
+    UnknownSections { path: PathBuf, unknown: Vec<String> },
     #[error("{}section [{section}]: {reason}", in_file(path.as_deref()))]
     Section {
         /// `None`: the built-in defaults with the command line's overrides.
@@ -73,6 +85,18 @@ pub enum ConfigError {
         reason: String,
     },
 }
+
+/// Every section of the pipeline's configuration file; anything else is a typo.
+pub const SECTIONS: [&str; 8] = [
+    "transport",
+    "camera",
+    "sim_camera",
+    "detector",
+    "detector_node",
+    "estimator",
+    "robot",
+    "arm",
+];
 
 fn in_file(path: Option<&Path>) -> String {
     path.map(|p| format!("{}: ", p.display()))
@@ -101,6 +125,17 @@ impl ConfigFile {
                 path: path.into(),
                 source,
             })?;
+        let unknown: Vec<String> = table
+            .keys()
+            .filter(|k| !SECTIONS.contains(&k.as_str()))
+            .map(|k| format!("[{k}]"))
+            .collect();
+        if !unknown.is_empty() {
+            return Err(ConfigError::UnknownSections {
+                path: path.into(),
+                unknown,
+            });
+        }
         Ok(Self {
             path: Some(path.into()),
             table,

@@ -141,11 +141,28 @@ pub mod driver {
         pub undelivered: u64,
     }
 
+    /// The clock a driver stamps `capture_time_ns` with.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+    pub enum CaptureClock {
+        /// `CLOCK_MONOTONIC`, as the driver protocol asks.
+        #[default]
+        Monotonic,
+        /// `CLOCK_REALTIME`: a misbehaving driver, to test that the pipeline refuses it.
+        Realtime,
+    }
+
+    fn realtime_ns() -> u64 {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos() as u64)
+    }
+
     pub fn run(
         transport: &TransportConfig,
         frames: &SimFrames,
         fps: f64,
         max_frames: Option<u64>,
+        capture_clock: CaptureClock,
     ) -> Result<DriverStats, TransportError> {
         let node = Node::new(transport, "sim-camera")?;
         let k = frames.intrinsics;
@@ -171,7 +188,10 @@ pub mod driver {
             let f = &frames.frames[(seq % frames.frames.len() as u64) as usize];
             header.source_seq = seq;
             header.frame_id = seq;
-            header.capture_time_ns = clock::monotonic_ns();
+            header.capture_time_ns = match capture_clock {
+                CaptureClock::Monotonic => clock::monotonic_ns(),
+                CaptureClock::Realtime => realtime_ns(),
+            };
             header.truth = f.truth;
             header.truth.frame_id = seq;
             let mut loan = publisher.loan(&header)?;

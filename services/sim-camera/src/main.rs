@@ -31,6 +31,10 @@ struct Args {
     /// Overrides `[sim_camera] seed`.
     #[arg(long)]
     seed: Option<u64>,
+    /// The clock of `capture_time_ns`: `realtime` plays a driver that breaks the protocol
+    /// (tests and `graspline chaos`).
+    #[arg(long, value_enum, default_value = "monotonic")]
+    capture_clock: driver::CaptureClock,
 }
 
 fn run(args: Args) -> anyhow::Result<()> {
@@ -40,8 +44,20 @@ fn run(args: Args) -> anyhow::Result<()> {
     opts.scenario = args.scenario.unwrap_or(opts.scenario);
     opts.frames = args.sim_frames.unwrap_or(opts.frames);
     opts.seed = args.seed.unwrap_or(opts.seed);
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
+        anyhow::bail!("--fps {}: frames per second in (0, 1000]", args.fps);
+    }
+    if args.common.check_config {
+        return Ok(());
+    }
     let frames = SimFrames::render(&opts).context("rendering synthetic frames")?;
-    let stats = driver::run(&transport, &frames, args.fps, args.frames)?;
+    let stats = driver::run(
+        &transport,
+        &frames,
+        args.fps,
+        args.frames,
+        args.capture_clock,
+    )?;
     args.common.write_stats(&stats)?;
     Ok(())
 }

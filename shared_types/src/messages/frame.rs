@@ -150,6 +150,8 @@ pub enum FrameError {
     Planes { payload_bytes: usize },
     /// The depth plane is not 2-byte aligned in this process's mapping.
     Misaligned,
+    /// The intrinsics cannot describe this image (see [`CameraIntrinsics::validate`]).
+    Intrinsics(crate::IntrinsicsError),
 }
 
 impl fmt::Display for FrameError {
@@ -171,6 +173,7 @@ impl fmt::Display for FrameError {
                 "plane offsets/lengths do not fit a {payload_bytes}-byte payload"
             ),
             Self::Misaligned => f.write_str("depth plane is not 2-byte aligned"),
+            Self::Intrinsics(e) => e.fmt(f),
         }
     }
 }
@@ -188,7 +191,8 @@ pub struct RgbdFrame {
     pub rgb_format: PixelFormat,
     pub depth_format: PixelFormat,
     pub _reserved: u32,
-    /// Assigned by `camera-ingest`, +1 per frame it publishes (0 after a restart).
+    /// Assigned by `camera-ingest`, +1 per frame it publishes, growing across its restarts
+    /// (`epoch << 30 | seq`, see `graspline_transport::FrameIds`).
     pub frame_id: u64,
     /// The driver's own sequence number of this frame.
     pub source_seq: u64,
@@ -257,6 +261,7 @@ impl RgbdFrame {
                 height: h,
             });
         }
+        self.intrinsics.validate().map_err(FrameError::Intrinsics)?;
         let pixels = w as usize * h as usize;
         let rgb = (self.rgb_offset_bytes as usize, self.rgb_len_bytes as usize);
         let depth = (

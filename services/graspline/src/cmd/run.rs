@@ -218,7 +218,7 @@ impl Supervisor {
     ) -> anyhow::Result<Outcome> {
         let mut drain_until: Option<Instant> = None;
         loop {
-            if self.node.inner().wait(Duration::from_millis(100)).is_err() {
+            if termination_requested(&self.node, Duration::from_millis(100)) {
                 return Ok(Outcome::Interrupted);
             }
             poll(self);
@@ -236,7 +236,7 @@ impl Supervisor {
                     continue;
                 };
                 let name = r.spec.name;
-                if self.node.inner().wait(Duration::ZERO).is_err() {
+                if termination_requested(&self.node, Duration::ZERO) {
                     // Ctrl-C reached the stages too (one process group): not a crash.
                     return Ok(Outcome::Interrupted);
                 }
@@ -290,6 +290,16 @@ impl Supervisor {
         drop(self.node);
         remove_instance_files(&transport);
     }
+}
+
+/// Sleeps up to `wait`; whether SIGINT / SIGTERM arrived. An interrupted sleep (SIGCONT,
+/// a debugger) is not a stop.
+fn termination_requested(node: &Node, wait: Duration) -> bool {
+    use graspline_transport::iceoryx2::node::NodeWaitFailure;
+    matches!(
+        node.inner().wait(wait),
+        Err(NodeWaitFailure::TerminationRequest)
+    )
 }
 
 /// SIGTERM, wait up to `grace`, then SIGKILL.
@@ -480,12 +490,55 @@ impl PipelinePlan {
     }
 }
 
+/// Asks every stage to check its configuration (`--check-config`) with the arguments it
+/// will get; one error listing every stage's problems, before any stage starts.
+pub fn check_configs(specs: &[StageSpec]) -> anyhow::Result<()> {
+    let mut problems = Vec::new();
+    for spec in specs {
+        let out = Command::new(&spec.program)
+            .args(&spec.args)
+            .arg("--check-config")
+            .env("RUST_LOG", "error")
+            .env("NO_COLOR", "1")
+            .stdin(Stdio::null())
+            .output()
+            .with_context(|| format!("starting {} ({})", spec.name, spec.program.display()))?;
+        if !out.status.success() {
+            let text = String::from_utf8_lossy(&out.stderr);
+            // Each line is a log event: keep its message, not its timestamp and target.
+            let why: Vec<&str> = text
+                .lines()
+                .map(|l| {
+                    l.split_once("graspline_node: ")
+                        .map_or(l, |(_, m)| m)
+                        .trim()
+                })
+                .filter(|l| !l.is_empty())
+                .collect();
+            problems.push(format!("{}: {}", spec.name, why.join(" / ")));
+        }
+    }
+    if problems.is_empty() {
+        return Ok(());
+    }
+    bail!(
+        "the configuration is not usable; nothing was started:\n  {}",
+        problems.join("\n  ")
+    )
+}
+
 /// Starts the stages of `plan` in order; returns the supervisor and the arm's stdout when piped.
 pub fn start_pipeline(
     plan: &PipelinePlan,
 ) -> anyhow::Result<(Supervisor, Option<std::process::ChildStdout>)> {
     let specs = plan.specs()?;
+    check_configs(&specs)?;
     let mut sup = Supervisor::new(&plan.transport)?;
+    if let Some(p) = &plan.poses_out {
+        // A new run starts a new file; the arm controller only ever appends, so a restart
+        // of it mid-run keeps what was written.
+        std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
+    }
     let mut arm_out = None;
     for spec in specs {
         let is_arm = spec.name == "arm-controller";
@@ -517,6 +570,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
             .to_string(),
     };
     let boxes = resolve_boxes(args.boxes, &source, &file)?;
+    if let Some(f) = args.fps
+        && !(f.is_finite() && f > 0.0 && f <= 1000.0)
+    {
+        bail!("--fps {f}: frames per second in (0, 1000]");
+    }
     let plan = PipelinePlan {
         transport,
         source: source.clone(),
