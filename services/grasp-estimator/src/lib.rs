@@ -4,18 +4,20 @@
 //! shared memory, borrowed from iceoryx2) until the detector's message for the same
 //! `frame_id` arrives; then the depth plane is read in place by
 //! [`graspline_perception::GraspEstimator`] and the sample is released. At most
-//! `held_frames` are held: when a newer frame arrives with the list full, the oldest is
-//! released and counted. Detections for a frame that is no longer held are counted too.
+//! `held_frames` are held: when a newer frame arrives with the list full, the oldest (the
+//! one being detected) and the newest (the one to be detected next) stay and the ones
+//! between are released and counted, so a camera faster than the detector costs skipped
+//! frames, not unmatched ones. Detections for a frame that is no longer held are counted too.
 //!
 //! Every detection message yields one pose message (status `ok`, `no_detection`,
 //! `estimate_failed` or `bad_frame`), so the arm controller sees each frame's outcome.
 
-use std::collections::VecDeque;
+pub mod held;
 
 use graspline_perception::{DepthImage, EstimatorConfig, GraspEstimator, PixelBox, metrics};
 use graspline_transport::{
     CallbackProgression, FrameSample, FrameSubscriber, MsgPublisher, MsgSubscriber, Node,
-    SeqTracker, TransportError, WaitSetRunResult, clock, drain, service, waitset,
+    SeqTracker, TransportError, clock, drain, service, waitset,
 };
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -31,6 +33,27 @@ pub struct TransformConfig {
 }
 
 impl TransformConfig {
+    /// A finite translation and a unit quaternion (within 1e-3): a zero or NaN quaternion
+    /// would turn every grasp into NaN, a scaled one would scale it.
+    pub fn validate(&self) -> Result<(), String> {
+        let q = self.rotation_xyzw;
+        let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let mut p = Vec::new();
+        if !self.translation_m.iter().all(|v| v.is_finite()) {
+            p.push(format!(
+                "translation_m = {:?} is not finite",
+                self.translation_m
+            ));
+        }
+        if !(norm.is_finite() && (norm - 1.0).abs() <= 1e-3) {
+            p.push(format!("rotation_xyzw = {q:?} has norm {norm}, not 1"));
+        }
+        match p.is_empty() {
+            true => Ok(()),
+            false => Err(p.join("; ")),
+        }
+    }
+
     pub fn to_isometry(&self) -> Isometry3<f64> {
         let [x, y, z, w] = self.rotation_xyzw;
         let [tx, ty, tz] = self.translation_m;
@@ -62,6 +85,14 @@ impl Default for RobotConfig {
     }
 }
 
+impl RobotConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        self.base_from_camera
+            .validate()
+            .map_err(|e| format!("[robot] base_from_camera: {e}"))
+    }
+}
+
 /// The `[estimator]` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -84,6 +115,34 @@ impl Default for EstimatorStageConfig {
             drill_class_id: 0,
             min_detection_score: 0.0,
             perception: EstimatorConfig::default(),
+        }
+    }
+}
+
+impl EstimatorStageConfig {
+    /// The section against the transport it runs on (held frames are borrowed samples).
+    pub fn validate(&self, transport: &graspline_transport::TransportConfig) -> Result<(), String> {
+        let mut p = Vec::new();
+        if self.held_frames < 2 {
+            p.push(format!(
+                "held_frames = {}: at least 2 (the frame being detected and the next)",
+                self.held_frames
+            ));
+        }
+        if self.held_frames + 1 > transport.frame_max_borrowed {
+            p.push(format!(
+                "held_frames = {} needs [transport] frame_max_borrowed >= {}",
+                self.held_frames,
+                self.held_frames + 1
+            ));
+        }
+        let s = self.min_detection_score;
+        if !(s.is_finite() && (0.0..=1.0).contains(&s)) {
+            p.push(format!("min_detection_score = {s}: a score in [0, 1]"));
+        }
+        match p.is_empty() {
+            true => Ok(()),
+            false => Err(format!("[estimator] {}", p.join("; "))),
         }
     }
 }
@@ -112,7 +171,7 @@ pub struct Estimator {
     cfg: EstimatorStageConfig,
     estimator: GraspEstimator,
     base_from_camera: Isometry3<f64>,
-    held: VecDeque<(FrameSample, u64)>,
+    held: held::HeldFrames<(FrameSample, u64)>,
     frame_seq: SeqTracker,
     pub stats: EstimatorStats,
 }
@@ -124,54 +183,30 @@ impl Estimator {
             cfg: cfg.clone(),
             estimator: GraspEstimator::new(cfg.perception.clone()),
             base_from_camera: robot.base_from_camera.to_isometry(),
-            held: VecDeque::with_capacity(cfg.held_frames + 1),
+            held: held::HeldFrames::new(cfg.held_frames),
             frame_seq: SeqTracker::default(),
             stats: EstimatorStats::default(),
         }
     }
 
-    /// Holds a newly received frame (releasing the oldest when the list is full).
+    /// Holds a newly received frame (releasing the middle ones when the list is full).
     pub fn on_frame(&mut self, sample: FrameSample, received_ns: u64) {
         let id = sample.user_header().frame_id;
         self.stats.frames_received += 1;
         self.stats.frames_skipped += self.frame_seq.observe(id);
-        if self
-            .held
-            .back()
-            .is_some_and(|(s, _)| s.user_header().frame_id >= id)
-        {
-            // camera-ingest restarted: its ids begin again; what we hold is from before.
-            self.stats.frames_unmatched += self.held.len() as u64;
-            self.held.clear();
-        }
-        self.held.push_back((sample, received_ns));
-        while self.held.len() > self.cfg.held_frames.max(1) {
-            self.held.pop_front();
-            self.stats.frames_unmatched += 1;
-        }
+        let released = self.held.push(id, (sample, received_ns));
+        self.stats.frames_unmatched += released.unmatched;
     }
 
     /// Joins `d` with its held frame and estimates; `None` when the frame is gone.
     pub fn on_detections(&mut self, d: &Detections, received_ns: u64) -> Option<GraspPose> {
         self.stats.detections_received += 1;
-        // Frames older than the detections' frame will never be matched.
-        while self
-            .held
-            .front()
-            .is_some_and(|(s, _)| s.user_header().frame_id < d.frame_id)
-        {
-            self.held.pop_front();
-            self.stats.frames_unmatched += 1;
-        }
-        if self
-            .held
-            .front()
-            .is_none_or(|(s, _)| s.user_header().frame_id != d.frame_id)
-        {
+        let (held, released) = self.held.take(d.frame_id);
+        self.stats.frames_unmatched += released.unmatched;
+        let Some((sample, frame_ns)) = held else {
             self.stats.detections_without_frame += 1;
             return None;
-        }
-        let (sample, frame_ns) = self.held.pop_front().expect("checked above");
+        };
         let mut pose = self.step(sample.user_header(), sample.payload(), d);
         pose.stamps.estimator_frame_ns = frame_ns;
         pose.stamps.estimator_detections_ns = received_ns;
@@ -260,12 +295,12 @@ pub fn run(
     cfg: &EstimatorStageConfig,
     robot: &RobotConfig,
 ) -> Result<EstimatorStats, TransportError> {
-    if cfg.held_frames + 1 > node.config().frame_max_borrowed {
-        return Err(TransportError::Config(format!(
-            "[estimator] held_frames = {} needs [transport] frame_max_borrowed >= {}",
-            cfg.held_frames,
-            cfg.held_frames + 1
-        )));
+    let problems: Vec<String> = [cfg.validate(node.config()), robot.validate()]
+        .into_iter()
+        .filter_map(Result::err)
+        .collect();
+    if !problems.is_empty() {
+        return Err(TransportError::Config(problems.join("; ")));
     }
     let mut stage = Estimator::new(cfg, robot);
     // Subscribers first, so no publisher's first message is missed; then the publisher.
@@ -288,10 +323,7 @@ pub fn run(
                 CallbackProgression::Continue
             })
             .map_err(|e| TransportError::WaitSet(e.to_string()))?;
-        if matches!(
-            r,
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-        ) {
+        if graspline_transport::stop_requested(r) {
             break;
         }
         drain(frames.listener());

@@ -22,6 +22,22 @@ pub enum TransportError {
         port: &'static str,
         reason: String,
     },
+    /// The stream already has its writer: every service admits exactly one publisher, so a
+    /// second process writing the same stream (a second camera on one instance) is refused.
+    #[error(
+        "{service:?} already has its writer on instance {instance:?}: another process publishes it (a second camera-ingest or detector?); stop it or use another instance"
+    )]
+    SecondWriter { service: String, instance: String },
+    /// A frame stream already has every reader it admits. On the driver service (one reader,
+    /// camera-ingest) that means a second camera-ingest on the instance.
+    #[error(
+        "{service:?} on instance {instance:?} already has its {max} reader(s): another process of this pipeline runs (a second camera-ingest?); stop it or use another instance"
+    )]
+    SubscriberLimit {
+        service: String,
+        instance: String,
+        max: usize,
+    },
     /// No sample could be loaned: all loans are out, or the frame exceeds the size the
     /// publisher was created for.
     #[error("loaning a sample on {service:?}: {reason}")]

@@ -35,9 +35,9 @@ pub use config::{TransportConfig, service};
 pub use error::TransportError;
 pub use ports::{
     FrameLoan, FramePublisher, FrameSample, FrameSubscriber, MsgPublisher, MsgSample,
-    MsgSubscriber, Node, Tick, drain, wait_tick, waitset,
+    MsgSubscriber, Node, Tick, drain, stop_requested, wait_tick, waitset,
 };
-pub use seq::SeqTracker;
+pub use seq::{FRAME_SEQ_BITS, FrameIds, SeqTracker, frame_epoch, frame_seq};
 
 pub use iceoryx2;
 pub use iceoryx2::port::listener::Listener;
