@@ -7,72 +7,14 @@
 //! directory: `scripts/test.sh` builds them (`cargo build --workspace --bins`) before the
 //! tests run; without them these tests fail and say so.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use graspline_tests::harness::{
+    bin_dir, child_named, read_poses, shm_leftovers, wait_with_timeout,
+};
 use serde_json::Value;
-
-const BINS: [&str; 6] = [
-    "graspline",
-    "sim-camera",
-    "camera-ingest",
-    "detector",
-    "grasp-estimator",
-    "arm-controller",
-];
-
-/// target/<profile>/, where the workspace's binaries are.
-fn bin_dir() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    // target/<profile>/deps/pipeline-<hash>
-    let dir = exe.parent().unwrap().parent().unwrap().to_path_buf();
-    let missing: Vec<&str> = BINS
-        .iter()
-        .copied()
-        .filter(|b| !dir.join(b).is_file())
-        .collect();
-    assert!(
-        missing.is_empty(),
-        "{missing:?} not built in {}: run scripts/test.sh, or `cargo build --workspace --bins` before `cargo test`",
-        dir.display()
-    );
-    dir
-}
-
-fn wait_with_timeout(child: &mut Child, timeout: Duration) -> std::process::ExitStatus {
-    let t0 = Instant::now();
-    loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            return s;
-        }
-        if t0.elapsed() > timeout {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("pipeline did not finish within {timeout:?}");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-fn shm_leftovers(instance: &str) -> Vec<String> {
-    let prefix = format!("gl_{instance}_");
-    std::fs::read_dir("/dev/shm")
-        .into_iter()
-        .flatten()
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().to_string())
-        .filter(|n| n.starts_with(&prefix))
-        .collect()
-}
-
-fn read_poses(path: &Path) -> Vec<Value> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
-}
 
 fn run_pipeline(instance: &str, boxes: &str, frames: u64, poses: &Path, root: &Path) -> Child {
     run_source(instance, "sim", boxes, frames, poses, root)
@@ -128,7 +70,7 @@ fn pipeline_poses_match_ground_truth_with_oracle_boxes() {
     let mut last = None;
     let mut ok = 0;
     for p in &poses {
-        let id = p["frame_id"].as_u64().unwrap();
+        let id = graspline_transport::frame_seq(p["frame_id"].as_u64().unwrap());
         assert!(last.is_none_or(|l| id > l), "frame ids in order");
         last = Some(id);
         assert!(p["e2e_latency_us"].as_u64().unwrap() > 0);
@@ -293,7 +235,7 @@ fn supervisor_restarts_a_killed_stage() {
     let status = wait_with_timeout(&mut child, Duration::from_secs(50));
     assert!(status.success(), "graspline run: {status}");
     let poses = read_poses(&poses_path);
-    let last = poses.last().unwrap()["frame_id"].as_u64().unwrap();
+    let last = graspline_transport::frame_seq(poses.last().unwrap()["frame_id"].as_u64().unwrap());
     assert!(
         last + 10 >= frames,
         "the stream went on after the restart (last frame {last})"
@@ -304,30 +246,6 @@ fn supervisor_restarts_a_killed_stage() {
         "{:?}",
         shm_leftovers(&instance)
     );
-}
-
-fn child_named(parent: u32, name: &str) -> Option<u32> {
-    for e in std::fs::read_dir("/proc").ok()?.flatten() {
-        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
-            continue;
-        };
-        let (Some(open), Some(close)) = (stat.find('('), stat.rfind(')')) else {
-            continue;
-        };
-        let comm = &stat[open + 1..close];
-        let ppid: u32 = stat[close + 2..]
-            .split_whitespace()
-            .nth(1)
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(0);
-        if comm == name && ppid == parent {
-            return Some(pid);
-        }
-    }
-    None
 }
 
 /// `deploy/graspline.toml` is what every process reads: each section parses into its

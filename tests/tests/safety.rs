@@ -1,0 +1,249 @@
+//! What an adversarial integrator tried against the pipeline, as tests: each one got a
+//! stale, non-finite or foreign pose through, or took a stage down, before the safety gate,
+//! the validation at the door, one writer per stream and signal-proof stages.
+//!
+//! Each test runs its own instance with a hard deadline and checks /dev/shm afterwards.
+
+use std::path::Path;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use graspline_tests::harness::{
+    bin_dir, child_named, read_poses, shm_leftovers, wait_with_timeout,
+};
+use serde_json::Value;
+
+fn graspline_run(instance: &str, root: &Path, poses: &Path, extra: &[&str]) -> Command {
+    let mut c = Command::new(bin_dir().join("graspline"));
+    c.args(["run", "--instance", instance, "--boxes", "oracle"])
+        .args(["--print-pose-interval-s", "0", "--report-interval-s", "0"])
+        .arg("--poses-out")
+        .arg(poses)
+        .args(extra)
+        .env("GRASPLINE_IOX2_ROOT", root)
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null());
+    c
+}
+
+/// Waits until the poses file has `n` lines.
+fn wait_for_poses(path: &Path, n: usize, deadline: Duration) {
+    let t0 = Instant::now();
+    while std::fs::read_to_string(path).map_or(0, |s| s.lines().count()) < n {
+        assert!(
+            t0.elapsed() < deadline,
+            "fewer than {n} poses after {deadline:?}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+fn seq(p: &Value) -> u64 {
+    graspline_transport::frame_seq(p["frame_id"].as_u64().unwrap())
+}
+
+fn signal(pid: u32, sig: i32) {
+    // SAFETY: a pid of our own pipeline read from /proc; at worst the signal misses.
+    unsafe { libc::kill(pid as i32, sig) };
+}
+
+fn stop_with_sigint(child: &mut Child) -> std::process::ExitStatus {
+    signal(child.id(), libc::SIGINT);
+    wait_with_timeout(child, Duration::from_secs(20))
+}
+
+/// SIGSTOP then SIGCONT (what a debugger or strace attaching does) used to end the detector,
+/// the grasp estimator and the arm controller with status 0.
+#[test]
+fn a_stopped_and_continued_stage_keeps_running() {
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-cont-{}", std::process::id());
+    let poses = tmp.path().join("poses.jsonl");
+    let frames = 150;
+    let mut child = graspline_run(&instance, tmp.path(), &poses, &["--frames", "150"])
+        .spawn()
+        .unwrap();
+    wait_for_poses(&poses, 30, Duration::from_secs(30));
+    let stages = ["detector", "grasp-estimator", "arm-controller"];
+    let pids: Vec<u32> = stages
+        .iter()
+        .map(|s| child_named(child.id(), s).unwrap_or_else(|| panic!("no {s}")))
+        .collect();
+    for &pid in &pids {
+        signal(pid, libc::SIGSTOP);
+    }
+    std::thread::sleep(Duration::from_millis(700));
+    for &pid in &pids {
+        signal(pid, libc::SIGCONT);
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    for (s, &pid) in stages.iter().zip(&pids) {
+        assert_eq!(
+            child_named(child.id(), s),
+            Some(pid),
+            "{s} exited after SIGCONT (and was restarted)"
+        );
+    }
+    let status = wait_with_timeout(&mut child, Duration::from_secs(50));
+    assert!(status.success(), "graspline run: {status}");
+    let p = read_poses(&poses);
+    let last = seq(p.last().unwrap());
+    assert!(last + 10 >= frames, "the stream stopped at frame {last}");
+    assert!(shm_leftovers(&instance).is_empty());
+}
+
+/// A driver stamping CLOCK_REALTIME made every pose look 0 ms old: frames 1 s old were
+/// forwarded. Now camera-ingest refuses its frames and the gate would refuse their poses.
+#[test]
+fn a_driver_on_another_clock_gets_no_pose_forwarded() {
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-clock-{}", std::process::id());
+    let poses = tmp.path().join("poses.jsonl");
+    let source = format!(
+        "driver:{} --capture-clock realtime",
+        bin_dir().join("sim-camera").display()
+    );
+    let mut child = graspline_run(&instance, tmp.path(), &poses, &["--source", &source])
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(8));
+    let status = stop_with_sigint(&mut child);
+    assert!(status.success(), "graspline run: {status}");
+    let p = read_poses(&poses);
+    let forwarded = p.iter().filter(|p| p["forwarded"] == true).count();
+    assert_eq!(
+        forwarded, 0,
+        "{forwarded} poses from another clock forwarded"
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(shm_leftovers(&instance).is_empty());
+}
+
+fn run_with_config(instance: &str, root: &Path, toml: &str) -> Output {
+    let cfg = root.join("graspline.toml");
+    std::fs::write(&cfg, toml).unwrap();
+    let poses = root.join("poses.jsonl");
+    let mut c = graspline_run(instance, root, &poses, &["--frames", "10"]);
+    c.arg("--config").arg(&cfg).stderr(Stdio::piped());
+    let child = c.spawn().unwrap();
+    let t0 = Instant::now();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        t0.elapsed() < Duration::from_secs(20),
+        "took {:?}",
+        t0.elapsed()
+    );
+    out
+}
+
+/// NaN or zero extrinsics, a principal point outside the image, a NaN age limit, a typo'd
+/// section and a NaN frame rate each got through to the arm or crashed a stage. Now the whole
+/// configuration is checked before any stage starts, and every problem is named at once.
+#[test]
+fn a_bad_configuration_is_refused_before_any_stage_starts() {
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-cfg-{}", std::process::id());
+    let out = run_with_config(
+        &instance,
+        tmp.path(),
+        r#"
+[camera]
+fps = nan
+[camera.intrinsics]
+width = 640
+height = 480
+fx = 525.0
+fy = 525.0
+cx = 3195.0
+cy = 239.5
+depth_scale_m = 0.001
+[robot]
+base_from_camera = { translation_m = [0.0, nan, 0.22], rotation_xyzw = [0.0, 0.0, 0.0, 0.0] }
+[arm]
+max_pose_age_ms = nan
+"#,
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    for what in [
+        "nothing was started",
+        "fps = NaN",
+        "cx = 3195",
+        "rotation_xyzw",
+        "translation_m",
+        "max_pose_age_ms",
+    ] {
+        assert!(err.contains(what), "{what:?} not in:\n{err}");
+    }
+    assert!(shm_leftovers(&instance).is_empty());
+
+    let out = run_with_config(&instance, tmp.path(), "[camra]\nfps = 30.0\n");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("unknown section(s) [camra]"), "{err}");
+}
+
+/// A second camera-ingest on a live instance was accepted: poses of two cameras were mixed,
+/// with colliding frame ids. Now it is refused, and the ids of the pipeline stay one stream.
+#[test]
+fn a_second_camera_on_a_live_instance_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-dup-{}", std::process::id());
+    let poses = tmp.path().join("poses.jsonl");
+    let mut child = graspline_run(&instance, tmp.path(), &poses, &["--frames", "150"])
+        .spawn()
+        .unwrap();
+    wait_for_poses(&poses, 20, Duration::from_secs(30));
+    let second = Command::new(bin_dir().join("camera-ingest"))
+        .args(["--instance", &instance, "--source", "sim", "--frames", "50"])
+        .env("GRASPLINE_IOX2_ROOT", tmp.path())
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(!second.status.success(), "a second camera-ingest ran");
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(err.contains("another"), "{err}");
+    let status = wait_with_timeout(&mut child, Duration::from_secs(50));
+    assert!(status.success(), "graspline run: {status}");
+    let p = read_poses(&poses);
+    let ids: Vec<u64> = p.iter().map(|p| p["frame_id"].as_u64().unwrap()).collect();
+    assert!(
+        ids.windows(2).all(|w| w[1] > w[0]),
+        "frame ids not one stream"
+    );
+    let epochs: std::collections::BTreeSet<u64> = ids
+        .iter()
+        .map(|&i| graspline_transport::frame_epoch(i))
+        .collect();
+    assert_eq!(epochs.len(), 1, "poses from two cameras");
+    assert!(shm_leftovers(&instance).is_empty());
+}
+
+/// A restarted arm controller truncated the poses file (frames 0-260 erased in one run).
+#[test]
+fn the_poses_file_survives_an_arm_controller_restart() {
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-log-{}", std::process::id());
+    let poses = tmp.path().join("poses.jsonl");
+    let mut child = graspline_run(&instance, tmp.path(), &poses, &["--frames", "150"])
+        .spawn()
+        .unwrap();
+    wait_for_poses(&poses, 30, Duration::from_secs(30));
+    let arm = child_named(child.id(), "arm-controller").expect("arm-controller");
+    signal(arm, libc::SIGKILL);
+    let status = wait_with_timeout(&mut child, Duration::from_secs(50));
+    assert!(status.success(), "graspline run: {status}");
+    let p = read_poses(&poses);
+    assert!(
+        seq(&p[0]) < 10,
+        "the file lost its start (first frame {})",
+        seq(&p[0])
+    );
+    assert!(
+        seq(p.last().unwrap()) + 10 >= 150,
+        "no poses after the restart"
+    );
+    assert!(p.len() >= 100, "{} poses", p.len());
+    assert!(shm_leftovers(&instance).is_empty());
+}
