@@ -37,6 +37,15 @@ fn main_run(args: Args) -> anyhow::Result<()> {
     if let Some(m) = args.model {
         det_cfg.model_path = m;
     }
+    if args.common.check_config {
+        if node_cfg.boxes == BoxMode::Model && !det_cfg.model_path.is_file() {
+            anyhow::bail!(
+                "[detector] model_path {}: no such file",
+                det_cfg.model_path.display()
+            );
+        }
+        return Ok(());
+    }
     let mut stage = DetectorNode::new(&node_cfg, &det_cfg).context("loading the detector")?;
     let node = Node::new(&transport, "detector")?;
     graspline_detector::run(&node, &mut stage)?;
