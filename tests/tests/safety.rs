@@ -14,8 +14,14 @@ use graspline_tests::harness::{
 use serde_json::Value;
 
 fn graspline_run(instance: &str, root: &Path, poses: &Path, extra: &[&str]) -> Command {
+    let boxes = if extra.contains(&"--boxes") {
+        &[][..]
+    } else {
+        &["--boxes", "oracle"][..]
+    };
     let mut c = Command::new(bin_dir().join("graspline"));
-    c.args(["run", "--instance", instance, "--boxes", "oracle"])
+    c.args(["run", "--instance", instance])
+        .args(boxes)
         .args(["--print-pose-interval-s", "0", "--report-interval-s", "0"])
         .arg("--poses-out")
         .arg(poses)
@@ -245,5 +251,93 @@ fn the_poses_file_survives_an_arm_controller_restart() {
         "no poses after the restart"
     );
     assert!(p.len() >= 100, "{} poses", p.len());
+    assert!(shm_leftovers(&instance).is_empty());
+}
+
+/// Processes named `name` that belong to `instance` (by their environment).
+fn processes_of(instance: &str, name: &str) -> Vec<u32> {
+    let needle = format!("GRASPLINE_INSTANCE={instance}");
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let comm = std::fs::read_to_string(format!("/proc/{pid}/comm")).unwrap_or_default();
+        let env = std::fs::read(format!("/proc/{pid}/environ")).unwrap_or_default();
+        let env = String::from_utf8_lossy(&env);
+        if comm.trim() == name && env.split('\0').any(|v| v == needle) {
+            out.push(pid);
+        }
+    }
+    out
+}
+
+/// A driver started through a wrapper was orphaned when camera-ingest was killed, and kept
+/// running (with a real camera it would keep holding the device).
+#[test]
+fn a_driver_behind_a_wrapper_does_not_outlive_camera_ingest() {
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-orph-{}", std::process::id());
+    let poses = tmp.path().join("poses.jsonl");
+    let source = format!(
+        "driver:sh -c '{} --fps 30 & wait'",
+        bin_dir().join("sim-camera").display()
+    );
+    // A wrapped driver is not known to be the simulator: the model's boxes, not the oracle.
+    let mut child = graspline_run(
+        &instance,
+        tmp.path(),
+        &poses,
+        &["--source", &source, "--boxes", "model"],
+    )
+    .spawn()
+    .unwrap();
+    wait_for_poses(&poses, 20, Duration::from_secs(30));
+    let before = processes_of(&instance, "sim-camera");
+    assert_eq!(before.len(), 1, "{before:?}");
+    let ingest = child_named(child.id(), "camera-ingest").expect("camera-ingest");
+    signal(ingest, libc::SIGKILL);
+    // The old driver goes; a new ingest starts a new one and poses flow again.
+    let n = read_poses(&poses).len();
+    wait_for_poses(&poses, n + 20, Duration::from_secs(30));
+    let after = processes_of(&instance, "sim-camera");
+    assert_eq!(after.len(), 1, "drivers now {after:?}, before {before:?}");
+    assert_ne!(after, before, "the old driver still runs");
+    let status = stop_with_sigint(&mut child);
+    assert!(status.success(), "graspline run: {status}");
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(processes_of(&instance, "sim-camera").is_empty());
+    assert!(shm_leftovers(&instance).is_empty());
+}
+
+/// The iceoryx2 management segment of an instance was world-writable: any local user could
+/// overwrite it and keep a restarted stage from starting. Every file of a running instance
+/// is now owner-only.
+#[test]
+fn an_instances_shared_memory_is_owner_only() {
+    use std::os::unix::fs::PermissionsExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-perm-{}", std::process::id());
+    let poses = tmp.path().join("poses.jsonl");
+    let mut child = graspline_run(&instance, tmp.path(), &poses, &["--frames", "120"])
+        .spawn()
+        .unwrap();
+    wait_for_poses(&poses, 20, Duration::from_secs(30));
+    let files = shm_leftovers(&instance);
+    assert!(
+        files.iter().any(|f| f.ends_with(".global_mgmt")),
+        "{files:?}"
+    );
+    for f in &files {
+        let mode = std::fs::metadata(Path::new("/dev/shm").join(f))
+            .map(|m| m.permissions().mode() & 0o777)
+            .unwrap_or(0);
+        assert_eq!(mode & 0o077, 0, "/dev/shm/{f} has mode {mode:o}");
+    }
+    let dir = tmp.path().join(&instance);
+    let mode = std::fs::metadata(&dir).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode, 0o700, "{} has mode {mode:o}", dir.display());
+    let status = wait_with_timeout(&mut child, Duration::from_secs(50));
+    assert!(status.success(), "graspline run: {status}");
     assert!(shm_leftovers(&instance).is_empty());
 }

@@ -83,6 +83,38 @@ struct FrameQos {
     borrowed: usize,
 }
 
+/// Makes the instance's iceoryx2 files owner-only. iceoryx2 0.10 creates its global
+/// management segment world-writable (`enable_global_access`), and any local user who
+/// overwrote it could stop a restarted stage from creating its node; its record directories
+/// are group-readable. Every node creation narrows them again, so a file iceoryx2 created
+/// since is covered too.
+fn restrict_to_owner(cfg: &TransportConfig) {
+    use std::os::unix::fs::PermissionsExt;
+    let set = |path: &std::path::Path, mode: u32| {
+        if let Err(e) = std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode)) {
+            tracing::warn!(path = %path.display(), "cannot restrict permissions: {e}");
+        }
+    };
+    let prefix = format!("gl_{}_", cfg.instance);
+    for e in std::fs::read_dir("/dev/shm")
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        if name.starts_with(&prefix) && name.ends_with(".global_mgmt") {
+            set(&e.path(), 0o600);
+        }
+    }
+    let dir = std::path::PathBuf::from(cfg.instance_dir());
+    for d in [dir.join("nodes"), dir.join("services"), dir] {
+        if d.is_dir() {
+            set(&d, 0o700);
+        }
+    }
+}
+
 /// One process's iceoryx2 node, with the pipeline's settings.
 pub struct Node {
     node: iceoryx2::node::Node<Ipc>,
@@ -105,6 +137,7 @@ impl Node {
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
             .create::<Ipc>()
             .map_err(|e| err(e.to_string()))?;
+        restrict_to_owner(cfg);
         Ok(Self {
             node,
             cfg: cfg.clone(),

@@ -142,6 +142,10 @@ impl Supervisor {
             );
         }
         let node = Node::new(transport, "supervisor")?;
+        // Orphans of a stage (a camera driver started through a wrapper, whose parent died
+        // with camera-ingest) become our children instead of init's, so we can stop them.
+        // SAFETY: prctl with an integer argument has no memory effects.
+        unsafe { libc::prctl(libc::PR_SET_CHILD_SUBREAPER, 1) };
         let (cleaned, failed) = node.cleanup_dead_nodes();
         if dead > 0 || cleaned > 0 {
             tracing::info!(
@@ -217,11 +221,17 @@ impl Supervisor {
         mut poll: impl FnMut(&mut Self),
     ) -> anyhow::Result<Outcome> {
         let mut drain_until: Option<Instant> = None;
+        let mut orphans_checked = Instant::now();
         loop {
             if termination_requested(&self.node, Duration::from_millis(100)) {
                 return Ok(Outcome::Interrupted);
             }
             poll(self);
+            if orphans_checked.elapsed() >= Duration::from_millis(500) {
+                orphans_checked = Instant::now();
+                let stages: Vec<u32> = self.running.iter().map(|r| r.child.id()).collect();
+                stop_orphans(&stages);
+            }
             if let Some(t) = drain_until
                 && Instant::now() >= t
             {
@@ -261,9 +271,12 @@ impl Supervisor {
                     );
                 }
                 tracing::warn!(stage = name, %status, "stage died; restarting");
+                let backoff = Duration::from_millis(200 * (1 + r.restarts.len() as u64));
+                let stages: Vec<u32> = self.running.iter().map(|r| r.child.id()).collect();
+                stop_orphans(&stages);
                 let (cleaned, _) = self.node.cleanup_dead_nodes();
                 tracing::info!(cleaned, "dead iceoryx2 nodes cleaned");
-                std::thread::sleep(Duration::from_millis(200 * (1 + r.restarts.len() as u64)));
+                std::thread::sleep(backoff);
                 let r = &mut self.running[i];
                 r.child = Self::spawn(&r.spec)?;
                 r.restarts.push(now);
@@ -280,6 +293,7 @@ impl Supervisor {
             out.push((r.spec.name, status));
         }
         self.running.clear();
+        stop_orphans(&[]);
         out
     }
 
@@ -290,6 +304,46 @@ impl Supervisor {
         drop(self.node);
         remove_instance_files(&transport);
     }
+}
+
+/// Kills and reaps every child of this process that is not one of `stages`: the orphans
+/// re-parented to us as subreaper (see [`Supervisor::new`]), with their process groups.
+pub fn stop_orphans(stages: &[u32]) {
+    let me = std::process::id();
+    for pid in children_of(me) {
+        if stages.contains(&pid) {
+            continue;
+        }
+        tracing::warn!(pid, "stopping an orphan of a stage (a driver's child?)");
+        // SAFETY: a child of ours (so not yet reaped); its group may or may not exist.
+        unsafe {
+            libc::kill(-(pid as i32), libc::SIGKILL);
+            libc::kill(pid as i32, libc::SIGKILL);
+            libc::waitpid(pid as i32, std::ptr::null_mut(), 0);
+        }
+    }
+}
+
+/// Pids whose parent is `parent`, from /proc.
+pub fn children_of(parent: u32) -> Vec<u32> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+            continue;
+        };
+        // `pid (comm) state ppid ...`; comm may hold spaces and parentheses.
+        let ppid = stat
+            .rfind(')')
+            .and_then(|c| stat[c + 2..].split_whitespace().nth(1))
+            .and_then(|v| v.parse::<u32>().ok());
+        if ppid == Some(parent) {
+            out.push(pid);
+        }
+    }
+    out
 }
 
 /// Sleeps up to `wait`; whether SIGINT / SIGTERM arrived. An interrupted sleep (SIGCONT,
