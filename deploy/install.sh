@@ -82,7 +82,7 @@ install -m 0644 deploy/graspline.toml "$prefix/share/graspline.toml"
 
 # 4. /run/graspline for the iceoryx2 records, recreated at boot.
 install -d "$dest/etc/tmpfiles.d"
-echo "d /run/graspline 0750 graspline graspline -" > "$dest/etc/tmpfiles.d/graspline.conf"
+echo "d /run/graspline 0700 graspline graspline -" > "$dest/etc/tmpfiles.d/graspline.conf"
 
 # 5. The units.
 install -d "$dest/etc/systemd/system"

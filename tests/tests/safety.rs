@@ -341,3 +341,40 @@ fn an_instances_shared_memory_is_owner_only() {
     assert!(status.success(), "graspline run: {status}");
     assert!(shm_leftovers(&instance).is_empty());
 }
+
+/// Under systemd (Type=notify, WatchdogSec) a stage says READY=1, then pings WATCHDOG=1 from
+/// its loop even while no message arrives, so only a hung loop is restarted.
+#[test]
+fn an_idle_stage_tells_systemd_it_is_ready_and_alive() {
+    use std::os::unix::net::UnixDatagram;
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-wd-{}", std::process::id());
+    let sock_path = tmp.path().join("notify.sock");
+    let sock = UnixDatagram::bind(&sock_path).unwrap();
+    sock.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let mut stage = Command::new(bin_dir().join("detector"))
+        .args(["--instance", &instance, "--boxes", "oracle"])
+        .env("GRASPLINE_IOX2_ROOT", tmp.path())
+        .env("NOTIFY_SOCKET", &sock_path)
+        .env("WATCHDOG_USEC", "400000")
+        .env("RUST_LOG", "error")
+        .spawn()
+        .unwrap();
+    let mut got = Vec::new();
+    let t0 = Instant::now();
+    let mut buf = [0u8; 256];
+    while got
+        .iter()
+        .filter(|m: &&String| m.contains("WATCHDOG=1"))
+        .count()
+        < 3
+    {
+        assert!(t0.elapsed() < Duration::from_secs(5), "only {got:?}");
+        let n = sock.recv(&mut buf).expect("a notification");
+        got.push(String::from_utf8_lossy(&buf[..n]).into_owned());
+    }
+    assert!(got[0].contains("READY=1"), "{got:?}");
+    signal(stage.id(), libc::SIGTERM);
+    let status = wait_with_timeout(&mut stage, Duration::from_secs(10));
+    assert!(status.success(), "detector: {status}");
+}

@@ -376,6 +376,13 @@ pub fn run(node: &Node, cfg: &ArmConfig, opts: &RunOptions<'_>) -> anyhow::Resul
     let mut ctl = Controller::new(cfg, opts.poses_out)?;
     let poses: MsgSubscriber<GraspPose> = node.subscriber(service::POSES)?;
     let ws = waitset()?;
+    // systemd's watchdog (Type=notify): the loop wakes at least this often to ping.
+    let mut watchdog = graspline_node::Watchdog::from_env();
+    let _watchdog_wake = watchdog
+        .period()
+        .map(|p| ws.attach_interval(p))
+        .transpose()
+        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
     let attach = |e: graspline_transport::iceoryx2::waitset::WaitSetAttachmentError| {
         TransportError::WaitSet(e.to_string())
     };
@@ -392,7 +399,9 @@ pub fn run(node: &Node, cfg: &ArmConfig, opts: &RunOptions<'_>) -> anyhow::Resul
         "arm-controller ready"
     );
     let mut batch: Vec<GraspPose> = Vec::with_capacity(node.config().message_buffer + 1);
+    watchdog.ready();
     'run: loop {
+        watchdog.tick();
         let mut tick = false;
         let r = ws
             .wait_and_process_once(|id| {

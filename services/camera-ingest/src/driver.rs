@@ -148,6 +148,13 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
         DriverProcess::spawn(cmd, opts).with_context(|| format!("starting driver `{cmd}`"))?;
     tracing::info!(pid = driver.pid(), cmd, "driver started");
     let ws = waitset()?;
+    // systemd's watchdog (Type=notify): the loop wakes at least this often to ping.
+    let mut watchdog = graspline_node::Watchdog::from_env();
+    let _watchdog_wake = watchdog
+        .period()
+        .map(|p| ws.attach_interval(p))
+        .transpose()
+        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
     let wake = |e: graspline_transport::iceoryx2::waitset::WaitSetAttachmentError| {
         TransportError::WaitSet(e.to_string())
     };
@@ -158,7 +165,9 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
     let mut ingest: Option<Ingest> = None;
     let mut stats_before = IngestStats::default();
     let mut driver_seq = graspline_transport::SeqTracker::default();
+    watchdog.ready();
     let result = loop {
+        watchdog.tick();
         let sent = ingest.as_ref().map_or(0, |i| i.stats.frames_sent);
         if opts.max_frames.is_some_and(|n| sent >= n) {
             break Ok(());

@@ -317,6 +317,13 @@ fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::R
     let k = src.intrinsics();
     let mut ingest = Ingest::new(node, &k, opts.camera.intrinsics)?;
     let ws = waitset()?;
+    // systemd's watchdog (Type=notify): the loop wakes at least this often to ping.
+    let mut watchdog = graspline_node::Watchdog::from_env();
+    let _watchdog_wake = watchdog
+        .period()
+        .map(|p| ws.attach_interval(p))
+        .transpose()
+        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
     let fps = opts.camera.fps;
     let tick = ws
         .attach_interval(Duration::from_secs_f64(1.0 / fps))
@@ -328,7 +335,9 @@ fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::R
         );
     }
     tracing::info!(source = %opts.source, fps, "streaming");
+    watchdog.ready();
     loop {
+        watchdog.tick();
         if opts
             .max_frames
             .is_some_and(|n| ingest.stats.frames_sent >= n)

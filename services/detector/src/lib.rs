@@ -125,12 +125,21 @@ pub fn run(node: &Node, stage: &mut DetectorNode) -> Result<(), TransportError> 
     let frames: FrameSubscriber = node.frame_subscriber(service::FRAMES)?;
     let detections: MsgPublisher<Detections> = node.publisher(service::DETECTIONS)?;
     let ws = waitset()?;
+    // systemd's watchdog (Type=notify): the loop wakes at least this often to ping.
+    let mut watchdog = graspline_node::Watchdog::from_env();
+    let _watchdog_wake = watchdog
+        .period()
+        .map(|p| ws.attach_interval(p))
+        .transpose()
+        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
     let _guard = ws
         .attach_notification(frames.listener())
         .map_err(|e| TransportError::WaitSet(e.to_string()))?;
     let mut seq = SeqTracker::default();
     tracing::info!(boxes = stage.source().name(), "detector ready");
+    watchdog.ready();
     loop {
+        watchdog.tick();
         let r = ws
             .wait_and_process_once(|_| CallbackProgression::Continue)
             .map_err(|e| TransportError::WaitSet(e.to_string()))?;

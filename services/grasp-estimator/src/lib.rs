@@ -308,6 +308,13 @@ pub fn run(
     let detections: MsgSubscriber<Detections> = node.subscriber(service::DETECTIONS)?;
     let poses: MsgPublisher<GraspPose> = node.publisher(service::POSES)?;
     let ws = waitset()?;
+    // systemd's watchdog (Type=notify): the loop wakes at least this often to ping.
+    let mut watchdog = graspline_node::Watchdog::from_env();
+    let _watchdog_wake = watchdog
+        .period()
+        .map(|p| ws.attach_interval(p))
+        .transpose()
+        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
     let attach = |e: graspline_transport::iceoryx2::waitset::WaitSetAttachmentError| {
         TransportError::WaitSet(e.to_string())
     };
@@ -316,7 +323,9 @@ pub fn run(
         .attach_notification(detections.listener())
         .map_err(attach)?;
     tracing::info!(held_frames = cfg.held_frames, method = %cfg.perception.method, "grasp-estimator ready");
+    watchdog.ready();
     loop {
+        watchdog.tick();
         let r = ws
             .wait_and_process_once(|id| {
                 let _ = id.has_event_from(&g_frames) || id.has_event_from(&g_det);

@@ -246,3 +246,43 @@ impl Percentiles {
         }
     }
 }
+
+/// systemd's service watchdog (`Type=notify`, `WatchdogSec=`): `READY=1` once the stage is
+/// set up, then `WATCHDOG=1` at least twice per watchdog period from the stage's own loop, so
+/// a stage whose loop hangs is killed and restarted. Without systemd (no `NOTIFY_SOCKET`)
+/// every call is a no-op.
+#[derive(Debug, Clone)]
+pub struct Watchdog {
+    period: Option<std::time::Duration>,
+    last_ping: std::time::Instant,
+}
+
+impl Watchdog {
+    pub fn from_env() -> Self {
+        Self {
+            period: sd_notify::watchdog_enabled().map(|d| d / 2),
+            last_ping: std::time::Instant::now(),
+        }
+    }
+
+    /// How often the stage's loop must wake to ping (attach it to the loop's WaitSet).
+    pub fn period(&self) -> Option<std::time::Duration> {
+        self.period
+    }
+
+    /// The stage is ready: its ports exist and it is about to enter its loop.
+    pub fn ready(&self) {
+        if let Err(e) = sd_notify::notify(&[sd_notify::NotifyState::Ready]) {
+            tracing::warn!("sd_notify READY: {e}");
+        }
+    }
+
+    /// Called on every pass of the stage's loop; pings when half a period has gone by.
+    pub fn tick(&mut self) {
+        let Some(period) = self.period else { return };
+        if self.last_ping.elapsed() >= period / 2 {
+            self.last_ping = std::time::Instant::now();
+            let _ = sd_notify::notify(&[sd_notify::NotifyState::Watchdog]);
+        }
+    }
+}
