@@ -378,3 +378,42 @@ fn an_idle_stage_tells_systemd_it_is_ready_and_alive() {
     let status = wait_with_timeout(&mut stage, Duration::from_secs(10));
     assert!(status.success(), "detector: {status}");
 }
+
+/// A frame directory of only unreadable frames warned 30 times a second, forever. Now
+/// camera-ingest stops with an error once a whole pass gave nothing.
+#[test]
+fn a_directory_of_only_bad_frames_is_an_error_not_a_flood() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("frames");
+    for sub in ["rgb", "depth"] {
+        std::fs::create_dir_all(dir.join(sub)).unwrap();
+    }
+    let k = shared_types::CameraIntrinsics::default();
+    std::fs::write(dir.join("camera.json"), serde_json::to_vec(&k).unwrap()).unwrap();
+    for i in 0..3 {
+        std::fs::write(dir.join(format!("rgb/{i:06}.png")), b"not a png").unwrap();
+        std::fs::write(dir.join(format!("depth/{i:06}.png")), b"not a png").unwrap();
+    }
+    let cfg = tmp.path().join("graspline.toml");
+    std::fs::write(
+        &cfg,
+        "[camera]\nwait_for_subscribers_s = 0.0\nfps = 100.0\n",
+    )
+    .unwrap();
+    let t0 = Instant::now();
+    let out = Command::new(bin_dir().join("camera-ingest"))
+        .args(["--instance", &format!("t-bad-{}", std::process::id())])
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--source")
+        .arg(format!("dir:{}", dir.display()))
+        .env("GRASPLINE_IOX2_ROOT", tmp.path())
+        .env("NO_COLOR", "1")
+        .output()
+        .unwrap();
+    assert!(t0.elapsed() < Duration::from_secs(10), "{:?}", t0.elapsed());
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("none of its 3 frames"), "{err}");
+    assert!(err.matches("WARN").count() <= 4, "{err}");
+}

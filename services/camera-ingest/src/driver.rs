@@ -165,6 +165,9 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
     let mut ingest: Option<Ingest> = None;
     let mut stats_before = IngestStats::default();
     let mut driver_seq = graspline_transport::SeqTracker::default();
+    // A driver that never publishes is said so every 5 s, not left silent.
+    let mut last_frame = Instant::now();
+    let mut silence_warning = Duration::from_secs(5);
     watchdog.ready();
     let result = loop {
         watchdog.tick();
@@ -186,6 +189,13 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
         if tick && let Some(status) = driver.exited() {
             break Err(anyhow::anyhow!("driver `{cmd}` exited ({status})"));
         }
+        if tick && last_frame.elapsed() >= silence_warning {
+            tracing::warn!(
+                seconds = last_frame.elapsed().as_secs(),
+                "driver `{cmd}` has published no frame"
+            );
+            silence_warning += Duration::from_secs(5);
+        }
         if !frame_event {
             continue;
         }
@@ -195,6 +205,8 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
             continue;
         };
         let h = *sample.user_header();
+        last_frame = Instant::now();
+        silence_warning = Duration::from_secs(5);
         driver_seq.observe(h.source_seq);
         if let Err(why) = check_driver_frame(&h, sample.payload().len()) {
             stats_before.bad_driver_frames += 1;
@@ -211,6 +223,7 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
             let i = Ingest::new(node, &h.intrinsics, opts.camera.intrinsics)?;
             if opts.camera.wait_for_subscribers_s > 0.0 {
                 i.wait_for_subscribers(
+                    node,
                     opts.transport.frame_subscribers,
                     Duration::from_secs_f64(opts.camera.wait_for_subscribers_s),
                 );
@@ -248,6 +261,14 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
         match i.step(input) {
             Ok(_) => {}
             Err(StepError::Transport(e)) => break Err(e.into()),
+            // The frame service is sized for the first frame: a new size needs a new one.
+            // Exiting lets the supervisor (or systemd) restart camera-ingest, which sizes it
+            // for the frames the driver sends now.
+            Err(e @ StepError::SizeChanged { .. }) => {
+                break Err(anyhow::anyhow!(
+                    "{e}: restarting to resize the frame stream"
+                ));
+            }
             Err(e) => {
                 stats_before.bad_driver_frames += 1;
                 tracing::warn!("driver frame refused: {e}");

@@ -211,10 +211,19 @@ impl Ingest {
     }
 
     /// Waits up to `timeout` until `count` subscribers are registered on the frame service,
-    /// then a little longer for them to connect. Returns whether they all came.
-    pub fn wait_for_subscribers(&self, count: usize, timeout: Duration) -> bool {
+    /// then a little longer for them to connect. Returns whether they all came; returns at
+    /// once on SIGINT / SIGTERM (the caller's next wait sees it and stops cleanly, unmapping
+    /// its shared memory).
+    pub fn wait_for_subscribers(&self, node: &Node, count: usize, timeout: Duration) -> bool {
+        use graspline_transport::iceoryx2::node::NodeWaitFailure;
         let t0 = Instant::now();
         while self.frames.subscriber_count() < count {
+            if matches!(
+                node.inner().wait(Duration::from_millis(20)),
+                Err(NodeWaitFailure::TerminationRequest)
+            ) {
+                return false;
+            }
             if t0.elapsed() >= timeout {
                 tracing::warn!(
                     have = self.frames.subscriber_count(),
@@ -223,7 +232,6 @@ impl Ingest {
                 );
                 return false;
             }
-            std::thread::sleep(Duration::from_millis(20));
         }
         // They connect when the notifier-created event wakes them.
         std::thread::sleep(Duration::from_millis(150));
@@ -330,11 +338,14 @@ fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::R
         .map_err(|e| TransportError::WaitSet(e.to_string()))?;
     if opts.camera.wait_for_subscribers_s > 0.0 {
         ingest.wait_for_subscribers(
+            node,
             opts.transport.frame_subscribers,
             Duration::from_secs_f64(opts.camera.wait_for_subscribers_s),
         );
     }
     tracing::info!(source = %opts.source, fps, "streaming");
+    // Frames in a row that could not be published.
+    let mut failing = 0usize;
     watchdog.ready();
     loop {
         watchdog.tick();
@@ -361,12 +372,17 @@ fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::R
                         depth: f.depth,
                     },
                 };
-                if let Err(e) = ingest.step(input) {
-                    match e {
-                        StepError::Transport(e) => return Err(e.into()),
-                        e => {
-                            ingest.stats.source_errors += 1;
-                            tracing::warn!("frame dropped: {e}");
+                match ingest.step(input) {
+                    Ok(_) => failing = 0,
+                    Err(StepError::Transport(e)) => return Err(e.into()),
+                    Err(e) => {
+                        failing += 1;
+                        ingest.stats.source_errors += 1;
+                        if ingest.stats.source_errors.is_power_of_two() {
+                            tracing::warn!(
+                                count = ingest.stats.source_errors,
+                                "frame dropped: {e}"
+                            );
                         }
                     }
                 }
@@ -376,9 +392,21 @@ fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::R
                 break;
             }
             Err(e) => {
+                failing += 1;
                 ingest.stats.source_errors += 1;
-                tracing::warn!("source: {e}");
+                if ingest.stats.source_errors.is_power_of_two() {
+                    tracing::warn!(count = ingest.stats.source_errors, "source: {e}");
+                }
             }
+        }
+        // A whole pass of a looped directory without one good frame will never get better.
+        if failing >= src.len().max(1) {
+            anyhow::bail!(
+                "{}: none of its {} frames could be published ({} errors)",
+                opts.source,
+                src.len(),
+                ingest.stats.source_errors
+            );
         }
     }
     log_summary(&ingest.stats);

@@ -112,6 +112,13 @@ impl TimedSource {
         }
     }
 
+    /// Frames in one pass of the source.
+    pub fn len(&self) -> usize {
+        match self {
+            Self::Dir { dir, .. } => dir.len(),
+        }
+    }
+
     pub fn intrinsics(&self) -> CameraIntrinsics {
         match self {
             Self::Dir { dir, .. } => *dir.intrinsics(),
