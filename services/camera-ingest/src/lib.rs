@@ -400,11 +400,11 @@ fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::R
             }
         }
         // A whole pass of a looped directory without one good frame will never get better.
-        if failing >= src.len().max(1) {
+        if failing >= src.frames_per_pass().max(1) {
             anyhow::bail!(
                 "{}: none of its {} frames could be published ({} errors)",
                 opts.source,
-                src.len(),
+                src.frames_per_pass(),
                 ingest.stats.source_errors
             );
         }

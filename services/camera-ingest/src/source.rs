@@ -113,7 +113,7 @@ impl TimedSource {
     }
 
     /// Frames in one pass of the source.
-    pub fn len(&self) -> usize {
+    pub fn frames_per_pass(&self) -> usize {
         match self {
             Self::Dir { dir, .. } => dir.len(),
         }
