@@ -37,6 +37,10 @@ pub enum Command {
     /// The pipeline on pre-rendered synthetic frames, with latency percentiles, CPU and
     /// memory per process, and a Unix-socket baseline, written as JSON.
     Bench(BenchArgs),
+    /// Runs the pipeline and injects faults (kill -9 of each stage and of the supervisor,
+    /// SIGSTOP/SIGCONT, a second publisher, a driver on another clock, a 10x overload);
+    /// reports per fault what reached the arm.
+    Chaos(cmd::chaos::ChaosArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
@@ -46,6 +50,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => cmd::run::run(&args),
         Command::Bench(args) => cmd::bench::run(&args),
         Command::DetectEval(args) => cmd::detect_eval::run(&args),
+        Command::Chaos(args) => cmd::chaos::run(&args),
     }
 }
 

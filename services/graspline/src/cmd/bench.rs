@@ -605,3 +605,39 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     println!("wrote {}", json_path.display());
     Ok(())
 }
+
+/// The CPU this ran on and its SIMD flags, for every figure (`/proc/cpuinfo`): the detector
+/// runs about 2x slower without AVX-512.
+pub fn cpu_model() -> serde_json::Value {
+    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let field = |name: &str| {
+        info.lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.split_once(':'))
+            .map(|(_, v)| v.trim().to_string())
+            .unwrap_or_default()
+    };
+    let flags = field("flags");
+    let simd: Vec<&str> = flags
+        .split_whitespace()
+        .filter(|f| {
+            [
+                "sse4_2",
+                "avx",
+                "avx2",
+                "fma",
+                "avx512f",
+                "avx512bw",
+                "avx512vl",
+                "avx512_vnni",
+                "avx_vnni",
+            ]
+            .contains(f)
+        })
+        .collect();
+    serde_json::json!({
+        "model": field("model name"),
+        "cores": std::thread::available_parallelism().map_or(0, |n| n.get()),
+        "simd": simd,
+    })
+}

@@ -1,4 +1,5 @@
 pub mod bench;
+pub mod chaos;
 pub mod detect_eval;
 pub mod eval;
 pub mod run;
