@@ -15,19 +15,21 @@ trap 'rm -rf "$work"' EXIT
     --print-pose-interval-s 0 --report-interval-s 0 --poses-out "$work/poses.jsonl" \
     >"$work/run.out" 2>"$work/run.err" &
 sup=$!
-rss() { # stage -> kB
+rss() { # stage field -> kB (RssAnon: the process's own memory; RssShmem: shared frames it touched)
     local pid
     pid=$(pgrep -P "$sup" -x "$1" | head -1)
-    [[ -n "$pid" ]] && awk '/VmRSS/ {print $2}' "/proc/$pid/status" || echo 0
+    [[ -n "$pid" ]] && awk -v f="$2:" '$1 == f {print $2}' "/proc/$pid/status" || echo 0
 }
+(( secs >= 60 )) || { echo "soak.sh: at least 60 s" >&2; exit 2; }
 sleep 30
-declare -A start
-for s in camera-ingest detector grasp-estimator arm-controller; do start[$s]=$(rss "$s"); done
+declare -A anon shm
+stages=(camera-ingest detector grasp-estimator arm-controller)
+for s in "${stages[@]}"; do anon[$s]=$(rss "$s" RssAnon); shm[$s]=$(rss "$s" RssShmem); done
 sleep $(( secs - 35 ))
-echo "stage rss_kb_at_30s rss_kb_at_end growth_kb"
-for s in camera-ingest detector grasp-estimator arm-controller; do
-    end=$(rss "$s")
-    echo "$s ${start[$s]} $end $(( end - start[$s] ))"
+echo "stage anon_kb_at_30s anon_kb_at_end anon_growth_kb shmem_kb_at_30s shmem_kb_at_end"
+for s in "${stages[@]}"; do
+    a=$(rss "$s" RssAnon); m=$(rss "$s" RssShmem)
+    echo "$s ${anon[$s]} $a $(( a - anon[$s] )) ${shm[$s]} $m"
 done
 wait "$sup"
 tail -n 30 "$work/run.out" | grep -E "^poses" || true

@@ -123,6 +123,33 @@ fn a_driver_on_another_clock_gets_no_pose_forwarded() {
     );
     std::thread::sleep(Duration::from_millis(300));
     assert!(shm_leftovers(&instance).is_empty());
+
+    // And it is because the frames were refused for their clock, not because none came.
+    let cfg = tmp.path().join("graspline.toml");
+    std::fs::write(&cfg, "[camera]\nwait_for_subscribers_s = 0.0\n").unwrap();
+    let stats = tmp.path().join("ingest.json");
+    let mut ingest = Command::new(bin_dir().join("camera-ingest"))
+        .args([
+            "--instance",
+            &format!("{instance}-alone"),
+            "--source",
+            &source,
+        ])
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--stats-out")
+        .arg(&stats)
+        .env("GRASPLINE_IOX2_ROOT", tmp.path())
+        .env("RUST_LOG", "error")
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(5));
+    signal(ingest.id(), libc::SIGTERM);
+    let status = wait_with_timeout(&mut ingest, Duration::from_secs(10));
+    assert!(status.success(), "camera-ingest: {status}");
+    let s: Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+    assert!(s["bad_capture_time"].as_u64().unwrap() > 10, "{s}");
+    assert_eq!(s["frames_sent"], 0, "{s}");
 }
 
 fn run_with_config(instance: &str, root: &Path, toml: &str) -> Output {
@@ -209,7 +236,30 @@ fn a_second_camera_on_a_live_instance_is_refused() {
         .unwrap();
     assert!(!second.status.success(), "a second camera-ingest ran");
     let err = String::from_utf8_lossy(&second.stderr);
-    assert!(err.contains("another"), "{err}");
+    assert!(err.contains("already has its 1 reader"), "{err}");
+    // A second camera of another kind (a frame directory): the frame stream admits one writer.
+    let dir = tmp.path().join("frames");
+    let sim = Command::new(bin_dir().join("graspline"))
+        .args(["sim", "--scenario", "paper", "--count", "2", "--out"])
+        .arg(&dir)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(sim.success());
+    let third = Command::new(bin_dir().join("camera-ingest"))
+        .args(["--instance", &instance, "--frames", "50", "--source"])
+        .arg(format!("dir:{}", dir.display()))
+        .env("GRASPLINE_IOX2_ROOT", tmp.path())
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(
+        !third.status.success(),
+        "a frame-directory camera-ingest ran"
+    );
+    let err = String::from_utf8_lossy(&third.stderr);
+    assert!(err.contains("already has its writer"), "{err}");
     let status = wait_with_timeout(&mut child, Duration::from_secs(50));
     assert!(status.success(), "graspline run: {status}");
     let p = read_poses(&poses);

@@ -417,10 +417,11 @@ pub fn run(node: &Node, cfg: &ArmConfig, opts: &RunOptions<'_>) -> anyhow::Resul
         while let Some(p) = poses.receive()? {
             batch.push(p);
         }
-        let now = clock::monotonic_ns();
         let n = batch.len();
         for (i, p) in batch.iter().enumerate() {
-            ctl.on_pose(p, now, i + 1 == n)?;
+            // Each pose's age is read just before its check: the logging of the poses before
+            // it (a slow disk, a journal applying backpressure) must not make it look younger.
+            ctl.on_pose(p, clock::monotonic_ns(), i + 1 == n)?;
             if let Some(frames) = opts.frames
                 && (graspline_transport::frame_seq(p.frame_id) + 1 >= frames
                     || ctl.stats.poses_received >= frames)

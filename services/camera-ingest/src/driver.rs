@@ -87,18 +87,15 @@ impl DriverProcess {
 
     /// SIGTERM, then SIGKILL after `grace`.
     pub fn stop(&mut self, grace: Duration) {
-        if self.exited().is_some() {
-            return;
-        }
-        // SAFETY: the pid is our own child, not yet reaped, and leads its process group.
+        // The whole group, even when its leader has exited already: a wrapper's children
+        // (`sh -c 'drv & wait'`) would otherwise keep the camera and the driver service.
+        // SAFETY: the group our child leads (it may be gone: ESRCH is harmless).
         unsafe { libc::kill(-(self.child.id() as i32), libc::SIGTERM) };
         let t0 = Instant::now();
-        while t0.elapsed() < grace {
-            if self.exited().is_some() {
-                return;
-            }
+        while t0.elapsed() < grace && self.exited().is_none() {
             std::thread::sleep(Duration::from_millis(10));
         }
+        // Whatever of the group is left, leader or not.
         // SAFETY: as above.
         unsafe { libc::kill(-(self.child.id() as i32), libc::SIGKILL) };
         let _ = self.child.wait();
@@ -127,16 +124,27 @@ fn check_driver_frame(h: &RgbdFrame, payload_len: usize) -> Result<(), String> {
     Ok(())
 }
 
-/// Whether a capture stamp is on camera-ingest's clock: no further than `max_skew_ms` from
-/// `now_ns` either way.
+/// How far a capture stamp may lie after its arrival: on one clock, never; this covers the
+/// two stamps being read on different cores.
+const MAX_CAPTURE_AHEAD_NS: u64 = 1_000_000;
+
+/// Whether a capture stamp is on camera-ingest's clock: not after `now_ns` (beyond 1 ms), and
+/// not more than `max_skew_ms` before it. A clock running ahead is refused however little:
+/// its poses would reach the arm looking younger than they are.
 pub fn check_capture_time(capture_ns: u64, now_ns: u64, max_skew_ms: f64) -> Result<(), String> {
-    let skew_ms = (now_ns as f64 - capture_ns as f64) / 1e6;
     if capture_ns == 0 {
         return Err("no capture time".into());
     }
-    if skew_ms.abs() > max_skew_ms {
+    if capture_ns > now_ns.saturating_add(MAX_CAPTURE_AHEAD_NS) {
         return Err(format!(
-            "capture time {capture_ns} ns is {skew_ms:.0} ms from this host's CLOCK_MONOTONIC (limit {max_skew_ms} ms): stamp frames on CLOCK_MONOTONIC"
+            "capture time {capture_ns} ns is {:.1} ms after its arrival on this host's CLOCK_MONOTONIC: stamp frames on CLOCK_MONOTONIC",
+            (capture_ns - now_ns) as f64 / 1e6
+        ));
+    }
+    let age_ms = now_ns.saturating_sub(capture_ns) as f64 / 1e6;
+    if age_ms > max_skew_ms {
+        return Err(format!(
+            "capture time {capture_ns} ns is {age_ms:.0} ms before its arrival (limit {max_skew_ms} ms): a stalled driver, or another clock; stamp frames on CLOCK_MONOTONIC"
         ));
     }
     Ok(())
@@ -204,7 +212,14 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
         let Some((sample, _)) = frames_in.receive_newest()? else {
             continue;
         };
-        let h = *sample.user_header();
+        let mut h = *sample.user_header();
+        // The configured calibration replaces what the driver reports (often factory values,
+        // or none) before the frame is checked, when it is for this frame size.
+        if let Some(c) = opts.camera.intrinsics
+            && (c.width, c.height) == (h.width(), h.height())
+        {
+            h.intrinsics = c;
+        }
         last_frame = Instant::now();
         silence_warning = Duration::from_secs(5);
         driver_seq.observe(h.source_seq);
@@ -221,14 +236,20 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
         if ingest.is_none() {
             // The frame service is sized by the first frame: a VGA driver maps VGA samples.
             let i = Ingest::new(node, &h.intrinsics, opts.camera.intrinsics)?;
-            if opts.camera.wait_for_subscribers_s > 0.0 {
+            let waited = if opts.camera.wait_for_subscribers_s > 0.0 {
                 i.wait_for_subscribers(
                     node,
+                    &mut watchdog,
                     opts.transport.frame_subscribers,
                     Duration::from_secs_f64(opts.camera.wait_for_subscribers_s),
-                );
-            }
+                )
+            } else {
+                crate::Waited::Ready
+            };
             ingest = Some(i);
+            if waited == crate::Waited::Stop {
+                break Ok(());
+            }
             tracing::info!(
                 width = h.width(),
                 height = h.height(),
@@ -296,6 +317,9 @@ mod tests {
         let e = check_capture_time(1_797_000_000_000_000_000, now, 500.0).unwrap_err();
         assert!(e.contains("CLOCK_MONOTONIC"), "{e}");
         assert!(check_capture_time(now - 2_000_000_000, now, 500.0).is_err());
+        // A clock 300 ms ahead: a pose held up 300 ms would look fresh at the arm.
+        assert!(check_capture_time(now + 300_000_000, now, 500.0).is_err());
+        assert!(check_capture_time(now + 500_000, now, 500.0).is_ok());
         assert!(check_capture_time(0, now, 500.0).is_err());
     }
 }

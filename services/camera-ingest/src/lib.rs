@@ -26,7 +26,7 @@ use graspline_transport::{
 };
 use serde::{Deserialize, Serialize};
 use shared_types::CameraIntrinsics;
-use shared_types::messages::{FrameError, FrameTruth, RgbdFrame};
+use shared_types::messages::{FrameError, FrameLayout, FrameTruth, RgbdFrame};
 
 pub use source::{SourceError, SourceSpec, TimedSource};
 
@@ -78,8 +78,8 @@ impl CameraConfig {
             ));
         }
         let w = self.wait_for_subscribers_s;
-        if !(w.is_finite() && (0.0..=600.0).contains(&w)) {
-            p.push(format!("wait_for_subscribers_s = {w}: seconds in [0, 600]"));
+        if !(w.is_finite() && (0.0..=60.0).contains(&w)) {
+            p.push(format!("wait_for_subscribers_s = {w}: seconds in [0, 60]"));
         }
         let k = self.max_capture_skew_ms;
         if !(k.is_finite() && k > 0.0 && k <= 60_000.0) {
@@ -155,6 +155,15 @@ pub struct FrameInput<'a> {
     pub planes: Planes<'a>,
 }
 
+/// How [`Ingest::wait_for_subscribers`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Waited {
+    Ready,
+    TimedOut,
+    /// SIGINT / SIGTERM arrived: stop.
+    Stop,
+}
+
 /// What one step did.
 #[derive(Debug, Clone, Copy)]
 pub struct StepReport {
@@ -211,31 +220,44 @@ impl Ingest {
     }
 
     /// Waits up to `timeout` until `count` subscribers are registered on the frame service,
-    /// then a little longer for them to connect. Returns whether they all came; returns at
-    /// once on SIGINT / SIGTERM (the caller's next wait sees it and stops cleanly, unmapping
-    /// its shared memory).
-    pub fn wait_for_subscribers(&self, node: &Node, count: usize, timeout: Duration) -> bool {
+    /// then a little longer for them to connect, pinging the watchdog meanwhile. Returns
+    /// [`Waited::Stop`] on SIGINT / SIGTERM: iceoryx2 hands a termination request out once,
+    /// so the caller must stop then, not wait for its next wait to see it.
+    pub fn wait_for_subscribers(
+        &self,
+        node: &Node,
+        watchdog: &mut graspline_node::Watchdog,
+        count: usize,
+        timeout: Duration,
+    ) -> Waited {
         use graspline_transport::iceoryx2::node::NodeWaitFailure;
         let t0 = Instant::now();
-        while self.frames.subscriber_count() < count {
+        let mut settle = None;
+        loop {
+            watchdog.tick();
             if matches!(
                 node.inner().wait(Duration::from_millis(20)),
                 Err(NodeWaitFailure::TerminationRequest)
             ) {
-                return false;
+                return Waited::Stop;
             }
-            if t0.elapsed() >= timeout {
+            match settle {
+                // They connect when the notifier-created event wakes them.
+                Some(t) if Instant::now() >= t => return Waited::Ready,
+                Some(_) => continue,
+                None => {}
+            }
+            if self.frames.subscriber_count() >= count {
+                settle = Some(Instant::now() + Duration::from_millis(150));
+            } else if t0.elapsed() >= timeout {
                 tracing::warn!(
                     have = self.frames.subscriber_count(),
                     want = count,
                     "starting without all frame subscribers"
                 );
-                return false;
+                return Waited::TimedOut;
             }
         }
-        // They connect when the notifier-created event wakes them.
-        std::thread::sleep(Duration::from_millis(150));
-        true
     }
 
     /// Publishes one frame: loan, write both planes in place, send, notify.
@@ -252,6 +274,22 @@ impl Ingest {
         if let Some(c) = self.calibration {
             k = c;
         }
+        // The planes are checked before the frame takes an id, so a refused frame is not
+        // counted downstream as one that was skipped.
+        let l = FrameLayout::for_size(k.width, k.height);
+        let payload_bytes = match &input.planes {
+            Planes::Separate { rgb, depth } => rgb.len() + depth.len() * 2,
+            Planes::Payload(p) => p.len(),
+        };
+        let planes_fit = match &input.planes {
+            Planes::Separate { rgb, depth } => {
+                rgb.len() == l.rgb_len_bytes && depth.len() * 2 == l.depth_len_bytes
+            }
+            Planes::Payload(p) => p.len() == l.total_bytes,
+        };
+        if !planes_fit {
+            return Err(StepError::Frame(FrameError::Planes { payload_bytes }));
+        }
         let frame_id = self.ids.next(clock::monotonic_ns());
         let span = tracing::info_span!("frame", id = frame_id);
         let _entered = span.enter();
@@ -263,23 +301,8 @@ impl Ingest {
         header.truth.frame_id = frame_id;
         let mut loan = self.frames.loan(&header)?;
         match input.planes {
-            Planes::Separate { rgb, depth } => {
-                let l = loan.layout();
-                if rgb.len() != l.rgb_len_bytes || depth.len() * 2 != l.depth_len_bytes {
-                    return Err(StepError::Frame(FrameError::Planes {
-                        payload_bytes: rgb.len() + depth.len() * 2,
-                    }));
-                }
-                loan.write_planes(rgb, depth);
-            }
-            Planes::Payload(p) => {
-                if p.len() != loan.layout().total_bytes {
-                    return Err(StepError::Frame(FrameError::Planes {
-                        payload_bytes: p.len(),
-                    }));
-                }
-                loan.write_payload(p);
-            }
+            Planes::Separate { rgb, depth } => loan.write_planes(rgb, depth),
+            Planes::Payload(p) => loan.write_payload(p),
         }
         let delivered = self.frames.send(loan)?;
         self.stats.frames_sent += 1;
@@ -336,12 +359,17 @@ fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::R
     let tick = ws
         .attach_interval(Duration::from_secs_f64(1.0 / fps))
         .map_err(|e| TransportError::WaitSet(e.to_string()))?;
-    if opts.camera.wait_for_subscribers_s > 0.0 {
-        ingest.wait_for_subscribers(
+
+    if opts.camera.wait_for_subscribers_s > 0.0
+        && ingest.wait_for_subscribers(
             node,
+            &mut watchdog,
             opts.transport.frame_subscribers,
             Duration::from_secs_f64(opts.camera.wait_for_subscribers_s),
-        );
+        ) == Waited::Stop
+    {
+        log_summary(&ingest.stats);
+        return Ok(ingest.stats.clone());
     }
     tracing::info!(source = %opts.source, fps, "streaming");
     // Frames in a row that could not be published.

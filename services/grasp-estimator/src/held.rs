@@ -41,6 +41,10 @@ impl<T> HeldFrames<T> {
         self.frames.is_empty()
     }
 
+    pub fn contains(&self, id: u64) -> bool {
+        self.frames.iter().any(|(f, _)| *f == id)
+    }
+
     /// Holds frame `id`. An id at or below the newest held means camera-ingest restarted:
     /// what is held is from before and is released.
     pub fn push(&mut self, id: u64, frame: T) -> Released {
@@ -101,6 +105,30 @@ mod tests {
             let share = matched_share(ratio, 10_000);
             assert_eq!(share, 1.0, "camera {ratio}x the detector: {share}");
         }
+    }
+
+    /// The detector finished A and took B; frame C and A's detections arrive in one wake-up.
+    /// Taking the held frame's detections before holding C keeps B, which the detector is on.
+    #[test]
+    fn detections_for_a_held_frame_are_taken_before_new_frames_are_held() {
+        let mut h = HeldFrames::new(2);
+        h.push(1, "A");
+        h.push(2, "B");
+        assert!(h.contains(1));
+        assert_eq!(h.take(1).0, Some("A"));
+        h.push(3, "C");
+        assert_eq!(
+            h.take(2).0,
+            Some("B"),
+            "the frame being detected was released"
+        );
+        // Holding C first instead releases B.
+        let mut h = HeldFrames::new(2);
+        h.push(1, "A");
+        h.push(2, "B");
+        h.push(3, "C");
+        h.take(1);
+        assert_eq!(h.take(2).0, None);
     }
 
     #[test]

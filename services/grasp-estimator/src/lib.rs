@@ -198,6 +198,11 @@ impl Estimator {
         self.stats.frames_unmatched += released.unmatched;
     }
 
+    /// Whether frame `id` is held.
+    pub fn holds(&self, id: u64) -> bool {
+        self.held.contains(id)
+    }
+
     /// Joins `d` with its held frame and estimates; `None` when the frame is gone.
     pub fn on_detections(&mut self, d: &Detections, received_ns: u64) -> Option<GraspPose> {
         self.stats.detections_received += 1;
@@ -289,6 +294,24 @@ impl Estimator {
     }
 }
 
+/// Estimates the pose of `d`'s frame and sends it.
+fn publish(
+    stage: &mut Estimator,
+    poses: &MsgPublisher<GraspPose>,
+    d: &Detections,
+) -> Result<(), TransportError> {
+    if let Some(mut pose) = stage.on_detections(d, clock::monotonic_ns()) {
+        pose.stamps.estimator_sent_ns = clock::monotonic_ns();
+        let delivered = poses.send(&pose)?;
+        stage.stats.poses_sent += 1;
+        stage.stats.poses_ok += u64::from(pose.status == PoseStatus::OK);
+        if delivered == 0 {
+            stage.stats.poses_undelivered += 1;
+        }
+    }
+    Ok(())
+}
+
 /// Runs the stage until SIGINT / SIGTERM.
 pub fn run(
     node: &Node,
@@ -337,31 +360,29 @@ pub fn run(
         }
         drain(frames.listener());
         drain(detections.listener());
-        // Frames first: a detection always follows its frame.
-        while let Some(s) = frames.receive()? {
-            stage.on_frame(s, clock::monotonic_ns());
-        }
         let (mut newest, mut waiting) = (None, 0u64);
         while let Some(d) = detections.receive()? {
             newest = Some(d);
             waiting += 1;
         }
-        let Some(newest) = newest else {
-            continue;
-        };
-        // Newest wins: older waiting detections are skipped (their frames are released);
-        // `on_detections` counts the newest one as received.
-        stage.stats.detections_skipped += waiting - 1;
-        stage.stats.detections_received += waiting - 1;
-        let now = clock::monotonic_ns();
-        if let Some(mut pose) = stage.on_detections(&newest, now) {
-            pose.stamps.estimator_sent_ns = clock::monotonic_ns();
-            let delivered = poses.send(&pose)?;
-            stage.stats.poses_sent += 1;
-            stage.stats.poses_ok += u64::from(pose.status == PoseStatus::OK);
-            if delivered == 0 {
-                stage.stats.poses_undelivered += 1;
-            }
+        if waiting > 1 {
+            // Newest wins: older waiting detections are skipped (their frames are released);
+            // `on_detections` counts the newest one as received.
+            stage.stats.detections_skipped += waiting - 1;
+            stage.stats.detections_received += waiting - 1;
+        }
+        // Detections whose frame is held go first: the frames that came meanwhile could
+        // otherwise push out the very frame they are for. Detections for a frame not held
+        // yet (frame and detections arrived in one wake-up) go after the frames.
+        let mut pending = newest;
+        if let Some(d) = pending.take_if(|d| stage.holds(d.frame_id)) {
+            publish(&mut stage, &poses, &d)?;
+        }
+        while let Some(s) = frames.receive()? {
+            stage.on_frame(s, clock::monotonic_ns());
+        }
+        if let Some(d) = pending {
+            publish(&mut stage, &poses, &d)?;
         }
     }
     let s = &stage.stats;
