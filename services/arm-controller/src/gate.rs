@@ -85,11 +85,12 @@ impl SafetyConfig {
 }
 
 /// One rule of the gate; [`Refusal::name`] is what the stats and the poses file say.
+/// `Refusal as usize` is its index in [`Refusal::ALL`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 #[non_exhaustive]
 pub enum Refusal {
     /// No detection, estimate failed, bad frame: there is no grasp to forward.
-    NotAGrasp,
+    NotAGrasp = 0,
     /// The pose carries no capture time.
     NoCaptureTime,
     /// Captured after it arrived: the capture stamp is on another clock.
@@ -233,6 +234,13 @@ mod tests {
 
     fn gate() -> SafetyGate {
         SafetyGate::new(SafetyConfig::default()).unwrap()
+    }
+
+    #[test]
+    fn all_lists_every_reason_at_its_index() {
+        for (i, r) in Refusal::ALL.iter().enumerate() {
+            assert_eq!(*r as usize, i, "{r:?}");
+        }
     }
 
     #[test]

@@ -25,7 +25,6 @@ use graspline_transport::{
 };
 use hdrhistogram::Histogram;
 use serde::{Deserialize, Serialize};
-use serde_json::json;
 use shared_types::messages::{GraspPose, PoseStatus};
 
 pub use gate::{Refusal, SafetyConfig, SafetyConfigError, SafetyGate};
@@ -115,6 +114,29 @@ pub struct ArmStats {
     pub stages_us: BTreeMap<String, Percentiles>,
 }
 
+/// One line of the poses file.
+#[derive(Serialize)]
+struct PoseLine<'a> {
+    frame_id: u64,
+    /// `CLOCK_MONOTONIC` ns of the frame's exposure.
+    capture_ns: u64,
+    status: &'a str,
+    position_m: Option<[f32; 3]>,
+    base_position_m: Option<[f32; 3]>,
+    chuck_axis: Option<[f32; 3]>,
+    confidence: f32,
+    e2e_latency_us: Option<u64>,
+    forwarded: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    refused: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    failure_reason: Option<&'a str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    position_error_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    orientation_error_deg: Option<Option<f64>>,
+}
+
 /// The stage.
 pub struct Controller {
     cfg: ArmConfig,
@@ -123,6 +145,8 @@ pub struct Controller {
     seq: SeqTracker,
     poses_out: Option<File>,
     line: Vec<u8>,
+    /// Refusals by `Refusal as usize`; `stats.refused` is filled from it for reports.
+    refused: [u64; Refusal::ALL.len()],
     last_print_ns: u64,
     position_error_um: Histogram<u64>,
     orientation_error_mdeg: Histogram<u64>,
@@ -175,10 +199,7 @@ impl Controller {
             ),
             None => None,
         };
-        let mut stats = ArmStats::default();
-        for r in Refusal::ALL {
-            stats.refused.insert(r.name().into(), 0);
-        }
+        let stats = ArmStats::default();
         Ok(Self {
             cfg: cfg.clone(),
             gate,
@@ -186,6 +207,7 @@ impl Controller {
             seq: SeqTracker::default(),
             poses_out,
             line: Vec::with_capacity(512),
+            refused: [0; Refusal::ALL.len()],
             last_print_ns: 0,
             position_error_um: histogram(),
             orientation_error_mdeg: histogram(),
@@ -221,7 +243,7 @@ impl Controller {
             Err(r) => Verdict::Refused(r),
         };
         if let Verdict::Refused(r) = verdict {
-            *self.stats.refused.entry(r.name().into()).or_default() += 1;
+            self.refused[r as usize] += 1;
             if r != Refusal::NotAGrasp {
                 tracing::debug!(reason = r.name(), "pose not forwarded");
             }
@@ -241,30 +263,24 @@ impl Controller {
         }
         let e2e_us = SafetyGate::age_ms(p, received_ns).map(|ms| (ms * 1000.0) as u64);
         if let Some(f) = &mut self.poses_out {
-            let mut line = json!({
-                "frame_id": p.frame_id,
-                "status": p.status.name(),
-                "position_m": ok.then(|| p.position_m()),
-                "base_position_m": ok.then_some(p.base_from_grasp.translation_m),
-                "chuck_axis": ok.then_some(p.chuck_axis_camera),
-                "confidence": p.confidence,
-                "e2e_latency_us": e2e_us,
-                "forwarded": verdict == Verdict::Forwarded,
-            });
-            if let Verdict::Refused(r) = verdict {
-                line["refused"] = r.name().into();
-            }
-            if !ok {
-                line["failure_reason"] = p.reason().into();
-            }
-            if let Some((e_pos, e_ori)) = errors {
-                line["position_error_m"] = e_pos.into();
-                line["orientation_error_deg"] = if e_ori.is_finite() {
-                    e_ori.into()
-                } else {
-                    serde_json::Value::Null
-                };
-            }
+            let line = PoseLine {
+                frame_id: p.frame_id,
+                capture_ns: p.stamps.capture_ns,
+                status: p.status.name(),
+                position_m: ok.then(|| p.position_m()),
+                base_position_m: ok.then_some(p.base_from_grasp.translation_m),
+                chuck_axis: ok.then_some(p.chuck_axis_camera),
+                confidence: p.confidence,
+                e2e_latency_us: e2e_us,
+                forwarded: verdict == Verdict::Forwarded,
+                refused: match verdict {
+                    Verdict::Refused(r) => Some(r.name()),
+                    Verdict::Forwarded => None,
+                },
+                failure_reason: (!ok).then(|| p.reason()),
+                position_error_m: errors.map(|e| e.0),
+                orientation_error_deg: errors.map(|e| Some(e.1).filter(|v| v.is_finite())),
+            };
             // One write per line on an O_APPEND file: a crash loses at most the pose being
             // written, never what was written before.
             self.line.clear();
@@ -295,6 +311,7 @@ impl Controller {
     /// The counters plus the percentiles of every stage and of the errors.
     pub fn summary(&self) -> ArmStats {
         let mut s = self.stats.clone();
+        s.refused = self.refused_by_name();
         s.position_error_um = Percentiles::of(&self.position_error_um);
         s.orientation_error_mdeg = Percentiles::of(&self.orientation_error_mdeg);
         s.stages_us = self
@@ -306,10 +323,18 @@ impl Controller {
         s
     }
 
+    /// Every refusal reason with its count (0 included).
+    pub fn refused_by_name(&self) -> BTreeMap<String, u64> {
+        Refusal::ALL
+            .iter()
+            .map(|&r| (r.name().to_string(), self.refused[r as usize]))
+            .collect()
+    }
+
     pub fn report(&self) -> String {
         let s = &self.stats;
-        let refused: Vec<String> = s
-            .refused
+        let refused: Vec<String> = self
+            .refused_by_name()
             .iter()
             .filter(|(k, v)| **v > 0 && k.as_str() != Refusal::NotAGrasp.name())
             .map(|(k, v)| format!("{k} {v}"))
@@ -437,7 +462,7 @@ pub fn run(node: &Node, cfg: &ArmConfig, opts: &RunOptions<'_>) -> anyhow::Resul
     tracing::info!(
         poses = ctl.stats.poses_received,
         forwarded = ctl.stats.forwarded,
-        refused = ?ctl.stats.refused,
+        refused = ?ctl.refused_by_name(),
         skipped = ctl.stats.skipped,
         "arm-controller stopped"
     );

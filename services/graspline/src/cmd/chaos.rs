@@ -170,30 +170,39 @@ impl Pipeline {
         })
     }
 
-    /// New lines; counts forwarded poses and violations. Returns (lines, forwarded).
-    fn poll(&mut self) -> (u64, u64) {
+    /// New lines; counts forwarded poses and violations. Returns the lines and the
+    /// forwarded poses whose frame was captured after `after_ns` (`CLOCK_MONOTONIC`).
+    fn poll_after(&mut self, after_ns: u64) -> (u64, u64) {
         let mut lines = 0;
-        let mut fwd = 0;
+        let mut fresh = 0;
         for p in self.tail.read_new() {
             lines += 1;
             if p["forwarded"] == true {
-                fwd += 1;
+                self.forwarded += 1;
                 if self.limits.violates(&p) {
                     self.violations += 1;
                 }
+                if p["capture_ns"].as_u64().is_some_and(|c| c > after_ns) {
+                    fresh += 1;
+                }
             }
         }
-        self.forwarded += fwd;
-        (lines, fwd)
+        (lines, fresh)
     }
 
-    /// Waits for `n` forwarded poses: the time it took (`None`: not within `timeout`) and
-    /// the pose lines seen meanwhile.
+    fn poll(&mut self) -> (u64, u64) {
+        self.poll_after(0)
+    }
+
+    /// Waits for `n` forwarded poses of frames captured from now on: the time it took
+    /// (`None`: not within `timeout`) and the pose lines seen meanwhile. A pose already in
+    /// flight when a fault hit does not count as recovery.
     fn wait_forwarded(&mut self, n: u64, timeout: Duration) -> (Option<Duration>, u64) {
         let t0 = Instant::now();
+        let after_ns = graspline_transport::clock::monotonic_ns();
         let (mut got, mut lines) = (0, 0);
         while t0.elapsed() < timeout {
-            let (l, f) = self.poll();
+            let (l, f) = self.poll_after(after_ns);
             lines += l;
             got += f;
             if got >= n {
@@ -309,10 +318,10 @@ pub fn run(args: &ChaosArgs) -> anyhow::Result<()> {
         reports.push(stop_and_continue(&mut p, stage, args.fps, recovery)?);
     }
     reports.push(second_publisher(&mut p, args.fps)?);
-    let (_, violations, shm) = p.stop()?;
+    let (_, _, shm) = p.stop()?;
+    // These faults share one pipeline: its clean stop is what they leave behind.
     for r in reports.iter_mut() {
         r.shm_leftovers = shm;
-        r.stale_or_invalid_forwarded = r.stale_or_invalid_forwarded.min(violations);
     }
 
     // 2. The supervisor itself killed: its stages go with it, and the next run starts clean.
@@ -334,11 +343,12 @@ pub fn run(args: &ChaosArgs) -> anyhow::Result<()> {
     let before = p.rss_kb();
     p.run_for(Duration::from_secs(5));
     let after = p.rss_kb();
-    let (forwarded, violations, shm) = p.stop()?;
+    let (forwarded, _, shm) = p.stop()?;
     reports.push(FaultReport {
         fault: "driver_on_another_clock".into(),
         forwarded,
-        stale_or_invalid_forwarded: violations + forwarded,
+        // Nothing of this driver may reach the arm: every forwarded pose is a violation.
+        stale_or_invalid_forwarded: forwarded,
         shm_leftovers: shm,
         rss_before_kb: before,
         rss_after_kb: after,
@@ -422,7 +432,7 @@ fn kill_stage(
         .stage_pid(stage)
         .with_context(|| format!("no {stage} process"))?;
     let before = p.rss_kb();
-    let v0 = p.violations;
+    let (v0, f0) = (p.violations, p.forwarded);
     signal(pid, libc::SIGKILL);
     let (gap, lines_in_gap) = p.wait_forwarded(1, recovery);
     // Let the restarted stage settle before the next fault.
@@ -431,7 +441,7 @@ fn kill_stage(
         fault: format!("kill_9_{stage}"),
         gap_to_next_good_pose_s: gap.map(|g| g.as_secs_f64()),
         poses_lost: lost(gap, fps, lines_in_gap, recovery),
-        forwarded: p.forwarded,
+        forwarded: p.forwarded - f0,
         stale_or_invalid_forwarded: p.violations - v0,
         rss_before_kb: before,
         rss_after_kb: p.rss_kb(),
@@ -451,7 +461,7 @@ fn stop_and_continue(
         .stage_pid(stage)
         .with_context(|| format!("no {stage} process"))?;
     let before = p.rss_kb();
-    let v0 = p.violations;
+    let (v0, f0) = (p.violations, p.forwarded);
     signal(pid, libc::SIGSTOP);
     let stopped = p.run_for(Duration::from_secs(2));
     signal(pid, libc::SIGCONT);
@@ -467,7 +477,7 @@ fn stop_and_continue(
             stopped + after_cont,
             recovery,
         ),
-        forwarded: p.forwarded,
+        forwarded: p.forwarded - f0,
         stale_or_invalid_forwarded: p.violations - v0,
         rss_before_kb: before,
         rss_after_kb: p.rss_kb(),
@@ -487,7 +497,7 @@ fn stop_and_continue(
 fn second_publisher(p: &mut Pipeline, fps: f64) -> anyhow::Result<FaultReport> {
     p.poll();
     let before = p.rss_kb();
-    let v0 = p.violations;
+    let (v0, f0) = (p.violations, p.forwarded);
     let exe = super::run::bin_dir(None)?.join("camera-ingest");
     let t0 = Instant::now();
     let out = Command::new(exe)
@@ -508,9 +518,10 @@ fn second_publisher(p: &mut Pipeline, fps: f64) -> anyhow::Result<FaultReport> {
     let expected = ((t0.elapsed().as_secs_f64()) * fps) as u64;
     Ok(FaultReport {
         fault: "second_publisher".into(),
-        gap_to_next_good_pose_s: Some(0.0),
+        // The stream is not interrupted: there is no gap to measure, only poses lost.
+        gap_to_next_good_pose_s: None,
         poses_lost: expected.saturating_sub(lines),
-        forwarded: p.forwarded,
+        forwarded: p.forwarded - f0,
         stale_or_invalid_forwarded: p.violations - v0 + u64::from(!refused),
         rss_before_kb: before,
         rss_after_kb: p.rss_kb(),
@@ -543,7 +554,11 @@ fn kill_supervisor(
         .0
         .context("the pipeline never forwarded a pose")?;
     let before = p.rss_kb();
-    let stages: Vec<u32> = p.stage_pids().values().copied().collect();
+    // The stages and what they started (the sim-camera driver under camera-ingest).
+    let mut stages: Vec<u32> = p.stage_pids().values().copied().collect();
+    for pid in stages.clone() {
+        stages.extend(children_of(pid));
+    }
     signal(p.child.id(), libc::SIGKILL);
     let _ = p.child.wait();
     let t0 = Instant::now();
@@ -552,22 +567,27 @@ fn kill_supervisor(
         std::thread::sleep(Duration::from_millis(20));
     }
     let orphans = stages.iter().filter(|&&pid| comm(pid).is_some()).count();
+    for &pid in &stages {
+        signal(pid, libc::SIGKILL); // whatever outlived it, so the next run starts clean
+    }
     std::thread::sleep(Duration::from_millis(300));
     let left = shm_files(first);
+    let t1 = Instant::now();
     let mut q = Pipeline::start(args, work, second, "sim")?;
     let (gap, _) = q.wait_forwarded(1, recovery + Duration::from_secs(20));
-    let gap_s = t0.elapsed().as_secs_f64();
+    let gap_s = gap.map(|_| t1.elapsed().as_secs_f64());
+    let stopped_s = t1.duration_since(t0).as_secs_f64();
     let (forwarded, violations, _) = q.stop()?;
     Ok(FaultReport {
         fault: "kill_9_supervisor".into(),
-        gap_to_next_good_pose_s: gap.map(|_| gap_s),
+        gap_to_next_good_pose_s: gap_s,
         forwarded,
         stale_or_invalid_forwarded: violations + p.violations,
         shm_leftovers: left,
         rss_before_kb: before,
         rss_after_kb: 0,
         note: format!(
-            "{orphans} stage(s) outlived the supervisor; a new run forwarded its first pose {gap_s:.2} s after the kill"
+            "{orphans} process(es) of the pipeline outlived the supervisor (all gone {stopped_s:.2} s after the kill); the gap is from starting a new run to its first pose"
         ),
         ..Default::default()
     })
