@@ -214,6 +214,16 @@ max_pose_age_ms = nan
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("unknown section(s) [camra]"), "{err}");
+
+    // The synthetic camera's own section is checked too, through camera-ingest.
+    let out = run_with_config(&instance, tmp.path(), "[sim_camera]\nframes = 0\n");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("sim-camera: [sim_camera] frames = 0"), "{err}");
+    let out = run_with_config(&instance, tmp.path(), "[detector]\nscore_threshold = 2.0\n");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("score_threshold = 2"), "{err}");
 }
 
 /// A second camera-ingest on a live instance was accepted: poses of two cameras were mixed,

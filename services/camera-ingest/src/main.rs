@@ -33,12 +33,14 @@ fn main_run(args: Args) -> anyhow::Result<()> {
     if let Some(f) = args.fps {
         camera.fps = f;
     }
+    if let Some(s) = &args.source {
+        // The source in effect is what gets checked.
+        camera.source = s.to_string();
+    }
     camera.validate().map_err(anyhow::Error::msg)?;
-    let source = match args.source {
-        Some(s) => s,
-        None => camera.source.parse().map_err(anyhow::Error::msg)?,
-    };
+    let source: SourceSpec = camera.source.parse().map_err(anyhow::Error::msg)?;
     if args.common.check_config {
+        check_source(&source, &args.common)?;
         return Ok(());
     }
     let stats = run(&RunOptions {
@@ -49,6 +51,34 @@ fn main_run(args: Args) -> anyhow::Result<()> {
         config_path: args.common.config.clone(),
     })?;
     args.common.write_stats(&stats)?;
+    Ok(())
+}
+
+/// What `--check-config` can know of the source without starting it: a frame directory opens,
+/// and the synthetic camera accepts its `[sim_camera]` section.
+fn check_source(source: &SourceSpec, common: &CommonArgs) -> anyhow::Result<()> {
+    match source {
+        SourceSpec::Dir(p) => {
+            graspline_framedir::FrameDir::open(p)
+                .map_err(|e| anyhow::anyhow!("[camera] source dir:{}: {e}", p.display()))?;
+        }
+        SourceSpec::Sim => {
+            let exe = graspline_assets::sibling_binary("sim-camera")?;
+            let mut c = std::process::Command::new(exe);
+            c.arg("--check-config").env("NO_COLOR", "1");
+            if let Some(cfg) = &common.config {
+                c.arg("--config").arg(cfg);
+            }
+            let out = c.output()?;
+            if !out.status.success() {
+                let err = String::from_utf8_lossy(&out.stderr);
+                let last = err.lines().last().unwrap_or("").trim();
+                let msg = last.split_once("graspline_node: ").map_or(last, |(_, m)| m);
+                anyhow::bail!("sim-camera: {msg}");
+            }
+        }
+        SourceSpec::Driver(_) => {}
+    }
     Ok(())
 }
 

@@ -99,6 +99,40 @@ impl Default for DetectorConfig {
 }
 
 impl DetectorConfig {
+    /// Every problem of the section at once (`[detector] ...; ...`).
+    pub fn validate(&self) -> Result<(), String> {
+        let mut p = Vec::new();
+        for (name, v) in [
+            ("score_threshold", self.score_threshold),
+            ("nms_iou", self.nms_iou),
+        ] {
+            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                p.push(format!("{name} = {v}: a number in [0, 1]"));
+            }
+        }
+        if !(1..=64).contains(&self.intra_op_threads) {
+            p.push(format!(
+                "intra_op_threads = {}: 1..=64",
+                self.intra_op_threads
+            ));
+        }
+        if !(1..=100_000).contains(&self.max_candidates) {
+            p.push(format!(
+                "max_candidates = {}: 1..=100000",
+                self.max_candidates
+            ));
+        }
+        if let Some([w, h]) = self.input_size_px
+            && !((16..=4096).contains(&w) && (16..=4096).contains(&h))
+        {
+            p.push(format!("input_size_px = [{w}, {h}]: each in 16..=4096"));
+        }
+        match p.is_empty() {
+            true => Ok(()),
+            false => Err(format!("[detector] {}", p.join("; "))),
+        }
+    }
+
     /// The default configuration for `model_path` with `adapter`.
     pub fn new(model_path: impl Into<PathBuf>, adapter: AdapterKind) -> Self {
         Self {

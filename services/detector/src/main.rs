@@ -37,12 +37,16 @@ fn main_run(args: Args) -> anyhow::Result<()> {
     if let Some(m) = args.model {
         det_cfg.model_path = m;
     }
+    det_cfg.validate().map_err(anyhow::Error::msg)?;
     if args.common.check_config {
-        if node_cfg.boxes == BoxMode::Model && !det_cfg.model_path.is_file() {
-            anyhow::bail!(
-                "[detector] model_path {}: no such file",
-                det_cfg.model_path.display()
-            );
+        if node_cfg.boxes == BoxMode::Model {
+            if !det_cfg.model_path.is_file() {
+                anyhow::bail!(
+                    "[detector] model_path {}: no such file",
+                    det_cfg.model_path.display()
+                );
+            }
+            graspline_detection::runtime::locate(det_cfg.runtime_library.as_deref())?;
         }
         return Ok(());
     }

@@ -44,6 +44,12 @@ fn run(args: Args) -> anyhow::Result<()> {
     opts.scenario = args.scenario.unwrap_or(opts.scenario);
     opts.frames = args.sim_frames.unwrap_or(opts.frames);
     opts.seed = args.seed.unwrap_or(opts.seed);
+    if !(1..=10_000).contains(&opts.frames) {
+        anyhow::bail!(
+            "[sim_camera] frames = {}: 1..=10000 distinct frames",
+            opts.frames
+        );
+    }
     if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
         anyhow::bail!("--fps {}: frames per second in (0, 1000]", args.fps);
     }

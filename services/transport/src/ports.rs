@@ -88,8 +88,30 @@ struct FrameQos {
 /// overwrote it could stop a restarted stage from creating its node; its record directories
 /// are group-readable. Every node creation narrows them again, so a file iceoryx2 created
 /// since is covered too.
-fn restrict_to_owner(cfg: &TransportConfig) {
-    use std::os::unix::fs::PermissionsExt;
+fn restrict_to_owner(cfg: &TransportConfig) -> Result<(), TransportError> {
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+    // SAFETY: geteuid has no preconditions.
+    let me = unsafe { libc::geteuid() };
+    let dir = std::path::PathBuf::from(cfg.instance_dir());
+    // A record directory another user made (the default root is a predictable path under
+    // /tmp) would let that user see and change this instance: refuse it.
+    for d in [
+        dir.parent().map(std::path::Path::to_path_buf),
+        Some(dir.clone()),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        if let Ok(m) = std::fs::metadata(&d)
+            && m.uid() != me
+        {
+            return Err(TransportError::Config(format!(
+                "{} belongs to uid {}, not to this process (uid {me}): use a root_dir of your own",
+                d.display(),
+                m.uid()
+            )));
+        }
+    }
     let set = |path: &std::path::Path, mode: u32| {
         if let Err(e) = std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode)) {
             tracing::warn!(path = %path.display(), "cannot restrict permissions: {e}");
@@ -107,12 +129,12 @@ fn restrict_to_owner(cfg: &TransportConfig) {
             set(&e.path(), 0o600);
         }
     }
-    let dir = std::path::PathBuf::from(cfg.instance_dir());
     for d in [dir.join("nodes"), dir.join("services"), dir] {
         if d.is_dir() {
             set(&d, 0o700);
         }
     }
+    Ok(())
 }
 
 /// One process's iceoryx2 node, with the pipeline's settings.
@@ -137,7 +159,7 @@ impl Node {
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
             .create::<Ipc>()
             .map_err(|e| err(e.to_string()))?;
-        restrict_to_owner(cfg);
+        restrict_to_owner(cfg)?;
         Ok(Self {
             node,
             cfg: cfg.clone(),
