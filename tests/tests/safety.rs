@@ -477,3 +477,53 @@ fn a_directory_of_only_bad_frames_is_an_error_not_a_flood() {
     assert!(err.contains("none of its 3 frames"), "{err}");
     assert!(err.matches("WARN").count() <= 4, "{err}");
 }
+
+/// A driver whose first frames were 320x240 and then VGA had every later frame refused,
+/// forever. Now camera-ingest restarts, sized for the new frames, and the stream goes on.
+#[test]
+fn a_change_of_frame_size_restarts_the_stream_at_the_new_size() {
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-size-{}", std::process::id());
+    let poses = tmp.path().join("poses.jsonl");
+    let sim = bin_dir().join("sim-camera");
+    let marker = tmp.path().join("switched");
+    // The first start of the driver sends 30 small frames, then becomes a VGA camera.
+    let source = format!(
+        "driver:sh -c 'if [ ! -e {m} ]; then touch {m}; {s} --width 320 --height 240 --frames 30; fi; exec {s}'",
+        m = marker.display(),
+        s = sim.display()
+    );
+    let mut child = graspline_run(
+        &instance,
+        tmp.path(),
+        &poses,
+        &["--source", &source, "--boxes", "model"],
+    )
+    .spawn()
+    .unwrap();
+    let t0 = Instant::now();
+    let epochs = loop {
+        assert!(
+            t0.elapsed() < Duration::from_secs(40),
+            "no stream at the new size"
+        );
+        std::thread::sleep(Duration::from_millis(300));
+        let p = read_poses(&poses);
+        let mut by_epoch = std::collections::BTreeMap::<u64, usize>::new();
+        for l in &p {
+            *by_epoch
+                .entry(graspline_transport::frame_epoch(
+                    l["frame_id"].as_u64().unwrap(),
+                ))
+                .or_default() += 1;
+        }
+        if by_epoch.len() >= 2 && by_epoch.values().last().is_some_and(|&n| n >= 30) {
+            break by_epoch;
+        }
+    };
+    let status = stop_with_sigint(&mut child);
+    assert!(status.success(), "graspline run: {status}");
+    assert!(epochs.len() >= 2, "{epochs:?}");
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(shm_leftovers(&instance).is_empty());
+}

@@ -37,6 +37,26 @@ pub struct SimOptions {
     pub frames: usize,
     /// Seed of the random set.
     pub seed: u64,
+    /// Image size; the focal length scales with the width (the VGA camera's field of view).
+    pub width: u32,
+    pub height: u32,
+}
+
+impl SimOptions {
+    /// The pinhole camera of these options: VGA's horizontal field of view at `width`.
+    pub fn intrinsics(&self) -> CameraIntrinsics {
+        let vga = CameraIntrinsics::default();
+        let f = vga.fx * f64::from(self.width) / f64::from(vga.width);
+        CameraIntrinsics {
+            width: self.width,
+            height: self.height,
+            fx: f,
+            fy: f,
+            cx: (f64::from(self.width) - 1.0) / 2.0,
+            cy: (f64::from(self.height) - 1.0) / 2.0,
+            ..vga
+        }
+    }
 }
 
 impl Default for SimOptions {
@@ -45,6 +65,8 @@ impl Default for SimOptions {
             scenario: Scenario::Paper,
             frames: 32,
             seed: 0,
+            width: 640,
+            height: 480,
         }
     }
 }
@@ -70,6 +92,8 @@ pub enum SimFramesError {
     Scenario(#[from] scenario::ScenarioError),
     #[error("no frames to render (frames = 0)")]
     Empty,
+    #[error("{0}")]
+    Camera(shared_types::IntrinsicsError),
 }
 
 impl SimFrames {
@@ -77,7 +101,8 @@ impl SimFrames {
         if opts.frames == 0 {
             return Err(SimFramesError::Empty);
         }
-        let k = CameraIntrinsics::default();
+        let k = opts.intrinsics();
+        k.validate().map_err(SimFramesError::Camera)?;
         let t0 = Instant::now();
         let scenes = match opts.scenario {
             Scenario::Paper => {

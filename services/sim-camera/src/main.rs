@@ -31,6 +31,12 @@ struct Args {
     /// Overrides `[sim_camera] seed`.
     #[arg(long)]
     seed: Option<u64>,
+    /// Overrides `[sim_camera] width` (e.g. 848 or 1280; at most 1280).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Overrides `[sim_camera] height` (at most 720).
+    #[arg(long)]
+    height: Option<u32>,
     /// The clock of `capture_time_ns`: `realtime` plays a driver that breaks the protocol
     /// (tests and `graspline chaos`).
     #[arg(long, value_enum, default_value = "monotonic")]
@@ -44,6 +50,19 @@ fn run(args: Args) -> anyhow::Result<()> {
     opts.scenario = args.scenario.unwrap_or(opts.scenario);
     opts.frames = args.sim_frames.unwrap_or(opts.frames);
     opts.seed = args.seed.unwrap_or(opts.seed);
+    opts.width = args.width.unwrap_or(opts.width);
+    opts.height = args.height.unwrap_or(opts.height);
+    let (mw, mh) = (
+        shared_types::messages::MAX_WIDTH,
+        shared_types::messages::MAX_HEIGHT,
+    );
+    if !((16..=mw).contains(&opts.width) && (16..=mh).contains(&opts.height)) {
+        anyhow::bail!(
+            "[sim_camera] size {}x{}: 16..={mw} x 16..={mh} (the frame messages' maximum)",
+            opts.width,
+            opts.height
+        );
+    }
     if !(1..=10_000).contains(&opts.frames) {
         anyhow::bail!(
             "[sim_camera] frames = {}: 1..=10000 distinct frames",
