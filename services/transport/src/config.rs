@@ -143,10 +143,13 @@ impl TransportConfig {
     }
 
     /// Shared memory one frame publisher maps for frames of `width` x `height`, in bytes:
-    /// frame size x (subscribers x (buffer + borrowed) + history + loans).
+    /// frame size x (subscribers x (queue + borrowed) + loans), the queue being
+    /// [`crate::FRAME_BUFFER`] frames.
     pub fn frame_segment_bytes(&self, width: u32, height: u32) -> usize {
         let frame = FrameLayout::for_size(width, height).total_bytes;
-        frame * (self.frame_subscribers * (1 + self.frame_max_borrowed) + self.frame_loans)
+        frame
+            * (self.frame_subscribers * (crate::ports::FRAME_BUFFER + self.frame_max_borrowed)
+                + self.frame_loans)
     }
 }
 
@@ -159,7 +162,7 @@ mod tests {
         let c = TransportConfig::default();
         c.validate().unwrap();
         // Two frame publishers (driver + ingest) for VGA stay well under a 64 MB /dev/shm.
-        assert!(2 * c.frame_segment_bytes(640, 480) < 32 << 20);
+        assert!(2 * c.frame_segment_bytes(640, 480) < 40 << 20);
         assert!(c.with_instance("Bad Name").validate().is_err());
         let ic = c.with_instance("t_1").iceoryx_config().unwrap();
         assert_eq!(ic.global.prefix.as_bytes(), b"gl_t_1_");

@@ -34,7 +34,7 @@ mod seq;
 pub use config::{TransportConfig, service};
 pub use error::TransportError;
 pub use ports::{
-    FrameLoan, FramePublisher, FrameSample, FrameSubscriber, MsgPublisher, MsgSample,
+    FRAME_BUFFER, FrameLoan, FramePublisher, FrameSample, FrameSubscriber, MsgPublisher, MsgSample,
     MsgSubscriber, Node, Tick, drain, stop_requested, wait_tick, waitset,
 };
 pub use seq::{FRAME_SEQ_BITS, FrameIds, SeqTracker, frame_epoch, frame_seq};

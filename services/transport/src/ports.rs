@@ -81,7 +81,13 @@ const NOTIFIER_CREATED_EVENT: usize = 1;
 struct FrameQos {
     subscribers: usize,
     borrowed: usize,
+    /// Samples a subscriber's queue keeps before the oldest is overwritten.
+    buffer: usize,
 }
+
+/// Frames a stage's queue keeps: 2, so that a stage busy for one frame period (the estimator
+/// estimating while the camera runs faster) still sees the frame the detector took.
+pub const FRAME_BUFFER: usize = 2;
 
 /// Makes the instance's iceoryx2 files owner-only. iceoryx2 0.10 creates its global
 /// management segment world-writable (`enable_global_access`), and any local user who
@@ -206,11 +212,13 @@ impl Node {
             FrameQos {
                 subscribers: 1,
                 borrowed: 1,
+                buffer: 1,
             }
         } else {
             FrameQos {
                 subscribers: self.cfg.frame_subscribers,
                 borrowed: self.cfg.frame_max_borrowed,
+                buffer: FRAME_BUFFER,
             }
         }
     }
@@ -245,7 +253,7 @@ impl Node {
             .payload_alignment(Alignment::new(64).expect("64 is a power of two"))
             .enable_safe_overflow(true)
             .history_size(0)
-            .subscriber_max_buffer_size(1)
+            .subscriber_max_buffer_size(qos.buffer)
             .subscriber_max_borrowed_samples(qos.borrowed)
             // One writer per stream (see TransportError::SecondWriter).
             .max_publishers(1)
@@ -312,8 +320,8 @@ impl Node {
         tracing::debug!(
             service,
             frame_bytes = layout.total_bytes,
-            segment_bytes =
-                layout.total_bytes * (qos.subscribers * (1 + qos.borrowed) + self.cfg.frame_loans),
+            segment_bytes = layout.total_bytes
+                * (qos.subscribers * (qos.buffer + qos.borrowed) + self.cfg.frame_loans),
             "frame publisher ready"
         );
         Ok(FramePublisher {
@@ -330,7 +338,7 @@ impl Node {
         let subscriber = self
             .frame_service(service)?
             .subscriber_builder()
-            .buffer_size(1)
+            .buffer_size(qos.buffer)
             .create()
             .map_err(|e| {
                 use iceoryx2::port::subscriber::SubscriberCreateError as E;
