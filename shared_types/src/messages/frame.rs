@@ -265,8 +265,10 @@ impl RgbdFrame {
         );
         let fits =
             |(off, len): (usize, usize)| off.checked_add(len).is_some_and(|e| e <= payload_bytes);
-        let disjoint = rgb.0 + rgb.1 <= depth.0 || depth.0 + depth.1 <= rgb.0;
-        if rgb.1 != pixels * 3 || depth.1 != pixels * 2 || !fits(rgb) || !fits(depth) || !disjoint {
+        // Only evaluated once both planes fit, so the ends cannot overflow.
+        let disjoint = || rgb.0 + rgb.1 <= depth.0 || depth.0 + depth.1 <= rgb.0;
+        if rgb.1 != pixels * 3 || depth.1 != pixels * 2 || !fits(rgb) || !fits(depth) || !disjoint()
+        {
             return Err(FrameError::Planes { payload_bytes });
         }
         Ok(FrameLayout {
@@ -353,6 +355,31 @@ mod tests {
             Err(FrameError::Size { .. })
         ));
         assert!(FrameLayout::max().total_bytes > 4_600_000);
+    }
+
+    #[test]
+    fn overflowing_plane_offsets_are_refused() {
+        // Found by tests/fuzz_frame_header.rs: offsets near u64::MAX made the overlap check
+        // overflow (a panic in debug builds) before the fit check refused them.
+        let k = CameraIntrinsics {
+            width: 4,
+            height: 3,
+            ..CameraIntrinsics::default()
+        };
+        let l = FrameLayout::for_size(4, 3);
+        for (rgb, depth) in [
+            (u64::MAX, l.depth_offset_bytes as u64),
+            (0, u64::MAX),
+            (u64::MAX - 1, u64::MAX - 40),
+        ] {
+            let mut h = RgbdFrame::new(k);
+            h.rgb_offset_bytes = rgb;
+            h.depth_offset_bytes = depth;
+            assert!(matches!(
+                h.validate(l.total_bytes),
+                Err(FrameError::Planes { .. })
+            ));
+        }
     }
 
     #[test]
