@@ -12,7 +12,7 @@ use shared_types::messages::{
     RgbdFrame,
 };
 
-const DEFAULT_CASES: u32 = 2_000;
+const DEFAULT_CASES: u32 = 10_000;
 
 fn config() -> ProptestConfig {
     let cases = std::env::var("PROPTEST_CASES")
@@ -115,40 +115,40 @@ fn header_of_size(
         .prop_map(|(ids, size, planes, truth)| {
             let (layout_version, rgb, depth, [frame_id, source_seq, capture, publish]) = ids;
             let (width, height, [fx, fy, cx, cy, depth_scale_m]) = size;
-            // Not `RgbdFrame::new(k)`: a writer's constructor, it expects a sane size.
-            let mut h = RgbdFrame::default();
-            h.intrinsics = CameraIntrinsics {
-                width,
-                height,
-                fx,
-                fy,
-                cx,
-                cy,
-                depth_scale_m,
-            };
-            h.layout_version = layout_version;
-            h.rgb_format = PixelFormat(rgb);
-            h.depth_format = PixelFormat(depth);
-            h.frame_id = frame_id;
-            h.source_seq = source_seq;
-            h.capture_time_ns = capture;
-            h.publish_time_ns = publish;
-            (
-                h.rgb_offset_bytes,
-                h.rgb_len_bytes,
-                h.depth_offset_bytes,
-                h.depth_len_bytes,
-            ) = planes;
+            let (rgb_offset_bytes, rgb_len_bytes, depth_offset_bytes, depth_len_bytes) = planes;
             let (valid, bbox, [a, b, c, d]) = truth;
-            h.truth = FrameTruth {
-                valid,
-                has_drill: valid,
-                bbox_xyxy_px: bbox,
-                grasp_position_m: [a, b, c],
-                floor_offset_m: d,
-                ..FrameTruth::NONE
-            };
-            h
+            // Not `RgbdFrame::new(k)`: a writer's constructor, it expects a sane size.
+            RgbdFrame {
+                layout_version,
+                rgb_format: PixelFormat(rgb),
+                depth_format: PixelFormat(depth),
+                _reserved: 0,
+                frame_id,
+                source_seq,
+                capture_time_ns: capture,
+                publish_time_ns: publish,
+                intrinsics: CameraIntrinsics {
+                    width,
+                    height,
+                    fx,
+                    fy,
+                    cx,
+                    cy,
+                    depth_scale_m,
+                },
+                rgb_offset_bytes,
+                rgb_len_bytes,
+                depth_offset_bytes,
+                depth_len_bytes,
+                truth: FrameTruth {
+                    valid,
+                    has_drill: valid,
+                    bbox_xyxy_px: bbox,
+                    grasp_position_m: [a, b, c],
+                    floor_offset_m: d,
+                    ..FrameTruth::NONE
+                },
+            }
         })
 }
 
@@ -308,7 +308,7 @@ fn check_planes(h: &RgbdFrame, n: usize, shift: usize) -> Result<(), TestCaseErr
             prop_assert_eq!(depth[0], first);
         }
         (Err(FrameError::Misaligned), Ok(l)) => {
-            prop_assert!((payload.as_ptr() as usize + l.depth_offset_bytes) % 2 != 0);
+            prop_assert!(!(payload.as_ptr() as usize + l.depth_offset_bytes).is_multiple_of(2));
         }
         (Err(e), Err(f)) => prop_assert_eq!(&e, f),
         (r, _) => prop_assert!(false, "depth {:?} but validate {:?}", r, expected),
