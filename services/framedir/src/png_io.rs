@@ -90,6 +90,12 @@ fn decode(
             found_height,
         });
     }
+    // `from_decoder` allocates the whole image before it reads a row, and `with_limits` only
+    // holds the PNG decoder's own buffers to the limits: hold the image to them too, or a
+    // header agreeing with a huge camera.json aborts the process on allocation failure.
+    Limits::default()
+        .reserve(decoder.total_bytes())
+        .map_err(FrameDirError::png(path))?;
     DynamicImage::from_decoder(decoder).map_err(FrameDirError::png(path))
 }
 
@@ -118,5 +124,41 @@ fn color_name(color: ColorType) -> &'static str {
         ColorType::Rgb16 => "16-bit RGB",
         ColorType::Rgba16 => "16-bit RGBA",
         _ => "another pixel format",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut crc = !0u32;
+        for &b in bytes {
+            crc ^= u32::from(b);
+            for _ in 0..8 {
+                crc = (crc >> 1) ^ (0xEDB8_8320 & (crc & 1).wrapping_neg());
+            }
+        }
+        !crc
+    }
+
+    #[test]
+    fn a_huge_declared_size_is_refused_without_allocating_it() {
+        // Found by tests/fuzz_framedir.rs: a 2x2 PNG whose IHDR (CRC fixed up) claims
+        // 2^20 x 2^14 pixels, read for a camera.json of that size, made `image` allocate the
+        // 48 GiB image up front and abort the process.
+        let (width, height) = (1u32 << 20, 1u32 << 14);
+        let mut png = Vec::new();
+        encode_rgb(&mut png, &[7; 12], 2, 2).unwrap();
+        assert_eq!(&png[12..16], b"IHDR");
+        png[16..20].copy_from_slice(&width.to_be_bytes());
+        png[20..24].copy_from_slice(&height.to_be_bytes());
+        let crc = crc32(&png[12..29]);
+        png[29..33].copy_from_slice(&crc.to_be_bytes());
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("huge.png");
+        std::fs::write(&path, &png).unwrap();
+        let err = decode_rgb(&path, width, height).unwrap_err();
+        assert!(matches!(err, FrameDirError::Png { .. }), "{err:?}");
     }
 }
