@@ -15,8 +15,12 @@ pub struct Filter {
 impl Filter {
     #[inline]
     fn keeps(&self, score: f32, class_id: u32) -> bool {
-        // `>=` so that a threshold of 0.8 keeps a score of exactly 0.8; NaN scores fail.
-        score >= self.score_threshold && self.class_id.is_none_or(|c| c == class_id)
+        // `>=` so that a threshold of 0.8 keeps a score of exactly 0.8; NaN scores fail. A
+        // score outside 0..=1 is no probability (a head exported without its sigmoid, or
+        // garbage): not a detection, whatever the threshold.
+        (0.0..=1.0).contains(&score)
+            && score >= self.score_threshold
+            && self.class_id.is_none_or(|c| c == class_id)
     }
 }
 
@@ -172,6 +176,53 @@ mod tests {
                 class_id: 0
             }]
         );
+    }
+
+    #[test]
+    fn scores_outside_0_to_1_are_dropped() {
+        // Found by tests/fuzz_decode.rs: a score of 2.0 (or -1 under a threshold of -1)
+        // came out as a detection, though `Detection::score` is 0..1.
+        let any = Filter {
+            score_threshold: -1.0,
+            class_id: None,
+        };
+        let rows = [
+            1.0,
+            2.0,
+            3.0,
+            4.0,
+            2.0,
+            0.0, //
+            1.0,
+            2.0,
+            3.0,
+            4.0,
+            -1.0,
+            0.0, //
+            1.0,
+            2.0,
+            3.0,
+            4.0,
+            f32::INFINITY,
+            0.0, //
+            1.0,
+            2.0,
+            3.0,
+            4.0,
+            1.0,
+            0.0, // kept
+        ];
+        let mut out = Vec::new();
+        graspline(&rows, &any, &mut out);
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0].score, 1.0);
+        // YOLOv5: objectness 4 x class score 0.5 is no probability either.
+        out.clear();
+        yolo_v5(&[10.0, 10.0, 4.0, 2.0, 4.0, 0.5], 1, &DRILL, &mut out);
+        assert!(out.is_empty());
+        out.clear();
+        faster_rcnn(&[0.0, 0.0, 5.0, 5.0], &[0], &[1.5], &DRILL, &mut out);
+        assert!(out.is_empty());
     }
 
     #[test]
