@@ -113,8 +113,9 @@ impl Drop for DriverProcess {
     }
 }
 
-/// Checks a driver frame's header and plane layout.
-fn check_driver_frame(h: &RgbdFrame, payload_len: usize) -> Result<(), String> {
+/// Checks a driver frame's header and plane layout: [`RgbdFrame::validate`], and the planes
+/// where [`FrameLayout::for_size`] puts them in a payload of exactly that size.
+pub fn check_driver_frame(h: &RgbdFrame, payload_len: usize) -> Result<(), String> {
     let l = h.validate(payload_len).map_err(|e| e.to_string())?;
     let canonical = FrameLayout::for_size(h.width(), h.height());
     if l.rgb_offset_bytes != canonical.rgb_offset_bytes
