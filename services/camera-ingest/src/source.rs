@@ -4,7 +4,7 @@ use std::str::FromStr;
 
 use graspline_framedir::FrameDir;
 use shared_types::CameraIntrinsics;
-use shared_types::messages::FrameTruth;
+use shared_types::messages::{FrameTruth, MAX_HEIGHT, MAX_WIDTH};
 
 use crate::CameraConfig;
 
@@ -69,6 +69,16 @@ pub enum SourceError {
     EmptyDir(PathBuf),
     #[error("a driver source (and `sim`, the sim-camera driver) is not paced by camera-ingest")]
     NotTimed,
+    /// Frames larger than the frame service carries (every reader would refuse them).
+    #[error(
+        "frame directory {dir}: frames of {width}x{height} are outside the frame service's \
+         1..={MAX_WIDTH}x1..={MAX_HEIGHT}"
+    )]
+    FrameSize {
+        dir: PathBuf,
+        width: u32,
+        height: u32,
+    },
 }
 
 /// A borrowed frame from a timed source.
@@ -98,6 +108,16 @@ impl TimedSource {
                 let dir = FrameDir::open(p)?;
                 if dir.is_empty() {
                     return Err(SourceError::EmptyDir(p.clone()));
+                }
+                // camera.json may claim any size: refuse the directory rather than each
+                // frame, before a size beyond memory overflows the frame layout arithmetic.
+                let (width, height) = (dir.intrinsics().width, dir.intrinsics().height);
+                if !(1..=MAX_WIDTH).contains(&width) || !(1..=MAX_HEIGHT).contains(&height) {
+                    return Err(SourceError::FrameSize {
+                        dir: p.clone(),
+                        width,
+                        height,
+                    });
                 }
                 Ok(Self::Dir {
                     dir,
@@ -181,5 +201,35 @@ mod tests {
         );
         assert!("dir:".parse::<SourceSpec>().is_err());
         assert!("camera".parse::<SourceSpec>().is_err());
+    }
+
+    #[test]
+    fn a_directory_of_frames_too_large_for_the_frame_service_is_refused() {
+        // A camera.json of 2^31 x 2^31 passes the frame-directory checks (the RGB size fits a
+        // usize), but FrameLayout::for_size overflows on it (a panic in debug builds) when
+        // camera-ingest sizes its frame service.
+        for (width, height, refused) in [
+            (1u32 << 31, 1u32 << 31, true),
+            (MAX_WIDTH + 1, MAX_HEIGHT, true),
+            (MAX_WIDTH, MAX_HEIGHT, false),
+        ] {
+            let dir = tempfile::tempdir().unwrap();
+            let camera = format!(
+                r#"{{"width": {width}, "height": {height}, "fx": 500.0, "fy": 500.0,
+                     "cx": 1.0, "cy": 1.0, "depth_scale_m": 0.001}}"#
+            );
+            std::fs::write(dir.path().join("camera.json"), camera).unwrap();
+            for sub in ["rgb", "depth"] {
+                std::fs::create_dir(dir.path().join(sub)).unwrap();
+                std::fs::write(dir.path().join(sub).join("000000.png"), b"").unwrap();
+            }
+            let spec = SourceSpec::Dir(dir.path().into());
+            let r = TimedSource::open(&spec, &CameraConfig::default());
+            assert_eq!(
+                matches!(r, Err(SourceError::FrameSize { .. })),
+                refused,
+                "{width}x{height}"
+            );
+        }
     }
 }
