@@ -1,7 +1,7 @@
 //! PNG encoding and strict decoding of the two image kinds.
 
 use std::fs::File;
-use std::io::BufReader;
+use std::io::{BufReader, Read, Seek};
 use std::path::Path;
 
 use image::codecs::png::{CompressionType, FilterType, PngDecoder, PngEncoder};
@@ -73,7 +73,8 @@ fn decode(
     color: ColorType,
     color_name: &'static str,
 ) -> Result<DynamicImage, FrameDirError> {
-    let file = File::open(path).map_err(FrameDirError::io(path))?;
+    let mut file = File::open(path).map_err(FrameDirError::io(path))?;
+    check_file_format(&mut file, path, color, color_name)?;
     let decoder = PngDecoder::with_limits(BufReader::new(file), Limits::default())
         .map_err(FrameDirError::png(path))?;
     let found = decoder.color_type();
@@ -97,6 +98,51 @@ fn decode(
         .reserve(decoder.total_bytes())
         .map_err(FrameDirError::png(path))?;
     DynamicImage::from_decoder(decoder).map_err(FrameDirError::png(path))
+}
+
+/// Checks the file's own bit depth and colour type (IHDR, the first chunk: bytes 24 and 25).
+/// The decoder's colour type is that of its output, and it expands indexed colour to RGB, so
+/// it alone would take a palette image for 8-bit RGB (and png 0.18 panics on a palette whose
+/// length is no multiple of 3). A file too short or without IHDR first is left to the
+/// decoder, which refuses it.
+fn check_file_format(
+    file: &mut File,
+    path: &Path,
+    color: ColorType,
+    color_name: &'static str,
+) -> Result<(), FrameDirError> {
+    let expected = match color {
+        ColorType::Rgb8 => (8, 2),
+        ColorType::L16 => (16, 0),
+        _ => unreachable!("frame directories hold only RGB8 and L16 images"),
+    };
+    let mut head = [0u8; 26];
+    let read = file.read_exact(&mut head);
+    file.rewind().map_err(FrameDirError::io(path))?;
+    if read.is_err() || &head[12..16] != b"IHDR" {
+        return Ok(());
+    }
+    let (bit_depth, color_type) = (head[24], head[25]);
+    if (bit_depth, color_type) == expected {
+        return Ok(());
+    }
+    let found = match (color_type, bit_depth) {
+        (0, 8) => "8-bit grayscale",
+        (0, 16) => "16-bit grayscale",
+        (2, 8) => "8-bit RGB",
+        (2, 16) => "16-bit RGB",
+        (3, _) => "indexed colour",
+        (4, 8) => "8-bit grayscale with alpha",
+        (4, 16) => "16-bit grayscale with alpha",
+        (6, 8) => "8-bit RGBA",
+        (6, 16) => "16-bit RGBA",
+        _ => "another pixel format",
+    };
+    Err(FrameDirError::WrongPixelFormat {
+        path: path.to_owned(),
+        expected: color_name,
+        found,
+    })
 }
 
 // Also the decode_* fallbacks, which `decode`'s colour check makes unreachable: an error
@@ -140,6 +186,64 @@ mod tests {
             }
         }
         !crc
+    }
+
+    /// `png` with its IHDR bit depth and colour type replaced (CRC fixed up) and `chunk`
+    /// inserted after IHDR.
+    fn patched(mut png: Vec<u8>, bit_depth: u8, color_type: u8, chunk: &[u8]) -> Vec<u8> {
+        png[24] = bit_depth;
+        png[25] = color_type;
+        let crc = crc32(&png[12..29]);
+        png[29..33].copy_from_slice(&crc.to_be_bytes());
+        png.splice(33..33, chunk.iter().copied());
+        png
+    }
+
+    fn plte(len: usize) -> Vec<u8> {
+        let mut c = (len as u32).to_be_bytes().to_vec();
+        c.extend_from_slice(b"PLTE");
+        c.extend(std::iter::repeat_n(0u8, len));
+        let crc = crc32(&c[4..]);
+        c.extend_from_slice(&crc.to_be_bytes());
+        c
+    }
+
+    #[test]
+    fn palette_images_are_refused_before_decoding() {
+        // Found by tests/fuzz_framedir.rs: the decoder expands indexed colour to RGB8, so a
+        // palette PNG passed for RGB; with a PLTE of 37 bytes (no multiple of 3), png 0.18
+        // panicked expanding it.
+        let mut png = Vec::new();
+        encode_rgb(&mut png, &[7; 4 * 7 * 3], 4, 7).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("indexed.png");
+        for len in [37, 36] {
+            std::fs::write(&path, patched(png.clone(), 8, 3, &plte(len))).unwrap();
+            let err = decode_rgb(&path, 4, 7).unwrap_err();
+            assert!(
+                matches!(
+                    err,
+                    FrameDirError::WrongPixelFormat {
+                        found: "indexed colour",
+                        ..
+                    }
+                ),
+                "{err:?}"
+            );
+        }
+        // The same check refuses a 16-bit RGB file for depth before decoding it.
+        std::fs::write(&path, patched(png, 16, 2, &[])).unwrap();
+        let err = decode_depth(&path, 4, 7).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                FrameDirError::WrongPixelFormat {
+                    found: "16-bit RGB",
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
     }
 
     #[test]
