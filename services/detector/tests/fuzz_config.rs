@@ -331,6 +331,29 @@ fn text() -> impl Strategy<Value = Vec<u8>> {
             .prop_map(|(d, e)| garble(d.into_bytes(), &e)),
         1 => any::<String>().prop_map(String::into_bytes),
         1 => prop::collection::vec(any::<u8>(), 0..64),
+        // Deep nesting, closed or not: the parser must refuse or build it (and the section
+        // readers walk it) without exhausting the stack.
+        1 => (
+            1usize..2000,
+            prop::sample::select(vec!["[", "{ a = ", "[{ a = ", "a."]),
+            prop::sample::select(vec!["transport", "detector_node", "x"]),
+            any::<bool>(),
+        )
+            .prop_map(|(n, open, section, closed)| {
+                let close = match open {
+                    "[" => "]",
+                    "{ a = " => " }",
+                    "[{ a = " => " }]",
+                    _ => "",
+                };
+                let text = if open == "a." {
+                    format!("{section}.{}b = 1", open.repeat(n))
+                } else {
+                    let tail = if closed { close.repeat(n) } else { String::new() };
+                    format!("{section} = {}1{tail}", open.repeat(n))
+                };
+                text.into_bytes()
+            }),
     ]
 }
 
