@@ -527,3 +527,78 @@ fn a_change_of_frame_size_restarts_the_stream_at_the_new_size() {
     std::thread::sleep(Duration::from_millis(300));
     assert!(shm_leftovers(&instance).is_empty());
 }
+
+/// SIGTERM while camera-ingest waited for its subscribers was slept through: it was killed
+/// with its shared memory mapped. And a driver that never publishes was silent.
+#[test]
+fn camera_ingest_stops_at_once_in_its_start_up_wait_and_reports_a_silent_driver() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("graspline.toml");
+    std::fs::write(&cfg, "[camera]\nwait_for_subscribers_s = 30.0\n").unwrap();
+    // A frame directory of two frames, and nobody subscribed: ingest waits up to 30 s.
+    let dir = tmp.path().join("frames");
+    let sim = Command::new(bin_dir().join("graspline"))
+        .args(["sim", "--scenario", "paper", "--count", "2", "--out"])
+        .arg(&dir)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(sim.success());
+    let instance = format!("t-wait-{}", std::process::id());
+    let mut ingest = Command::new(bin_dir().join("camera-ingest"))
+        .args(["--instance", &instance, "--source"])
+        .arg(format!("dir:{}", dir.display()))
+        .arg("--config")
+        .arg(&cfg)
+        .env("GRASPLINE_IOX2_ROOT", tmp.path())
+        .env("RUST_LOG", "error")
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    signal(ingest.id(), libc::SIGTERM);
+    let t0 = Instant::now();
+    let status = wait_with_timeout(&mut ingest, Duration::from_secs(10));
+    assert!(status.success(), "camera-ingest: {status}");
+    assert!(
+        t0.elapsed() < Duration::from_secs(2),
+        "took {:?}",
+        t0.elapsed()
+    );
+    assert!(shm_leftovers(&instance).is_empty() || only_management(&instance));
+
+    let out = {
+        let mut c = Command::new(bin_dir().join("camera-ingest"))
+            .args([
+                "--instance",
+                &format!("{instance}-d"),
+                "--source",
+                "driver:sleep 30",
+            ])
+            .env("GRASPLINE_IOX2_ROOT", tmp.path())
+            .env("NO_COLOR", "1")
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(6500));
+        signal(c.id(), libc::SIGTERM);
+        let t0 = Instant::now();
+        while c.try_wait().unwrap().is_none() {
+            assert!(
+                t0.elapsed() < Duration::from_secs(10),
+                "ingest did not stop"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        c.wait_with_output().unwrap()
+    };
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("has published no frame"), "{err}");
+}
+
+/// Whether all that is left of `instance` in /dev/shm is its management segment (removed by
+/// `graspline run` at its end, or by the next process of the instance).
+fn only_management(instance: &str) -> bool {
+    shm_leftovers(instance)
+        .iter()
+        .all(|f| f.ends_with(".global_mgmt"))
+}
