@@ -403,11 +403,7 @@ pub fn run(node: &Node, cfg: &ArmConfig, opts: &RunOptions<'_>) -> anyhow::Resul
     let ws = waitset()?;
     // systemd's watchdog (Type=notify): the loop wakes at least this often to ping.
     let mut watchdog = graspline_node::Watchdog::from_env();
-    let _watchdog_wake = watchdog
-        .period()
-        .map(|p| ws.attach_interval(p))
-        .transpose()
-        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+    let _watchdog_wake = watchdog.attach(&ws)?;
     let attach = |e: graspline_transport::iceoryx2::waitset::WaitSetAttachmentError| {
         TransportError::WaitSet(e.to_string())
     };

@@ -159,11 +159,7 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
     let ws = waitset()?;
     // systemd's watchdog (Type=notify): the loop wakes at least this often to ping.
     let mut watchdog = graspline_node::Watchdog::from_env();
-    let _watchdog_wake = watchdog
-        .period()
-        .map(|p| ws.attach_interval(p))
-        .transpose()
-        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+    let _watchdog_wake = watchdog.attach(&ws)?;
     let wake = |e: graspline_transport::iceoryx2::waitset::WaitSetAttachmentError| {
         TransportError::WaitSet(e.to_string())
     };

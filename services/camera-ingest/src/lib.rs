@@ -350,11 +350,7 @@ fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::R
     let ws = waitset()?;
     // systemd's watchdog (Type=notify): the loop wakes at least this often to ping.
     let mut watchdog = graspline_node::Watchdog::from_env();
-    let _watchdog_wake = watchdog
-        .period()
-        .map(|p| ws.attach_interval(p))
-        .transpose()
-        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+    let _watchdog_wake = watchdog.attach(&ws)?;
     let fps = opts.camera.fps;
     let tick = ws
         .attach_interval(Duration::from_secs_f64(1.0 / fps))

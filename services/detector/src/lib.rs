@@ -127,11 +127,7 @@ pub fn run(node: &Node, stage: &mut DetectorNode) -> Result<(), TransportError> 
     let ws = waitset()?;
     // systemd's watchdog (Type=notify): the loop wakes at least this often to ping.
     let mut watchdog = graspline_node::Watchdog::from_env();
-    let _watchdog_wake = watchdog
-        .period()
-        .map(|p| ws.attach_interval(p))
-        .transpose()
-        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+    let _watchdog_wake = watchdog.attach(&ws)?;
     let _guard = ws
         .attach_notification(frames.listener())
         .map_err(|e| TransportError::WaitSet(e.to_string()))?;

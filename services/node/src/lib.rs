@@ -265,9 +265,30 @@ impl Watchdog {
         }
     }
 
-    /// How often the stage's loop must wake to ping (attach it to the loop's WaitSet).
+    /// How often the stage's loop must wake to ping.
     pub fn period(&self) -> Option<std::time::Duration> {
         self.period
+    }
+
+    /// Wakes the stage's WaitSet at least once a period, so it pings while idle. Keep the
+    /// guard for as long as the loop runs.
+    pub fn attach<'ws>(
+        &self,
+        ws: &'ws graspline_transport::WaitSet<graspline_transport::Ipc>,
+    ) -> Result<
+        Option<
+            graspline_transport::iceoryx2::waitset::WaitSetGuard<
+                'ws,
+                'static,
+                graspline_transport::Ipc,
+            >,
+        >,
+        graspline_transport::TransportError,
+    > {
+        self.period
+            .map(|p| ws.attach_interval(p))
+            .transpose()
+            .map_err(|e| graspline_transport::TransportError::WaitSet(e.to_string()))
     }
 
     /// The stage is ready: its ports exist and it is about to enter its loop.

@@ -118,6 +118,23 @@ impl TransportConfig {
         self.instance_dir().len() + format!("gl_{}_", self.instance).len() + 39 + ".event".len()
     }
 
+    /// This instance's iceoryx2 management segments in /dev/shm (the one file iceoryx2
+    /// creates world-writable, and the one it leaves when the last node is gone).
+    pub fn management_files(&self) -> Vec<std::path::PathBuf> {
+        let prefix = format!("gl_{}_", self.instance);
+        std::fs::read_dir("/dev/shm")
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter(|e| {
+                let n = e.file_name();
+                let n = n.to_string_lossy();
+                n.starts_with(&prefix) && n.ends_with(".global_mgmt")
+            })
+            .map(|e| e.path())
+            .collect()
+    }
+
     /// The directory that holds this instance's iceoryx2 records.
     pub fn instance_dir(&self) -> String {
         format!("{}/{}/", self.root_dir.trim_end_matches('/'), self.instance)

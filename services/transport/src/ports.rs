@@ -123,17 +123,8 @@ fn restrict_to_owner(cfg: &TransportConfig) -> Result<(), TransportError> {
             tracing::warn!(path = %path.display(), "cannot restrict permissions: {e}");
         }
     };
-    let prefix = format!("gl_{}_", cfg.instance);
-    for e in std::fs::read_dir("/dev/shm")
-        .into_iter()
-        .flatten()
-        .flatten()
-    {
-        let name = e.file_name();
-        let name = name.to_string_lossy();
-        if name.starts_with(&prefix) && name.ends_with(".global_mgmt") {
-            set(&e.path(), 0o600);
-        }
+    for f in cfg.management_files() {
+        set(&f, 0o600);
     }
     for d in [dir.join("nodes"), dir.join("services"), dir] {
         if d.is_dir() {

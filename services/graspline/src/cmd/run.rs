@@ -389,17 +389,8 @@ pub fn remove_instance_files(transport: &TransportConfig) {
         tracing::debug!(nodes, "instance still has nodes; its files stay");
         return;
     }
-    let prefix = format!("gl_{}_", transport.instance);
-    for e in std::fs::read_dir("/dev/shm")
-        .into_iter()
-        .flatten()
-        .flatten()
-    {
-        let name = e.file_name();
-        let name = name.to_string_lossy();
-        if name.starts_with(&prefix) && name.ends_with("global_mgmt") {
-            let _ = std::fs::remove_file(e.path());
-        }
+    for f in transport.management_files() {
+        let _ = std::fs::remove_file(f);
     }
     let dir = PathBuf::from(transport.instance_dir());
     for sub in ["services", "nodes"] {
