@@ -212,9 +212,9 @@ mod tests {
 
     #[test]
     fn a_directory_of_frames_too_large_for_the_frame_service_is_refused() {
-        // A camera.json of 2^31 x 2^31 passes the frame-directory checks (the RGB size fits a
-        // usize), but FrameLayout::for_size overflows on it (a panic in debug builds) when
-        // camera-ingest sizes its frame service.
+        // A camera.json of 2^31 x 2^31 would overflow FrameLayout::for_size (a panic in debug
+        // builds) when camera-ingest sizes its frame service: the frame directory's intrinsics
+        // check refuses it now; one just over the message maximum is refused here.
         for (width, height, refused) in [
             (1u32 << 31, 1u32 << 31, true),
             (MAX_WIDTH + 1, MAX_HEIGHT, true),
@@ -233,7 +233,7 @@ mod tests {
             let spec = SourceSpec::Dir(dir.path().into());
             let r = TimedSource::open(&spec, &CameraConfig::default());
             assert_eq!(
-                matches!(r, Err(SourceError::FrameSize { .. })),
+                matches!(r, Err(SourceError::FrameSize { .. } | SourceError::Dir(_))),
                 refused,
                 "{width}x{height}"
             );

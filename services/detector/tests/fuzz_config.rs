@@ -431,6 +431,22 @@ fn check(bytes: &[u8], args: &CommonArgs) -> Result<(), TestCaseError> {
                 prop_assert!(e.to_string().contains(&*path.to_string_lossy()));
                 return Ok(());
             }
+            // A section the pipeline does not read is a typo, refused at load, naming it.
+            (Err(e @ ConfigError::UnknownSections { .. }), Some(t)) => {
+                let unknown: Vec<&String> = t
+                    .keys()
+                    .filter(|k| !graspline_node::SECTIONS.contains(&k.as_str()))
+                    .collect();
+                prop_assert!(
+                    !unknown.is_empty(),
+                    "{:?} refused, but every section is known",
+                    e
+                );
+                for k in unknown {
+                    prop_assert!(e.to_string().contains(&format!("[{k}]")), "{}", e);
+                }
+                return Ok(());
+            }
             (got, reference) => {
                 return Err(TestCaseError::fail(format!(
                     "load {got:?}, toml {reference:?}"
@@ -438,6 +454,13 @@ fn check(bytes: &[u8], args: &CommonArgs) -> Result<(), TestCaseError> {
             }
         };
         prop_assert_eq!(file.path(), Some(path));
+        prop_assert!(
+            table
+                .keys()
+                .all(|k| graspline_node::SECTIONS.contains(&k.as_str())),
+            "an unknown section was accepted: {:?}",
+            table.keys().collect::<Vec<_>>()
+        );
         let transport: Option<TransportConfig> =
             check_section(&file, &table, "transport", TRANSPORT)?;
         check_section::<DetectorConfig>(&file, &table, "detector", DETECTOR)?;
