@@ -79,6 +79,12 @@ fn tiny_header() -> impl Strategy<Value = RgbdFrame> {
     header_of_size(tiny(), tiny())
 }
 
+/// `[fx, fy, cx, cy, depth_scale_m]` that `CameraIntrinsics::validate` accepts for the size.
+fn plausible(width: u32, height: u32) -> [f64; 5] {
+    let (w, h) = (f64::from(width.max(1)), f64::from(height.max(1)));
+    [w, w, (w - 1.0) / 2.0, (h - 1.0) / 2.0, 0.001]
+}
+
 fn header_of_size(
     width: impl Strategy<Value = u32>,
     height: impl Strategy<Value = u32>,
@@ -101,7 +107,12 @@ fn header_of_size(
                 (
                     Just(width),
                     Just(height),
-                    [float(), float(), float(), float(), float()],
+                    // Mostly a plausible camera for the size, so the plane checks behind the
+                    // intrinsics check are reached; otherwise arbitrary floats.
+                    prop_oneof![
+                        3 => Just(plausible(width, height)),
+                        1 => [float(), float(), float(), float(), float()],
+                    ],
                 ),
                 (
                     plane_field(l.rgb_offset_bytes),
@@ -165,6 +176,10 @@ fn raw_header() -> impl Strategy<Value = RgbdFrame> {
     let valid = RgbdFrame::new(CameraIntrinsics {
         width: 4,
         height: 3,
+        fx: 4.0,
+        fy: 4.0,
+        cx: 1.5,
+        cy: 1.0,
         ..CameraIntrinsics::default()
     });
     // SAFETY: reading the N bytes of a live, initialized value without padding.
@@ -203,6 +218,7 @@ enum Verdict {
     LayoutVersion,
     PixelFormat,
     Size,
+    Intrinsics,
     Planes,
     Ok,
 }
@@ -218,6 +234,10 @@ fn model(h: &RgbdFrame, payload_bytes: usize) -> Verdict {
     let (w, hh) = (h.width(), h.height());
     if !(1..=MAX_WIDTH).contains(&w) || !(1..=MAX_HEIGHT).contains(&hh) {
         return Verdict::Size;
+    }
+    // The plausibility rules are CameraIntrinsics::validate's, tested on their own.
+    if h.intrinsics.validate().is_err() {
+        return Verdict::Intrinsics;
     }
     let pixels = u128::from(w) * u128::from(hh);
     let n = payload_bytes as u128;
@@ -240,6 +260,7 @@ fn verdict(r: &Result<FrameLayout, FrameError>) -> Verdict {
         Err(FrameError::LayoutVersion { .. }) => Verdict::LayoutVersion,
         Err(FrameError::PixelFormat { .. }) => Verdict::PixelFormat,
         Err(FrameError::Size { .. }) => Verdict::Size,
+        Err(FrameError::Intrinsics(_)) => Verdict::Intrinsics,
         Err(FrameError::Planes { .. }) => Verdict::Planes,
         Err(e) => panic!("validate never checks alignment: {e:?}"),
     }

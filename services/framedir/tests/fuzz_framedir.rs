@@ -483,17 +483,10 @@ fn write_case(dir: &Path, c: &Case) -> Written {
 }
 
 /// Intrinsics `open` may accept: the rules of `camera.json` in the crate docs.
+/// The plausibility rules are `CameraIntrinsics::validate`'s (tested on their own in
+/// shared_types); what this harness checks is that the reader applies them and never panics.
 fn acceptable(k: &CameraIntrinsics) -> bool {
-    k.width > 0
-        && k.height > 0
-        && k.fx.is_finite()
-        && k.fy.is_finite()
-        && k.fx > 0.0
-        && k.fy > 0.0
-        && k.cx.is_finite()
-        && k.cy.is_finite()
-        && k.depth_scale_m.is_finite()
-        && k.depth_scale_m > 0.0
+    k.validate().is_ok()
 }
 
 fn check_case(dir: &Path, c: &Case) -> Result<(), TestCaseError> {
@@ -602,7 +595,16 @@ proptest! {
         height in prop::sample::select(vec![1u32 << 14, 1 << 16, 1 << 20, (1 << 31) - 1]),
         seed in any::<u64>(),
     ) {
-        let k = CameraIntrinsics { width, height, ..CameraIntrinsics::default() };
+        let f = f64::from(width);
+        let k = CameraIntrinsics {
+            width,
+            height,
+            fx: f,
+            fy: f,
+            cx: (f - 1.0) / 2.0,
+            cy: (f64::from(height) - 1.0) / 2.0,
+            depth_scale_m: 0.001,
+        };
         let c = Case {
             camera: CameraFile::Intrinsics(k),
             rgb: ImageFile::Png { color: 0, width: 2, height: 2, seed, edits: vec![PngEdit::IhdrSize(width, height)] },
@@ -612,8 +614,14 @@ proptest! {
         };
         with_dir(|dir| -> Result<(), TestCaseError> {
             write_case(dir, &c);
-            let frames = FrameDir::open(dir).unwrap();
-            prop_assert!(frames.read(0).is_err());
+            // Sizes past 32768 are refused with the intrinsics; the others at the read.
+            match FrameDir::open(dir) {
+                Ok(frames) => {
+                    prop_assert!(width <= 1 << 15 && height <= 1 << 15);
+                    prop_assert!(frames.read(0).is_err());
+                }
+                Err(e) => prop_assert!(width > 1 << 15 || height > 1 << 15, "{e}"),
+            }
             Ok(())
         })?;
     }

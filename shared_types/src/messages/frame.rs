@@ -369,6 +369,10 @@ mod tests {
         let k = CameraIntrinsics {
             width: 4,
             height: 3,
+            fx: 4.0,
+            fy: 4.0,
+            cx: 1.5,
+            cy: 1.0,
             ..CameraIntrinsics::default()
         };
         let l = FrameLayout::for_size(4, 3);
@@ -403,6 +407,10 @@ mod tests {
         let k = CameraIntrinsics {
             width: 4,
             height: 2,
+            fx: 4.0,
+            fy: 4.0,
+            cx: 1.5,
+            cy: 0.5,
             ..CameraIntrinsics::default()
         };
         let h = RgbdFrame::new(k);
