@@ -93,4 +93,15 @@ pub mod harness {
         }
         None
     }
+
+    /// Removes what a stage run on its own leaves of `instance` in /dev/shm: its management
+    /// segment (`graspline run` removes it at the end of a pipeline; a lone stage cannot know
+    /// it was the last node). Call it once no process of the instance runs.
+    pub fn remove_management_segment(instance: &str) {
+        for f in shm_leftovers(instance) {
+            if f.ends_with(".global_mgmt") {
+                let _ = std::fs::remove_file(Path::new("/dev/shm").join(f));
+            }
+        }
+    }
 }

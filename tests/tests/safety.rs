@@ -9,7 +9,7 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use graspline_tests::harness::{
-    bin_dir, child_named, read_poses, shm_leftovers, wait_with_timeout,
+    bin_dir, child_named, read_poses, remove_management_segment, shm_leftovers, wait_with_timeout,
 };
 use serde_json::Value;
 
@@ -150,6 +150,7 @@ fn a_driver_on_another_clock_gets_no_pose_forwarded() {
     let s: Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
     assert!(s["bad_capture_time"].as_u64().unwrap() > 10, "{s}");
     assert_eq!(s["frames_sent"], 0, "{s}");
+    remove_management_segment(&format!("{instance}-alone"));
 }
 
 fn run_with_config(instance: &str, root: &Path, toml: &str) -> Output {
@@ -437,6 +438,7 @@ fn an_idle_stage_tells_systemd_it_is_ready_and_alive() {
     signal(stage.id(), libc::SIGTERM);
     let status = wait_with_timeout(&mut stage, Duration::from_secs(10));
     assert!(status.success(), "detector: {status}");
+    remove_management_segment(&instance);
 }
 
 /// A frame directory of only unreadable frames warned 30 times a second, forever. Now
@@ -461,8 +463,9 @@ fn a_directory_of_only_bad_frames_is_an_error_not_a_flood() {
     )
     .unwrap();
     let t0 = Instant::now();
+    let instance = format!("t-bad-{}", std::process::id());
     let out = Command::new(bin_dir().join("camera-ingest"))
-        .args(["--instance", &format!("t-bad-{}", std::process::id())])
+        .args(["--instance", &instance])
         .arg("--config")
         .arg(&cfg)
         .arg("--source")
@@ -476,6 +479,7 @@ fn a_directory_of_only_bad_frames_is_an_error_not_a_flood() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("none of its 3 frames"), "{err}");
     assert!(err.matches("WARN").count() <= 4, "{err}");
+    remove_management_segment(&instance);
 }
 
 /// A driver whose first frames were 320x240 and then VGA had every later frame refused,
@@ -593,6 +597,8 @@ fn camera_ingest_stops_at_once_in_its_start_up_wait_and_reports_a_silent_driver(
     };
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("has published no frame"), "{err}");
+    remove_management_segment(&instance);
+    remove_management_segment(&format!("{instance}-d"));
 }
 
 /// Whether all that is left of `instance` in /dev/shm is its management segment (removed by

@@ -572,6 +572,10 @@ fn kill_supervisor(
     }
     std::thread::sleep(Duration::from_millis(300));
     let left = shm_files(first);
+    // What the killed supervisor could not remove: nothing of that instance runs any more.
+    super::run::remove_instance_files(
+        &graspline_transport::TransportConfig::default().with_instance(first),
+    );
     let t1 = Instant::now();
     let mut q = Pipeline::start(args, work, second, "sim")?;
     let (gap, _) = q.wait_forwarded(1, recovery + Duration::from_secs(20));
