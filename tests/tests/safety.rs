@@ -32,6 +32,23 @@ fn graspline_run(instance: &str, root: &Path, poses: &Path, extra: &[&str]) -> C
     c
 }
 
+/// A pipeline of its own instance (`tag-<pid>`) under a scratch root, once `n` poses arrived:
+/// the scratch directory (keep it alive), the instance, the poses file, the supervisor.
+fn start_flowing(
+    tag: &str,
+    extra: &[&str],
+    n: usize,
+) -> (tempfile::TempDir, String, std::path::PathBuf, Child) {
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("{tag}-{}", std::process::id());
+    let poses = tmp.path().join("poses.jsonl");
+    let child = graspline_run(&instance, tmp.path(), &poses, extra)
+        .spawn()
+        .unwrap();
+    wait_for_poses(&poses, n, Duration::from_secs(30));
+    (tmp, instance, poses, child)
+}
+
 /// Waits until the poses file has `n` lines.
 fn wait_for_poses(path: &Path, n: usize, deadline: Duration) {
     let t0 = Instant::now();
@@ -62,14 +79,8 @@ fn stop_with_sigint(child: &mut Child) -> std::process::ExitStatus {
 /// the grasp estimator and the arm controller with status 0.
 #[test]
 fn a_stopped_and_continued_stage_keeps_running() {
-    let tmp = tempfile::tempdir().unwrap();
-    let instance = format!("t-cont-{}", std::process::id());
-    let poses = tmp.path().join("poses.jsonl");
     let frames = 150;
-    let mut child = graspline_run(&instance, tmp.path(), &poses, &["--frames", "150"])
-        .spawn()
-        .unwrap();
-    wait_for_poses(&poses, 30, Duration::from_secs(30));
+    let (_tmp, instance, poses, mut child) = start_flowing("t-cont", &["--frames", "150"], 30);
     let stages = ["detector", "grasp-estimator", "arm-controller"];
     let pids: Vec<u32> = stages
         .iter()
@@ -231,13 +242,7 @@ max_pose_age_ms = nan
 /// with colliding frame ids. Now it is refused, and the ids of the pipeline stay one stream.
 #[test]
 fn a_second_camera_on_a_live_instance_is_refused() {
-    let tmp = tempfile::tempdir().unwrap();
-    let instance = format!("t-dup-{}", std::process::id());
-    let poses = tmp.path().join("poses.jsonl");
-    let mut child = graspline_run(&instance, tmp.path(), &poses, &["--frames", "150"])
-        .spawn()
-        .unwrap();
-    wait_for_poses(&poses, 20, Duration::from_secs(30));
+    let (tmp, instance, poses, mut child) = start_flowing("t-dup", &["--frames", "150"], 20);
     let second = Command::new(bin_dir().join("camera-ingest"))
         .args(["--instance", &instance, "--source", "sim", "--frames", "50"])
         .env("GRASPLINE_IOX2_ROOT", tmp.path())
@@ -290,13 +295,7 @@ fn a_second_camera_on_a_live_instance_is_refused() {
 /// A restarted arm controller truncated the poses file (frames 0-260 erased in one run).
 #[test]
 fn the_poses_file_survives_an_arm_controller_restart() {
-    let tmp = tempfile::tempdir().unwrap();
-    let instance = format!("t-log-{}", std::process::id());
-    let poses = tmp.path().join("poses.jsonl");
-    let mut child = graspline_run(&instance, tmp.path(), &poses, &["--frames", "150"])
-        .spawn()
-        .unwrap();
-    wait_for_poses(&poses, 30, Duration::from_secs(30));
+    let (_tmp, instance, poses, mut child) = start_flowing("t-log", &["--frames", "150"], 30);
     let arm = child_named(child.id(), "arm-controller").expect("arm-controller");
     signal(arm, libc::SIGKILL);
     let status = wait_with_timeout(&mut child, Duration::from_secs(50));
@@ -377,13 +376,7 @@ fn a_driver_behind_a_wrapper_does_not_outlive_camera_ingest() {
 #[test]
 fn an_instances_shared_memory_is_owner_only() {
     use std::os::unix::fs::PermissionsExt;
-    let tmp = tempfile::tempdir().unwrap();
-    let instance = format!("t-perm-{}", std::process::id());
-    let poses = tmp.path().join("poses.jsonl");
-    let mut child = graspline_run(&instance, tmp.path(), &poses, &["--frames", "120"])
-        .spawn()
-        .unwrap();
-    wait_for_poses(&poses, 20, Duration::from_secs(30));
+    let (tmp, instance, _poses, mut child) = start_flowing("t-perm", &["--frames", "120"], 20);
     let files = shm_leftovers(&instance);
     assert!(
         files.iter().any(|f| f.ends_with(".global_mgmt")),

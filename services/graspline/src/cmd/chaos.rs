@@ -136,6 +136,14 @@ impl PoseTail {
     }
 }
 
+/// The state a fault is measured from.
+struct FaultStart {
+    pid: u32,
+    rss_kb: u64,
+    violations: u64,
+    forwarded: u64,
+}
+
 /// One `graspline run` with its poses file.
 struct Pipeline {
     child: Child,
@@ -222,6 +230,20 @@ impl Pipeline {
             std::thread::sleep(Duration::from_millis(20));
         }
         lines
+    }
+
+    /// What a fault on `stage` is measured against: its pid, and the RSS and counters now.
+    fn fault_start(&mut self, stage: &str) -> anyhow::Result<FaultStart> {
+        self.poll();
+        let pid = self
+            .stage_pid(stage)
+            .with_context(|| format!("no {stage} process"))?;
+        Ok(FaultStart {
+            pid,
+            rss_kb: self.rss_kb(),
+            violations: self.violations,
+            forwarded: self.forwarded,
+        })
     }
 
     fn stage_pid(&self, name: &str) -> Option<u32> {
@@ -427,12 +449,12 @@ fn kill_stage(
     fps: f64,
     recovery: Duration,
 ) -> anyhow::Result<FaultReport> {
-    p.poll();
-    let pid = p
-        .stage_pid(stage)
-        .with_context(|| format!("no {stage} process"))?;
-    let before = p.rss_kb();
-    let (v0, f0) = (p.violations, p.forwarded);
+    let FaultStart {
+        pid,
+        rss_kb: before,
+        violations: v0,
+        forwarded: f0,
+    } = p.fault_start(stage)?;
     signal(pid, libc::SIGKILL);
     let (gap, lines_in_gap) = p.wait_forwarded(1, recovery);
     // Let the restarted stage settle before the next fault.
@@ -456,12 +478,12 @@ fn stop_and_continue(
     fps: f64,
     recovery: Duration,
 ) -> anyhow::Result<FaultReport> {
-    p.poll();
-    let pid = p
-        .stage_pid(stage)
-        .with_context(|| format!("no {stage} process"))?;
-    let before = p.rss_kb();
-    let (v0, f0) = (p.violations, p.forwarded);
+    let FaultStart {
+        pid,
+        rss_kb: before,
+        violations: v0,
+        forwarded: f0,
+    } = p.fault_start(stage)?;
     signal(pid, libc::SIGSTOP);
     let stopped = p.run_for(Duration::from_secs(2));
     signal(pid, libc::SIGCONT);
