@@ -578,15 +578,34 @@ impl FrameSubscriber {
     }
 
     /// The newest buffered frame, dropping any older one; with the count dropped here.
+    ///
+    /// The older sample is released *before* the next is received: on a service that allows
+    /// one borrowed sample (the driver protocol's), holding it while receiving the next one
+    /// fails with `ExceedsMaxBorrows` whenever the publisher sent again in between.
     pub fn receive_newest(&self) -> Result<Option<(FrameSample, u64)>, TransportError> {
-        let mut newest = None;
+        let Some(mut newest) = self.receive()? else {
+            return Ok(None);
+        };
         let mut dropped = 0;
-        while let Some(s) = self.receive()? {
-            if newest.replace(s).is_some() {
-                dropped += 1;
+        while self.has_samples()? {
+            drop(newest);
+            match self.receive()? {
+                Some(s) => newest = s,
+                // Only this port takes from its queue, so a sample it saw is still there.
+                None => return Ok(None),
             }
+            dropped += 1;
         }
-        Ok(newest.map(|s| (s, dropped)))
+        Ok(Some((newest, dropped)))
+    }
+
+    fn has_samples(&self) -> Result<bool, TransportError> {
+        self.subscriber
+            .has_samples()
+            .map_err(|e| TransportError::Receive {
+                service: self.service.clone(),
+                reason: e.to_string(),
+            })
     }
 }
 

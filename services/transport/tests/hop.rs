@@ -180,3 +180,52 @@ fn remove_global_mgmt(instance: &str) {
         }
     }
 }
+
+/// `receive_newest` with every borrow but one in use and two frames queued: releasing the
+/// older frame before taking the next keeps it within the borrow limit. (Holding it while
+/// receiving failed with `ExceedsMaxBorrows`, which took camera-ingest down at 1000 fps on the
+/// driver's one-borrow service.)
+#[test]
+fn receive_newest_stays_within_the_borrow_limit() {
+    let instance = format!("newest-{}", std::process::id());
+    let cfg = config(&instance);
+    let node = Node::new(&cfg, "newest").unwrap();
+    let k = CameraIntrinsics {
+        width: 64,
+        height: 48,
+        fx: 60.0,
+        fy: 60.0,
+        cx: 32.0,
+        cy: 24.0,
+        ..CameraIntrinsics::default()
+    };
+    let publisher = node
+        .frame_publisher(service::FRAMES, k.width, k.height)
+        .unwrap();
+    let frames = node.frame_subscriber(service::FRAMES).unwrap();
+    let send = |id: u64| {
+        let mut h = RgbdFrame::new(k);
+        h.frame_id = id;
+        let mut loan = publisher.loan(&h).unwrap();
+        loan.write_planes(&vec![0; k.pixel_count() * 3], &vec![1; k.pixel_count()]);
+        publisher.send(loan).unwrap()
+    };
+    let held: Vec<_> = (0..cfg.frame_max_borrowed as u64 - 1)
+        .map(|id| {
+            assert_eq!(send(id), 1);
+            frames.receive().unwrap().expect("a queued frame")
+        })
+        .collect();
+    let first_queued = held.len() as u64;
+    send(first_queued);
+    send(first_queued + 1);
+    let (newest, dropped) = frames
+        .receive_newest()
+        .expect("within the borrow limit")
+        .expect("a frame");
+    assert_eq!(newest.user_header().frame_id, first_queued + 1);
+    assert_eq!(dropped, 1);
+    drop((newest, held, frames, publisher, node));
+    let _ = std::fs::remove_dir_all(cfg.instance_dir());
+    remove_global_mgmt(&instance);
+}
