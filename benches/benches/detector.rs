@@ -13,7 +13,7 @@ use graspline_detection::{AdapterKind, Detector, DetectorConfig, OrtDetector, Rg
 use graspline_sim::Simulator;
 
 fn model_path() -> (PathBuf, &'static str) {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../services/detector");
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../services/detection");
     let model = root.join("models/drill_detector.onnx");
     if model.is_file() {
         (model, "model")

@@ -28,7 +28,7 @@ mod frame;
 mod geometry;
 mod pose;
 
-pub use detections::{BoxSource, Detection, Detections, MAX_DETECTIONS};
+pub use detections::{BoxSource, Detection, Detections, MAX_DETECTIONS, NO_FRAME};
 pub use frame::{
     FrameError, FrameLayout, FrameTruth, MAX_HEIGHT, MAX_WIDTH, PixelFormat, RgbdFrame,
 };

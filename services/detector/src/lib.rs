@@ -11,9 +11,10 @@ use graspline_detection::{
     Detector, DetectorConfig, LoadError, OracleDetector, OrtDetector, RgbView, SimulatorTruth,
 };
 use graspline_transport::{
-    CallbackProgression, FrameSubscriber, MsgPublisher, Node, SeqTracker, TransportError, clock,
-    drain, service, waitset,
+    CallbackProgression, FrameSample, FrameSubscriber, MsgPublisher, Node, SeqTracker,
+    TransportError, clock, drain, service, waitset,
 };
+use std::time::Duration;
 use serde::{Deserialize, Serialize};
 use shared_types::messages::{BoxSource, Detection, Detections, RgbdFrame, StageStamps};
 
@@ -134,21 +135,33 @@ pub fn run(node: &Node, stage: &mut DetectorNode) -> Result<(), TransportError> 
     let mut seq = SeqTracker::default();
     tracing::info!(boxes = stage.source().name(), "detector ready");
     watchdog.ready();
+    // The frame taken while the previous one's detections were being sent.
+    let mut next: Option<FrameSample> = None;
     loop {
         watchdog.tick();
-        let r = ws
-            .wait_and_process_once(|_| CallbackProgression::Continue)
-            .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+        // With a frame in hand the wait only looks for a stop; otherwise it sleeps.
+        let r = match next.is_some() {
+            true => ws.wait_and_process_once_with_timeout(
+                |_| CallbackProgression::Continue,
+                Duration::ZERO,
+            ),
+            false => ws.wait_and_process_once(|_| CallbackProgression::Continue),
+        }
+        .map_err(|e| TransportError::WaitSet(e.to_string()))?;
         if graspline_transport::stop_requested(r) {
             break;
         }
         drain(frames.listener());
         // Newest wins: a frame that was overwritten while we worked shows up as a gap.
-        let Some((sample, _)) = frames.receive_newest()? else {
-            continue;
+        let sample = match next.take() {
+            Some(s) => s,
+            None => match frames.receive_newest()? {
+                Some((s, _)) => s,
+                None => continue,
+            },
         };
         let received_ns = clock::monotonic_ns();
-        let h = sample.user_header();
+        let h = *sample.user_header();
         let span = tracing::info_span!("frame", id = h.frame_id);
         let _entered = span.enter();
         stage.stats.frames_received += 1;
@@ -160,7 +173,7 @@ pub fn run(node: &Node, stage: &mut DetectorNode) -> Result<(), TransportError> 
             ..StageStamps::default()
         };
         let mut out = Detections::new(h.frame_id, stage.source(), stamps);
-        if let Err(e) = stage.step(h, sample.payload(), &mut out) {
+        if let Err(e) = stage.step(&h, sample.payload(), &mut out) {
             stage.stats.errors += 1;
             if stage.stats.errors.is_power_of_two() {
                 tracing::warn!(count = stage.stats.errors, "frame not detected: {e}");
@@ -169,6 +182,12 @@ pub fn run(node: &Node, stage: &mut DetectorNode) -> Result<(), TransportError> 
             out.count = 0;
         }
         drop(sample);
+        // Take the next frame before sending, and say which one it is: the estimator then
+        // keeps exactly that frame while it waits (see grasp-estimator's `held`).
+        next = frames.receive_newest()?.map(|(s, _)| s);
+        if let Some(n) = &next {
+            out.next_frame_id = n.user_header().frame_id;
+        }
         stage.stats.empty += u64::from(out.count == 0);
         tracing::debug!(boxes = out.count, "detections");
         out.stamps.detector_sent_ns = clock::monotonic_ns();

@@ -206,7 +206,7 @@ impl Estimator {
     /// Joins `d` with its held frame and estimates; `None` when the frame is gone.
     pub fn on_detections(&mut self, d: &Detections, received_ns: u64) -> Option<GraspPose> {
         self.stats.detections_received += 1;
-        let (held, released) = self.held.take(d.frame_id);
+        let (held, released) = self.held.take(d.frame_id, d.next_frame());
         self.stats.frames_unmatched += released.unmatched;
         let Some((sample, frame_ns)) = held else {
             self.stats.detections_without_frame += 1;

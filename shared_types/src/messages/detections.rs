@@ -68,9 +68,14 @@ impl fmt::Debug for BoxSource {
 
 /// The detector's output for one frame. An empty message (`count = 0`) is sent too, so the
 /// grasp estimator can release the frame.
+///
+/// `next_frame_id` is the frame the detector took next, before sending this message
+/// ([`NO_FRAME`] when none was waiting: it takes the next one to arrive). The estimator holds
+/// frames only in shared memory until their detections come, so knowing which one the
+/// detector is on lets it keep that one when the camera outruns the detector.
 #[repr(C)]
 #[derive(Clone, Copy, ZeroCopySend)]
-#[type_name("graspline.Detections.v1")]
+#[type_name("graspline.Detections.v2")]
 pub struct Detections {
     pub layout_version: u32,
     /// Valid entries at the front of `boxes`, best score first.
@@ -78,10 +83,14 @@ pub struct Detections {
     pub frame_id: u64,
     pub source: BoxSource,
     pub _reserved: u32,
+    pub next_frame_id: u64,
     /// Filled up to `detector_sent_ns`.
     pub stamps: StageStamps,
     pub boxes: [Detection; MAX_DETECTIONS],
 }
+
+/// `next_frame_id` when the detector had no frame waiting.
+pub const NO_FRAME: u64 = u64::MAX;
 
 impl Detections {
     pub fn new(frame_id: u64, source: BoxSource, stamps: StageStamps) -> Self {
@@ -91,9 +100,15 @@ impl Detections {
             frame_id,
             source,
             _reserved: 0,
+            next_frame_id: NO_FRAME,
             stamps,
             boxes: [Detection::EMPTY; MAX_DETECTIONS],
         }
+    }
+
+    /// The frame the detector took after this one, when it had one waiting.
+    pub fn next_frame(&self) -> Option<u64> {
+        (self.next_frame_id != NO_FRAME).then_some(self.next_frame_id)
     }
 
     pub fn boxes(&self) -> &[Detection] {
@@ -125,6 +140,7 @@ impl fmt::Debug for Detections {
         f.debug_struct("Detections")
             .field("frame_id", &self.frame_id)
             .field("source", &self.source)
+            .field("next_frame", &self.next_frame())
             .field("boxes", &self.boxes())
             .finish_non_exhaustive()
     }

@@ -524,6 +524,27 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "grasp-estimator_detections": u(&est, "detections_skipped"),
         "arm-controller": u(&arm, "skipped"),
     });
+    // Throughput while the camera streamed: under overload the detector sets the pace, so
+    // poses per detection says how much of the slowest stage's work reaches the arm.
+    let stream_s = match (&stream_start, &stream_end) {
+        (Some((a, _)), Some((b, _))) => b.duration_since(*a).as_secs_f64().max(1e-3),
+        _ => 0.0,
+    };
+    let detections_sent = u(&det, "detections_sent");
+    let per_s = |n: u64| match stream_s > 0.0 {
+        true => (n as f64 / stream_s * 10.0).round() / 10.0,
+        false => 0.0,
+    };
+    let throughput = json!({
+        "stream_seconds": (stream_s * 100.0).round() / 100.0,
+        "frames_per_s": per_s(frames_sent),
+        "detections_per_s": per_s(detections_sent),
+        "poses_per_s": per_s(poses_received),
+        "poses_per_detection": match detections_sent {
+            0 => 0.0,
+            n => (poses_received as f64 / n as f64 * 1000.0).round() / 1000.0,
+        },
+    });
     let pos_err: Percentiles = arm
         .get("position_error_um")
         .cloned()
@@ -553,6 +574,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "poses_ok": u(&arm, "poses_ok"),
         "skipped": frames_sent.saturating_sub(poses_received),
         "skipped_by_stage": skipped_by_stage,
+        "throughput": throughput,
         "refused": arm.get("refused").cloned().unwrap_or_default(),
         "e2e_us": out(&e2e),
         "stages_us": stages_out,
@@ -580,6 +602,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "frames sent {frames_sent}, poses received {poses_received}, skipped {}",
         frames_sent.saturating_sub(poses_received)
     );
+    println!("throughput: {}", serde_json::to_string(&report["throughput"])?);
     println!(
         "e2e us: p50 {} p90 {} p99 {} p99.9 {} max {}",
         e2e.p50, e2e.p90, e2e.p99, e2e.p999, e2e.max
