@@ -236,6 +236,37 @@ max_pose_age_ms = nan
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("score_threshold = 2"), "{err}");
+
+    let out = run_with_config(
+        &instance,
+        tmp.path(),
+        "[estimator.perception.robust]\nplane_tol_m = nan\nmerge_gap = 0.1\n",
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("merge_gap"), "{err}");
+    let out = run_with_config(
+        &instance,
+        tmp.path(),
+        "[estimator.perception.robust]\nplane_tol_m = nan\n",
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("perception.robust.plane_tol_m = NaN"), "{err}");
+
+    // The command line gets the same checks: `--fps=-5` failed inside camera-ingest.
+    for fps in ["-5", "nan", "0"] {
+        let out = Command::new(bin_dir().join("graspline"))
+            .args(["run", &format!("--fps={fps}"), "--frames", "10"])
+            .args(["--instance", &instance])
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "--fps={fps} was accepted");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("frames per second in (0, 1000]"), "{err}");
+        assert!(!err.contains("camera-ingest"), "refused by a stage: {err}");
+    }
+    assert!(shm_leftovers(&instance).is_empty());
 }
 
 /// A second camera-ingest on a live instance was accepted: poses of two cameras were mixed,

@@ -14,9 +14,9 @@ use graspline_transport::{
     CallbackProgression, FrameSample, FrameSubscriber, MsgPublisher, Node, SeqTracker,
     TransportError, clock, drain, service, waitset,
 };
-use std::time::Duration;
 use serde::{Deserialize, Serialize};
 use shared_types::messages::{BoxSource, Detection, Detections, RgbdFrame, StageStamps};
+use std::time::Duration;
 
 /// Where the boxes come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]

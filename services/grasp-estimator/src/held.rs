@@ -174,7 +174,10 @@ mod tests {
                 assert_eq!(share, 1.0, "ratio {ratio} limit {limit} lag {lag}: {share}");
             }
         }
-        assert!(matched_share(2, 10, 1, 10_000) < 0.9, "a late detection loses frames at limit 2");
+        assert!(
+            matched_share(2, 10, 1, 10_000) < 0.9,
+            "a late detection loses frames at limit 2"
+        );
     }
 
     /// The detector finished A and took B; frame C and A's detections arrive in one wake-up.

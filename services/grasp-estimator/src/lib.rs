@@ -140,6 +140,12 @@ impl EstimatorStageConfig {
         if !(s.is_finite() && (0.0..=1.0).contains(&s)) {
             p.push(format!("min_detection_score = {s}: a score in [0, 1]"));
         }
+        p.extend(
+            self.perception
+                .validate()
+                .into_iter()
+                .map(|e| format!("perception.{e}")),
+        );
         match p.is_empty() {
             true => Ok(()),
             false => Err(format!("[estimator] {}", p.join("; "))),

@@ -38,8 +38,8 @@ pub enum Command {
     /// memory per process, and a Unix-socket baseline, written as JSON.
     Bench(BenchArgs),
     /// Runs the pipeline and injects faults (kill -9 of each stage and of the supervisor,
-    /// SIGSTOP/SIGCONT, a second publisher, a driver on another clock, a 10x overload);
-    /// reports per fault what reached the arm.
+    /// SIGSTOP/SIGCONT, a second publisher, a driver on another clock, a 10x burst,
+    /// a frame-size change); reports per fault what reached the arm.
     Chaos(cmd::chaos::ChaosArgs),
 }
 

@@ -41,7 +41,7 @@ impl fmt::Display for Method {
 
 /// Top-level settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct EstimatorConfig {
     pub method: Method,
     pub paper: PaperConfig,
@@ -64,7 +64,7 @@ impl Default for EstimatorConfig {
 
 /// The paper's method. Only what the paper leaves open is configurable.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct PaperConfig {
     /// How far the bottom of the pass-through box is raised above the lowest point, to
     /// drop the floor (the paper raises it "until the floor is gone").
@@ -90,7 +90,7 @@ impl Default for PaperConfig {
 
 /// The robust method.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct RobustConfig {
     /// Target number of depth samples inside the box; the pixel stride is chosen from it.
     pub max_box_samples: usize,
@@ -215,5 +215,127 @@ impl RobustConfig {
         self.depth_noise_m
             + self.depth_noise_per_m2 * (z_m - 0.4).powi(2)
             + self.depth_quant_per_m2 * z_m * z_m
+    }
+}
+
+/// One range check: `problems` gets a line when `v` is outside `[lo, hi]` or not a number.
+fn check(problems: &mut Vec<String>, name: &str, v: f64, lo: f64, hi: f64) {
+    if !(v.is_finite() && (lo..=hi).contains(&v)) {
+        problems.push(format!("{name} = {v}: expected [{lo}, {hi}]"));
+    }
+}
+
+impl EstimatorConfig {
+    /// Every setting against the range it makes sense in, all problems at once (an empty
+    /// list is a valid configuration). NaN or a negative tolerance would not fail loudly
+    /// later: it would make every frame refuse, or accept what it should not.
+    pub fn validate(&self) -> Vec<String> {
+        let mut p = Vec::new();
+        let pc = &self.paper;
+        check(
+            &mut p,
+            "paper.pass_through_margin_m",
+            pc.pass_through_margin_m,
+            0.0,
+            0.2,
+        );
+        check(&mut p, "paper.slice_m", pc.slice_m, 1e-4, 0.1);
+        check(
+            &mut p,
+            "paper.kmeans_max_iterations",
+            pc.kmeans_max_iterations as f64,
+            1.0,
+            10_000.0,
+        );
+        check(&mut p, "paper.min_points", pc.min_points as f64, 3.0, 1e7);
+        let r = &self.robust;
+        let counts = [
+            ("robust.max_box_samples", r.max_box_samples, 100),
+            ("robust.max_band_samples", r.max_band_samples, 10),
+            ("robust.plane_iterations", r.plane_iterations, 1),
+            ("robust.min_points", r.min_points, 3),
+        ];
+        for (name, v, lo) in counts {
+            check(&mut p, name, v as f64, lo as f64, 1e7);
+        }
+        let ranges = [
+            ("robust.band_below_frac", r.band_below_frac, 0.0, 5.0),
+            ("robust.band_side_frac", r.band_side_frac, 0.0, 5.0),
+            ("robust.plane_tol_m", r.plane_tol_m, 1e-4, 0.1),
+            ("robust.plane_tol_per_m2", r.plane_tol_per_m2, 0.0, 0.1),
+            ("robust.max_plane_tilt_deg", r.max_plane_tilt_deg, 1.0, 89.0),
+            ("robust.min_height_m", r.min_height_m, 0.0, 0.1),
+            ("robust.min_height_per_m2", r.min_height_per_m2, 0.0, 0.1),
+            ("robust.max_height_m", r.max_height_m, 0.05, 2.0),
+            ("robust.grid_cell_m", r.grid_cell_m, 1e-3, 0.1),
+            ("robust.floating_m", r.floating_m, 0.0, 0.5),
+            ("robust.merge_gap_m", r.merge_gap_m, 0.0, 0.5),
+            ("robust.profile_slice_m", r.profile_slice_m, 1e-3, 0.05),
+            ("robust.band_jump_m", r.band_jump_m, 1e-3, 0.1),
+            ("robust.lying_height_m", r.lying_height_m, 0.0, 0.5),
+            (
+                "robust.lying_hidden_foot_m",
+                r.lying_hidden_foot_m,
+                0.0,
+                0.5,
+            ),
+            ("robust.lying_handle_h80_m", r.lying_handle_h80_m, 0.0, 0.5),
+            ("robust.lying_handle_h50_m", r.lying_handle_h50_m, 0.0, 0.5),
+            ("robust.grip_aspect", r.grip_aspect, 0.1, 10.0),
+            (
+                "robust.axis_strip_half_width_m",
+                r.axis_strip_half_width_m,
+                1e-3,
+                0.3,
+            ),
+            ("robust.strip_weight", r.strip_weight, 0.0, 10.0),
+            ("robust.mirror_no_return", r.mirror_no_return, 0.0, 1.0),
+            ("robust.axial_view_cos", r.axial_view_cos, 0.0, 1.0),
+            ("robust.chuck_length_m", r.chuck_length_m, 0.01, 0.3),
+            ("robust.tip_reach_m", r.tip_reach_m, 0.0, 0.5),
+            ("robust.min_range_m", r.min_range_m, 0.0, 5.0),
+            ("robust.depth_noise_m", r.depth_noise_m, 0.0, 0.1),
+            ("robust.depth_noise_per_m2", r.depth_noise_per_m2, 0.0, 0.1),
+            ("robust.depth_quant_per_m2", r.depth_quant_per_m2, 0.0, 0.1),
+        ];
+        for (name, v, lo, hi) in ranges {
+            check(&mut p, name, v, lo, hi);
+        }
+        check(
+            &mut p,
+            "buffer_pixels",
+            self.buffer_pixels as f64,
+            1.0,
+            1280.0 * 720.0,
+        );
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_defaults_are_valid_and_nan_or_negative_settings_are_named() {
+        assert_eq!(EstimatorConfig::default().validate(), Vec::<String>::new());
+        let mut c = EstimatorConfig::default();
+        c.robust.plane_tol_m = f64::NAN;
+        c.robust.merge_gap_m = -0.01;
+        c.paper.slice_m = 0.0;
+        let p = c.validate();
+        assert_eq!(p.len(), 3, "{p:?}");
+        assert!(p[0].starts_with("paper.slice_m = 0"), "{p:?}");
+        assert!(p.iter().any(|l| l.starts_with("robust.plane_tol_m = NaN")));
+        assert!(
+            p.iter()
+                .any(|l| l.starts_with("robust.merge_gap_m = -0.01"))
+        );
+    }
+
+    #[test]
+    fn unknown_keys_are_refused() {
+        let e = toml::from_str::<EstimatorConfig>("[robust]\nplane_tol = 0.01\n").unwrap_err();
+        assert!(e.to_string().contains("plane_tol"), "{e}");
     }
 }

@@ -602,7 +602,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "frames sent {frames_sent}, poses received {poses_received}, skipped {}",
         frames_sent.saturating_sub(poses_received)
     );
-    println!("throughput: {}", serde_json::to_string(&report["throughput"])?);
+    println!(
+        "throughput: {}",
+        serde_json::to_string(&report["throughput"])?
+    );
     println!(
         "e2e us: p50 {} p90 {} p99 {} p99.9 {} max {}",
         e2e.p50, e2e.p90, e2e.p99, e2e.p999, e2e.max

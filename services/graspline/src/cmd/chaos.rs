@@ -185,17 +185,21 @@ impl Pipeline {
         let mut fresh = 0;
         for p in self.tail.read_new() {
             lines += 1;
-            if p["forwarded"] == true {
-                self.forwarded += 1;
-                if self.limits.violates(&p) {
-                    self.violations += 1;
-                }
-                if p["capture_ns"].as_u64().is_some_and(|c| c > after_ns) {
-                    fresh += 1;
-                }
+            if self.count(&p) && p["capture_ns"].as_u64().is_some_and(|c| c > after_ns) {
+                fresh += 1;
             }
         }
         (lines, fresh)
+    }
+
+    /// Counts one pose line; whether it was forwarded.
+    fn count(&mut self, p: &Value) -> bool {
+        let forwarded = p["forwarded"] == true;
+        if forwarded {
+            self.forwarded += 1;
+            self.violations += u64::from(self.limits.violates(p));
+        }
+        forwarded
     }
 
     fn poll(&mut self) -> (u64, u64) {
@@ -378,35 +382,11 @@ pub fn run(args: &ChaosArgs) -> anyhow::Result<()> {
         ..Default::default()
     });
 
-    // 4. The camera at 10x the rate for 5 s.
-    let burst = ChaosArgs {
-        fps: args.fps * 10.0,
-        ..args.clone()
-    };
-    let mut p = Pipeline::start(&burst, work.path(), &run_id(4), &sim)?;
-    p.wait_forwarded(10, Duration::from_secs(60))
-        .0
-        .context("no pose at 10x the rate")?;
-    let before = p.rss_kb();
-    let t0 = Instant::now();
-    let f0 = p.forwarded;
-    let lines = p.run_for(Duration::from_secs(5));
-    let rate = (p.forwarded - f0) as f64 / t0.elapsed().as_secs_f64();
-    let after = p.rss_kb();
-    let (forwarded, violations, shm) = p.stop()?;
-    reports.push(FaultReport {
-        fault: format!("overload_{}fps", burst.fps),
-        forwarded,
-        stale_or_invalid_forwarded: violations,
-        shm_leftovers: shm,
-        rss_before_kb: before,
-        rss_after_kb: after,
-        note: format!(
-            "{lines} poses at the arm in 5 s, {rate:.0} forwarded per second at a camera of {} fps",
-            burst.fps
-        ),
-        ..Default::default()
-    });
+    // 4. The camera at 10x the rate for a few seconds, then back to its rate.
+    reports.push(burst(args, work.path(), &run_id(4), recovery)?);
+
+    // 5. A driver that changes its frame size mid-stream (QVGA, then VGA).
+    reports.push(size_change(args, work.path(), &run_id(5), recovery)?);
 
     for r in &reports {
         eprintln!(
@@ -561,6 +541,146 @@ fn second_publisher(p: &mut Pipeline, fps: f64) -> anyhow::Result<FaultReport> {
             "ACCEPTED: a second camera joined the instance".into()
         },
         ..Default::default()
+    })
+}
+
+/// A driver source that runs `phases` (sim-camera arguments, one process each) once, then
+/// plain `sim-camera` at the pipeline's rate; the marker file keeps a restarted driver from
+/// repeating them.
+fn phased_driver(work: &Path, name: &str, phases: &[String]) -> anyhow::Result<String> {
+    let sim = super::run::bin_dir(None)?.join("sim-camera");
+    let marker = work.join(format!("{name}.started"));
+    let s = sim.display();
+    let first: Vec<String> = phases.iter().map(|a| format!("{s} {a}")).collect();
+    Ok(format!(
+        "driver:sh -c 'if [ ! -e {m} ]; then touch {m}; {}; fi; exec {s}'",
+        first.join("; "),
+        m = marker.display(),
+    ))
+}
+
+/// 10x the camera rate for `BURST_S`, then the normal rate: the rate forwarded during the
+/// burst, and that the normal rate and latency come back after it.
+fn burst(
+    args: &ChaosArgs,
+    work: &Path,
+    instance: &str,
+    recovery: Duration,
+) -> anyhow::Result<FaultReport> {
+    const BURST_S: f64 = 5.0;
+    let fast = args.fps * 10.0;
+    let driver = phased_driver(
+        work,
+        instance,
+        &[format!("--fps {fast} --frames {}", (fast * BURST_S) as u64)],
+    )?;
+    let mut p = Pipeline::start(args, work, instance, &driver)?;
+    p.wait_forwarded(10, Duration::from_secs(60))
+        .0
+        .context("no pose in the burst")?;
+    let before = p.rss_kb();
+    let (t0, f0) = (Instant::now(), p.forwarded);
+    p.run_for(Duration::from_secs_f64(BURST_S * 0.6));
+    let burst_rate = (p.forwarded - f0) as f64 / t0.elapsed().as_secs_f64();
+    // The rest of the burst and the driver's restart at the normal rate, then a steady window.
+    p.run_for(Duration::from_secs_f64(BURST_S * 0.4 + 1.0));
+    let (gap, _) = p.wait_forwarded(1, recovery);
+    let (t1, f1) = (Instant::now(), p.forwarded);
+    let mut max_age_us = 0;
+    while t1.elapsed() < Duration::from_secs(3) {
+        for l in p.tail.read_new() {
+            if p.count(&l) {
+                max_age_us = max_age_us.max(l["e2e_latency_us"].as_u64().unwrap_or(u64::MAX));
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let after_rate = (p.forwarded - f1) as f64 / t1.elapsed().as_secs_f64();
+    let after = p.rss_kb();
+    let (forwarded, violations, shm) = p.stop()?;
+    Ok(FaultReport {
+        fault: format!("burst_{fast}fps_for_{BURST_S}s"),
+        gap_to_next_good_pose_s: gap.map(|g| g.as_secs_f64()),
+        forwarded,
+        stale_or_invalid_forwarded: violations,
+        shm_leftovers: shm,
+        rss_before_kb: before,
+        rss_after_kb: after,
+        note: format!(
+            "{burst_rate:.0} poses/s forwarded in the burst; after it {after_rate:.1} poses/s at {} fps, max age {:.1} ms",
+            args.fps,
+            max_age_us as f64 / 1000.0
+        ),
+        ..Default::default()
+    })
+}
+
+/// QVGA frames for 3 s, then VGA from the same driver: camera-ingest restarts sized for the
+/// new frames (a new frame-id epoch); the gap is from the last QVGA pose to the first VGA one.
+fn size_change(
+    args: &ChaosArgs,
+    work: &Path,
+    instance: &str,
+    recovery: Duration,
+) -> anyhow::Result<FaultReport> {
+    let driver = phased_driver(
+        work,
+        instance,
+        &[format!(
+            "--width 320 --height 240 --frames {}",
+            (args.fps * 3.0) as u64
+        )],
+    )?;
+    let mut p = Pipeline::start(args, work, instance, &driver)?;
+    let t_start = Instant::now();
+    let (mut first_epoch, mut last_old, mut gap) = (None, None, None);
+    let (mut lines_in_gap, mut before) = (0, 0);
+    while gap.is_none() && t_start.elapsed() < Duration::from_secs(60) + recovery {
+        for l in p.tail.read_new() {
+            let forwarded = p.count(&l);
+            let epoch = l["frame_id"].as_u64().map(graspline_transport::frame_epoch);
+            if last_old.is_some() {
+                lines_in_gap += 1;
+            }
+            if !forwarded {
+                continue;
+            }
+            match (first_epoch, epoch) {
+                (Some(f), Some(e)) if e != f => {
+                    gap = last_old.map(|t: Instant| t.elapsed());
+                    break;
+                }
+                (f, e) => {
+                    if f.is_none() {
+                        before = p.rss_kb();
+                    }
+                    first_epoch = f.or(e);
+                    last_old = Some(Instant::now());
+                    lines_in_gap = 0;
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    p.run_for(Duration::from_secs(1));
+    let after = p.rss_kb();
+    let (forwarded, violations, shm) = p.stop()?;
+    Ok(FaultReport {
+        fault: "frame_size_change".into(),
+        gap_to_next_good_pose_s: gap.map(|g| g.as_secs_f64()),
+        poses_lost: lost(gap, args.fps, lines_in_gap, recovery),
+        forwarded,
+        stale_or_invalid_forwarded: violations,
+        shm_leftovers: shm,
+        rss_before_kb: before,
+        rss_after_kb: after,
+        note: match gap {
+            Some(_) => {
+                "320x240 then 640x480 from one driver: camera-ingest restarted at the new size"
+                    .into()
+            }
+            None => "NO POSE at the new size".into(),
+        },
     })
 }
 
