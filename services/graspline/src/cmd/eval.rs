@@ -65,7 +65,25 @@ pub struct Pattern {
     pub orientation_error_deg: Option<f64>,
     pub orientation_error_3d_deg: Option<f64>,
     pub confidence: Option<f64>,
+    /// The refusal code (`EstimateError::reason`), or why no estimate was tried.
     pub failure: Option<String>,
+    /// The refusal in words, with the rule of each fallback that refused.
+    pub failure_detail: Option<String>,
+    /// The box the estimator was given (detector's or ground truth), pixels.
+    pub box_xyxy_px: Option<[f32; 4]>,
+    /// What the estimator returned, in the camera optical frame.
+    pub estimate: Option<EstimateOut>,
+}
+
+/// A returned pose, in the camera optical frame (REP 103: x right, y down, z forward).
+#[derive(Debug, Clone, Serialize)]
+pub struct EstimateOut {
+    pub position_m: [f64; 3],
+    pub chuck_axis: [f64; 3],
+    pub floor_normal: [f64; 3],
+    pub posture: graspline_perception::Posture,
+    pub confidence: f64,
+    pub points_used: usize,
 }
 
 #[derive(Debug, Serialize)]
@@ -218,6 +236,9 @@ pub fn evaluate(
         orientation_error_3d_deg: None,
         confidence: None,
         failure: None,
+        failure_detail: None,
+        box_xyxy_px: None,
+        estimate: None,
     };
     let Some(d) = &truth.drill else {
         p.failure = Some("no_drill_in_ground_truth".into());
@@ -239,6 +260,7 @@ pub fn evaluate(
         },
     };
     p.detected = true;
+    p.box_xyxy_px = Some([x0, y0, x1, y1]);
     let depth = DepthImage {
         depth: &image.depth,
         intrinsics: k,
@@ -249,6 +271,14 @@ pub fn evaluate(
             let truth_axis = Vector3::from(d.chuck_axis);
             p.estimated = true;
             p.confidence = Some(est.confidence);
+            p.estimate = Some(EstimateOut {
+                position_m: est.position_m.coords.into(),
+                chuck_axis: est.chuck_axis.into_inner().into(),
+                floor_normal: est.floor_normal.into_inner().into(),
+                posture: est.posture,
+                confidence: est.confidence,
+                points_used: est.points_used,
+            });
             p.position_error_m = Some(metrics::position_error_m(
                 &est.position_m,
                 &Point3::from(d.grasp_position_m),
@@ -263,7 +293,10 @@ pub fn evaluate(
                 &truth_axis,
             ));
         }
-        Err(e) => p.failure = Some(e.reason().to_string()),
+        Err(e) => {
+            p.failure = Some(e.reason().to_string());
+            p.failure_detail = Some(e.to_string());
+        }
     }
     p
 }
