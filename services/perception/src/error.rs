@@ -3,6 +3,8 @@
 
 use thiserror::Error;
 
+use crate::Refusal;
+
 /// Why [`crate::GraspEstimator::estimate`] gave no pose.
 ///
 /// [`EstimateError::reason`] is a stable snake_case code for logs and JSON outputs; the
@@ -34,7 +36,11 @@ pub enum EstimateError {
     NoValidDepth,
     /// Too few points survived a stage to estimate anything reliable.
     #[error("too few points: found {found}, need {needed}")]
-    TooFewPoints { found: usize, needed: usize },
+    TooFewPoints {
+        found: usize,
+        needed: usize,
+        rule: Refusal,
+    },
     /// No plane with a roughly upward normal was found below the object.
     #[error("no support plane found")]
     NoSupportPlane,
@@ -42,11 +48,21 @@ pub enum EstimateError {
     #[error("nothing above the support plane inside the box")]
     NoObjectAbovePlane,
     /// The cloud could not be split into battery / grip / body.
-    #[error("drill parts not separable: {why}")]
-    PartsNotSeparable { why: &'static str },
+    #[error("drill parts not separable: {rule}")]
+    PartsNotSeparable { rule: Refusal },
     /// The chuck direction could not be determined.
-    #[error("chuck direction undetermined: {why}")]
-    OrientationUndetermined { why: &'static str },
+    #[error("chuck direction undetermined: {rule}")]
+    OrientationUndetermined { rule: Refusal },
+    /// The first refusal, then those of the fallbacks tried after it (in order).
+    #[error("{first}{}", fallback_text(fallbacks))]
+    FallbacksRefused {
+        first: Box<EstimateError>,
+        fallbacks: Vec<EstimateError>,
+    },
+}
+
+fn fallback_text(fallbacks: &[EstimateError]) -> String {
+    fallbacks.iter().map(|e| format!("; then {e}")).collect()
 }
 
 impl EstimateError {
@@ -63,6 +79,87 @@ impl EstimateError {
             Self::NoObjectAbovePlane => "no_object_above_plane",
             Self::PartsNotSeparable { .. } => "parts_not_separable",
             Self::OrientationUndetermined { .. } => "orientation_undetermined",
+            Self::FallbacksRefused { first, .. } => first.reason(),
         }
+    }
+
+    /// The rule that refused first.
+    pub fn rule(&self) -> Refusal {
+        match self {
+            Self::DepthSizeMismatch { .. } => Refusal::DepthSizeMismatch,
+            Self::InvalidIntrinsics { .. } => Refusal::InvalidIntrinsics,
+            Self::EmptyBox => Refusal::EmptyBox,
+            Self::BoxOutsideImage { .. } => Refusal::BoxOutsideImage,
+            Self::NoValidDepth => Refusal::NoValidDepth,
+            Self::NoSupportPlane => Refusal::NoSupportPlane,
+            Self::NoObjectAbovePlane => Refusal::NoObjectAbovePlane,
+            Self::TooFewPoints { rule, .. }
+            | Self::PartsNotSeparable { rule }
+            | Self::OrientationUndetermined { rule } => *rule,
+            Self::FallbacksRefused { first, .. } => first.rule(),
+        }
+    }
+
+    /// Every rule that refused, the first one first, then each fallback's.
+    pub fn rules(&self) -> Vec<Refusal> {
+        match self {
+            Self::FallbacksRefused { first, fallbacks } => std::iter::once(first.as_ref())
+                .chain(fallbacks)
+                .flat_map(|e| e.rules())
+                .collect(),
+            e => vec![e.rule()],
+        }
+    }
+
+    /// This refusal, followed by that of a fallback tried after it: the first one stays
+    /// the reported reason, the fallback's is kept beside it.
+    pub fn then(self, fallback: EstimateError) -> Self {
+        match self {
+            Self::FallbacksRefused {
+                first,
+                mut fallbacks,
+            } => {
+                fallbacks.push(fallback);
+                Self::FallbacksRefused { first, fallbacks }
+            }
+            first => Self::FallbacksRefused {
+                first: Box::new(first),
+                fallbacks: vec![fallback],
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_chain_reports_the_first_reason_and_every_rule() {
+        let e = EstimateError::PartsNotSeparable {
+            rule: Refusal::GripBandTooHigh,
+        }
+        .then(EstimateError::PartsNotSeparable {
+            rule: Refusal::LyingNoGripBand,
+        })
+        .then(EstimateError::OrientationUndetermined {
+            rule: Refusal::HiddenGripNoChuckEnd,
+        });
+        assert_eq!(e.reason(), "parts_not_separable");
+        assert_eq!(e.rule(), Refusal::GripBandTooHigh);
+        assert_eq!(
+            e.rules(),
+            [
+                Refusal::GripBandTooHigh,
+                Refusal::LyingNoGripBand,
+                Refusal::HiddenGripNoChuckEnd
+            ]
+        );
+        assert_eq!(
+            e.to_string(),
+            "drill parts not separable: grip band too high on the drill; then drill parts not \
+             separable: lying drill: no grip band in any direction; then chuck direction \
+             undetermined: lying drill, grip hidden: neither end of the body looks like the chuck"
+        );
     }
 }

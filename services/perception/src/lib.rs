@@ -25,6 +25,7 @@ pub mod metrics;
 mod paper;
 mod pca;
 mod plane;
+mod refusal;
 mod robust;
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
@@ -33,6 +34,7 @@ use shared_types::CameraIntrinsics;
 
 pub use config::{EstimatorConfig, Method, PaperConfig, RobustConfig};
 pub use error::EstimateError;
+pub use refusal::{Refusal, Stage};
 
 /// A registered depth image: `depth[v * width + u]` in raw units of
 /// `intrinsics.depth_scale_m`; 0 means no return.

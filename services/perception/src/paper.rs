@@ -22,7 +22,7 @@ use crate::cloud::{PixelRect, for_each_point};
 use crate::frame::grasp_frame;
 use crate::kmeans::kmeans;
 use crate::pca::pca3;
-use crate::{DepthImage, EstimateError, GraspEstimate, PaperConfig, Posture};
+use crate::{DepthImage, EstimateError, GraspEstimate, PaperConfig, Posture, Refusal};
 
 /// Reused storage of the paper method.
 #[derive(Debug, Default)]
@@ -90,6 +90,7 @@ pub(crate) fn estimate(
         return Err(EstimateError::TooFewPoints {
             found: buf.points.len(),
             needed,
+            rule: Refusal::PaperTooFewPoints,
         });
     }
 
@@ -120,7 +121,7 @@ pub(crate) fn estimate(
     let nf = buf.features.len();
     if nf < 3 {
         return Err(EstimateError::PartsNotSeparable {
-            why: "fewer than three occupied slices",
+            rule: Refusal::PaperTooFewSlices,
         });
     }
     // Features are ordered bottom to top: seeds are the highest, middle and lowest.
@@ -144,7 +145,7 @@ pub(crate) fn estimate(
     }
     if members.contains(&0) {
         return Err(EstimateError::PartsNotSeparable {
-            why: "k-means left a part without slices",
+            rule: Refusal::PaperEmptyCluster,
         });
     }
     let in_cluster = |c: usize| {
@@ -165,12 +166,13 @@ pub(crate) fn estimate(
     let pca = pca3(in_cluster(chuck)).ok_or(EstimateError::TooFewPoints {
         found: members[chuck],
         needed: 3,
+        rule: Refusal::PaperTooFewChuckPoints,
     })?;
     let mut dir = pca.axes[0];
     dir.y = 0.0;
     if dir.norm() < 1e-6 {
         return Err(EstimateError::OrientationUndetermined {
-            why: "chuck eigenvector is vertical",
+            rule: Refusal::PaperChuckVertical,
         });
     }
     // Toward the end of the chuck cluster that reaches farther from the handle.
@@ -188,7 +190,7 @@ pub(crate) fn estimate(
     let position = Point3::from(handle_c);
     let camera_from_grasp =
         grasp_frame(&position, &dir, &up).ok_or(EstimateError::OrientationUndetermined {
-            why: "chuck direction has no horizontal component",
+            rule: Refusal::PaperChuckNotHorizontal,
         })?;
     // Confidence: k-means parts with few slices and sparse clouds are the paper's failures.
     let min_members = members.iter().copied().min().unwrap_or(0) as f64;

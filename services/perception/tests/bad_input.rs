@@ -2,7 +2,7 @@
 mod support;
 
 use graspline_perception::{
-    DepthImage, EstimateError, EstimatorConfig, GraspEstimator, Method, PixelBox,
+    DepthImage, EstimateError, EstimatorConfig, GraspEstimator, Method, PixelBox, Refusal,
 };
 use support::raycast::{DrillSpec, Scene, render};
 
@@ -144,11 +144,16 @@ fn error_reasons_are_stable_snake_case() {
         EstimateError::TooFewPoints {
             found: 1,
             needed: 2,
+            rule: Refusal::TooFewDrillPoints,
         },
         EstimateError::NoSupportPlane,
         EstimateError::NoObjectAbovePlane,
-        EstimateError::PartsNotSeparable { why: "x" },
-        EstimateError::OrientationUndetermined { why: "x" },
+        EstimateError::PartsNotSeparable {
+            rule: Refusal::GripBandTooShort,
+        },
+        EstimateError::OrientationUndetermined {
+            rule: Refusal::NearEndCut,
+        },
     ];
     for e in &all {
         let r = e.reason();

@@ -2,7 +2,7 @@
 //! be right, or refused as undetermined; never a confident wrong pose.
 
 use graspline_perception::metrics;
-use graspline_perception::{DepthImage, EstimateError, EstimatorConfig, GraspEstimator, PixelBox};
+use graspline_perception::{DepthImage, EstimatorConfig, GraspEstimator, PixelBox};
 use graspline_sim::{Simulator, scenario};
 use nalgebra::Vector3;
 
@@ -118,7 +118,8 @@ fn once_far_wrong_now_right_or_refused() {
         };
         let r = est.estimate(&depth, PixelBox { x0, y0, x1, y1 });
         match r {
-            Err(EstimateError::OrientationUndetermined { .. }) if c.may_refuse => {}
+            // A chain of refusals reports its first rule's reason.
+            Err(e) if c.may_refuse && e.reason() == "orientation_undetermined" => {}
             Ok(g) => {
                 let ori = metrics::orientation_error_deg(
                     &g.chuck_axis,

@@ -1,6 +1,7 @@
 //! `graspline eval`: grasp accuracy by the paper's equations, on a scenario set or a frame
 //! directory, printed in the layout of the paper's Tables 3-6 beside its numbers.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -69,6 +70,10 @@ pub struct Pattern {
     pub failure: Option<String>,
     /// The refusal in words, with the rule of each fallback that refused.
     pub failure_detail: Option<String>,
+    /// The rules that refused (`Refusal::code`), the first one first, then each fallback's.
+    pub refusals: Vec<&'static str>,
+    /// The pipeline stage of the first refusal (`Stage::code`).
+    pub refusal_stage: Option<&'static str>,
     /// The box the estimator was given (detector's or ground truth), pixels.
     pub box_xyxy_px: Option<[f32; 4]>,
     /// What the estimator returned, in the camera optical frame.
@@ -97,9 +102,40 @@ struct Stats {
 struct Summary {
     count: usize,
     success_rate: f64,
+    /// Refused frames per first rule, per stage of it, and per rule anywhere in the chain
+    /// of fallbacks.
+    refusals: RefusalSummary,
     position_error_m: Stats,
     orientation_error_deg: Stats,
     orientation_error_3d_deg: Stats,
+}
+
+#[derive(Debug, Default, Serialize)]
+struct RefusalSummary {
+    by_code: BTreeMap<&'static str, usize>,
+    by_stage: BTreeMap<&'static str, usize>,
+    in_chain: BTreeMap<&'static str, usize>,
+}
+
+impl RefusalSummary {
+    fn of(patterns: &[Pattern]) -> Self {
+        let mut s = Self::default();
+        for p in patterns {
+            if let Some(first) = p.refusals.first() {
+                *s.by_code.entry(first).or_default() += 1;
+            }
+            if let Some(stage) = p.refusal_stage {
+                *s.by_stage.entry(stage).or_default() += 1;
+            }
+            let mut seen: Vec<&str> = p.refusals.clone();
+            seen.sort_unstable();
+            seen.dedup();
+            for r in seen {
+                *s.in_chain.entry(r).or_default() += 1;
+            }
+        }
+        s
+    }
 }
 
 #[derive(Debug, Serialize)]
@@ -177,6 +213,15 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         fmt(summary.orientation_error_deg.max, 2),
         fmt(summary.orientation_error_3d_deg.p95, 2),
     );
+    if !summary.refusals.by_code.is_empty() {
+        let list: Vec<String> = summary
+            .refusals
+            .by_code
+            .iter()
+            .map(|(c, n)| format!("{c} {n}"))
+            .collect();
+        println!("refused, by first rule: {}", list.join(", "));
+    }
     let report = Report {
         method,
         scenario,
@@ -237,6 +282,8 @@ pub fn evaluate(
         confidence: None,
         failure: None,
         failure_detail: None,
+        refusals: Vec::new(),
+        refusal_stage: None,
         box_xyxy_px: None,
         estimate: None,
     };
@@ -296,6 +343,8 @@ pub fn evaluate(
         Err(e) => {
             p.failure = Some(e.reason().to_string());
             p.failure_detail = Some(e.to_string());
+            p.refusals = e.rules().into_iter().map(|r| r.code()).collect();
+            p.refusal_stage = Some(e.rule().stage().code());
         }
     }
     p
@@ -319,6 +368,7 @@ fn summarize(patterns: &[Pattern]) -> Summary {
         } else {
             ok as f64 / patterns.len() as f64
         },
+        refusals: RefusalSummary::of(patterns),
         position_error_m: stats(|p| p.position_error_m),
         orientation_error_deg: stats(|p| p.orientation_error_deg),
         orientation_error_3d_deg: stats(|p| p.orientation_error_3d_deg),

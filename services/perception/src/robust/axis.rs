@@ -20,6 +20,7 @@ use nalgebra::Vector2;
 
 use super::Pt;
 use super::sections::{Kasa, robust_line};
+use crate::Refusal;
 
 /// How many of `pts` (every `stride`-th, scaled back) lie in the strip through `g`
 /// along `d`, each weighted 1 - (offset / half width)^2.
@@ -83,11 +84,11 @@ impl ReachHist {
 /// the longer reach is the chuck.
 ///
 /// Seen along the axis with both ends reaching as far as a chuck, within 2 cm of each
-/// other, nothing tells: [`BOTH_CHUCK_LONG`].
+/// other, nothing tells: [`Refusal::BothEndsChuckLong`].
 ///
 /// With `near_cut`, the camera's minimum range cut the near end off: its reach is then a
 /// lower bound like the far one's. Either end reaching as far as only a chuck does decides;
-/// two short ends do not ([`NEAR_END_CUT`]: a back cut short, or a chuck; at 0.45 m, chucks
+/// two short ends do not ([`Refusal::NearEndCut`]: a back cut short, or a chuck; at 0.45 m, chucks
 /// toward the camera were taken for backs this way).
 pub(crate) fn resolve_sign(
     pts: &[Pt],
@@ -97,7 +98,7 @@ pub(crate) fn resolve_sign(
     half_width_m: f64,
     tip_reach_m: f64,
     near_cut: bool,
-) -> Result<(Vector2<f64>, f64), &'static str> {
+) -> Result<(Vector2<f64>, f64), Refusal> {
     let mut hist = ReachHist::default();
     let (mut n_pos, mut n_neg, mut n) = (0usize, 0usize, 0usize);
     for p in pts {
@@ -136,7 +137,7 @@ pub(crate) fn resolve_sign(
             } else if far >= near_tip_m {
                 (!near_is_pos, (far - near_tip_m) / 0.03)
             } else {
-                return Err(NEAR_END_CUT);
+                return Err(Refusal::NearEndCut);
             }
         } else {
             let chuck_near = near >= near_tip_m;
@@ -144,7 +145,7 @@ pub(crate) fn resolve_sign(
             // of the two ends is not what it seems (the grip misplaced; from 1.1 m up, a
             // back 13 cm from a grip 3 cm off was taken for the chuck).
             if chuck_near && far >= near_tip_m {
-                return Err(BOTH_CHUCK_LONG);
+                return Err(Refusal::BothEndsChuckLong);
             }
             (near_is_pos == chuck_near, (near - near_tip_m).abs() / 0.03)
         }
@@ -158,10 +159,6 @@ pub(crate) fn resolve_sign(
     };
     Ok((if positive { d } else { -d }, margin.min(1.0)))
 }
-
-/// Why [`resolve_sign`] could not tell the ends apart.
-const NEAR_END_CUT: &str = "the end toward the camera is cut off by its minimum range";
-const BOTH_CHUCK_LONG: &str = "seen along the axis, both ends reach as far as a chuck";
 
 /// Result of [`refine`].
 #[derive(Debug, Clone, Copy)]
@@ -411,7 +408,7 @@ mod tests {
         let (g, view) = (Vector2::zeros(), Vector2::y());
         for d in [Vector2::y(), -Vector2::y()] {
             let r = resolve_sign(&pts, g, d, view, 0.045, 0.095, false);
-            assert!(matches!(r, Err(BOTH_CHUCK_LONG)), "{r:?}");
+            assert!(matches!(r, Err(Refusal::BothEndsChuckLong)), "{r:?}");
         }
         // With the far end 4 cm longer, it is the chuck.
         let longer: Vec<Pt> = pts
@@ -440,7 +437,7 @@ mod tests {
         let (g, view) = (Vector2::zeros(), Vector2::y());
         let short = body(0.06);
         let r = resolve_sign(&short, g, Vector2::y(), view, 0.045, 0.095, true);
-        assert!(matches!(r, Err(NEAR_END_CUT)), "{r:?}");
+        assert!(matches!(r, Err(Refusal::NearEndCut)), "{r:?}");
         assert!(resolve_sign(&short, g, Vector2::y(), view, 0.045, 0.095, false).is_ok());
         let long = body(0.12);
         let (s, _) = resolve_sign(&long, g, Vector2::y(), view, 0.045, 0.095, true).unwrap();

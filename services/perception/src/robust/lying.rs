@@ -15,7 +15,7 @@ use super::axis::{CameraGeometry, refine};
 use super::lying_sign::chuck_sign;
 use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band_in};
 use super::{PartFit, Pt, centroid_xy};
-use crate::EstimateError;
+use crate::{EstimateError, Refusal};
 
 pub(crate) fn fit(
     pts: &[Pt],
@@ -47,7 +47,7 @@ pub(crate) fn fit(
     }
     if best.1 == 0.0 {
         return Err(EstimateError::PartsNotSeparable {
-            why: "lying drill: no grip band in any direction",
+            rule: Refusal::LyingNoGripBand,
         });
     }
     let coarse = best.0;
@@ -67,6 +67,7 @@ pub(crate) fn fit(
         return Err(EstimateError::TooFewPoints {
             found: body.len(),
             needed: 20,
+            rule: Refusal::LyingTooFewBodyPoints,
         });
     }
     let d = refined_on_body(body, d, view, cam);
@@ -77,7 +78,7 @@ pub(crate) fn fit(
     let view = g.try_normalize(1e-9).unwrap_or(Vector2::y());
     let (dir, margin) = chuck_sign(body, g, d, view, 2.0 * grip.z).ok_or(
         EstimateError::OrientationUndetermined {
-            why: "lying drill: body too short, or neither end looks like the chuck",
+            rule: Refusal::LyingNoChuckEnd,
         },
     )?;
     let g = g + view * visible_half_bias_m(cam.height_m - grip.z, g.norm());
@@ -148,6 +149,7 @@ fn grip_centre(
         return Err(EstimateError::TooFewPoints {
             found: 0,
             needed: 3,
+            rule: Refusal::LyingNoGripCentre,
         });
     }
     let t_c = median(&mut mids[..k]) as f64;
@@ -205,7 +207,7 @@ fn profile_along(
     let (below, above) = (top(&slices[..band.first]), top(&slices[band.last + 1..]));
     if (above - below).abs() < 0.02 {
         return Err(EstimateError::PartsNotSeparable {
-            why: "lying drill: body and battery look alike",
+            rule: Refusal::LyingBodyLikeBattery,
         });
     }
     Ok((band, above > below))

@@ -14,7 +14,7 @@ use super::lying::{fill_across, refined_on_body, rel};
 use super::lying_sign::chuck_sign;
 use super::profile::{MAX_SLICES, Profile};
 use super::{PartFit, Pt, centroid_xy, trimmed_range};
-use crate::EstimateError;
+use crate::{EstimateError, Refusal};
 
 /// The grip meets the battery this far behind the battery's middle, along the chuck:
 /// 1.9-2.4 cm on the meshes and the procedural drills.
@@ -116,7 +116,7 @@ pub(crate) fn fit(
         false
     } else {
         return Err(EstimateError::PartsNotSeparable {
-            why: "lying drill, grip hidden: body and battery look alike",
+            rule: Refusal::HiddenGripBodyLikeBattery,
         });
     };
     let (battery, body_part) = if body_above {
@@ -167,7 +167,7 @@ pub(crate) fn fit(
         chosen = None;
     }
     let (dir, margin) = chosen.ok_or(EstimateError::OrientationUndetermined {
-        why: "lying drill, grip hidden: neither end of the body looks like the chuck",
+        rule: Refusal::HiddenGripNoChuckEnd,
     })?;
     let g = at_battery - dir * GRIP_BEHIND_BATTERY_M;
     Ok(PartFit {
@@ -180,7 +180,7 @@ pub(crate) fn fit(
 
 fn not_split() -> EstimateError {
     EstimateError::PartsNotSeparable {
-        why: "lying drill: no grip band in any direction",
+        rule: Refusal::HiddenGripNotSplit,
     }
 }
 

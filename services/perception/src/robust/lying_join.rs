@@ -7,7 +7,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::Pt;
-use crate::EstimateError;
+use crate::{EstimateError, Refusal};
 
 /// What [`fit_lying`] works with: the objects before the component was chosen (joined
 /// pieces are gathered there), their flags, the grid and settings.
@@ -51,15 +51,24 @@ pub(super) fn fit_lying(
         .keep_drill(j.all, j.flags, seed, j.cell_m, j.foot_m, j.merge_cells);
     let joined = &j.all;
     let grew = joined.len() > pts.len() && drill_sized(joined);
+    let mut e = e;
     if grew {
         let f = super::lying::fit(joined, slice_m, jump_m, &mut b.profile, &mut b.body, cam)
             .and_then(|f| super::check_footprint(joined, &f.grip).map(|_| f));
-        if let Ok(f) = f
-            && joined_behind_across(pts, joined, &f.axis)
-            && grip_on_joined(pts, joined, &f.grip)
-            && grip_between(pts, joined, &f.grip)
-        {
-            return Ok((f, joined.len()));
+        match f {
+            Ok(f)
+                if joined_behind_across(pts, joined, &f.axis)
+                    && grip_on_joined(pts, joined, &f.grip)
+                    && grip_between(pts, joined, &f.grip) =>
+            {
+                return Ok((f, joined.len()));
+            }
+            Ok(_) => {
+                e = e.then(EstimateError::PartsNotSeparable {
+                    rule: Refusal::JoinedPiecesMisplaced,
+                })
+            }
+            Err(joined_e) => e = e.then(joined_e),
         }
     }
     // Last, the grip hidden altogether: two strips with a gap between them.
@@ -73,7 +82,7 @@ pub(super) fn fit_lying(
         cam,
     )
     .map(|f| (f, cloud.len()))
-    .map_err(|_| e)
+    .map_err(|gap| e.then(gap))
 }
 
 /// Sets `flags[i]` where `all[i]` is one of `sub`, an order-kept subsequence of `all`.

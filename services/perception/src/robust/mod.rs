@@ -37,7 +37,7 @@ use rand_pcg::Pcg32;
 use crate::cloud::{PixelRect, for_each_point, stride_for};
 use crate::frame::{PlaneBasis, grasp_frame};
 use crate::plane::{PlaneParams, fit_support_plane};
-use crate::{DepthImage, EstimateError, GraspEstimate, Posture, RobustConfig};
+use crate::{DepthImage, EstimateError, GraspEstimate, Posture, Refusal, RobustConfig};
 use profile::Profile;
 use segment::Segmenter;
 
@@ -250,11 +250,12 @@ pub(crate) fn estimate(
         return Err(EstimateError::TooFewPoints {
             found: pts.len(),
             needed: cfg.min_points,
+            rule: Refusal::TooFewDrillPoints,
         });
     }
     if nearer_than(pts, &buf.central_fwd) * 5 > buf.central_fwd.len() {
         return Err(EstimateError::PartsNotSeparable {
-            why: "drill not the front object in the box",
+            rule: Refusal::DrillNotFrontmost,
         });
     }
 
@@ -315,7 +316,7 @@ pub(crate) fn estimate(
             // 16 cm or more. Only where the standing fit fails: standing results stay.
             Err(e) if h80 < cfg.lying_handle_h80_m && h50 < cfg.lying_handle_h50_m => {
                 let (f, n) = lying_join::fit_lying(pts, &mut join, &mut buf.standing, &cam)
-                    .map_err(|_| e)?;
+                    .map_err(|lying| e.then(lying))?;
                 posture = Posture::Lying;
                 used = n;
                 f
@@ -337,7 +338,7 @@ pub(crate) fn estimate(
     let chuck = Unit::new_normalize(basis.direction(&fit.axis));
     let camera_from_grasp =
         grasp_frame(&position, &chuck, &up).ok_or(EstimateError::OrientationUndetermined {
-            why: "chuck axis normal to the floor",
+            rule: Refusal::ChuckAxisVertical,
         })?;
     let floor_frac = support.inliers as f64 / buf.plane_pts.len().max(1) as f64;
     let c_floor = ((floor_frac - 0.1) / 0.3).clamp(0.0, 1.0);
@@ -380,7 +381,7 @@ fn check_footprint(pts: &[Pt], grip: &Vector3<f64>) -> Result<(), EstimateError>
         .sqrt();
     if near > MAX_GRIP_OFFSET_M || !(0.0..=top).contains(&g.z) {
         return Err(EstimateError::PartsNotSeparable {
-            why: "grip centre off the drill",
+            rule: Refusal::GripOffDrill,
         });
     }
     Ok(())

@@ -5,7 +5,7 @@
 //! the same way, from cross-section area). Lying, the axis runs along the grip in the
 //! floor plane and the width is the extent along the chuck.
 
-use crate::EstimateError;
+use crate::{EstimateError, Refusal};
 
 /// Slices the profile can hold (5 mm slices → 64 cm).
 pub(crate) const MAX_SLICES: usize = 128;
@@ -169,12 +169,12 @@ pub(crate) fn find_band_in(
     let last = (0..n).rev().find(|&i| valid(i));
     let (Some(first), Some(last)) = (first, last) else {
         return Err(EstimateError::PartsNotSeparable {
-            why: "empty profile",
+            rule: Refusal::EmptyProfile,
         });
     };
     if last - first < 8 {
         return Err(EstimateError::PartsNotSeparable {
-            why: "object too short",
+            rule: Refusal::ObjectTooShort,
         });
     }
     // Median of five to keep a noisy slice, or a sliver of another part, from looking like
@@ -207,7 +207,7 @@ pub(crate) fn find_band_in(
     }
     if nc == 0 {
         return Err(EstimateError::PartsNotSeparable {
-            why: "no grip core",
+            rule: Refusal::NoGripCore,
         });
     }
     let typical = *counts[..nc].select_nth_unstable(nc / 2).1;
@@ -216,7 +216,7 @@ pub(crate) fn find_band_in(
         .filter(|&i| smooth[i].is_finite() && dense(i))
         .min_by(|&a, &b| smooth[a].total_cmp(&smooth[b]))
         .ok_or(EstimateError::PartsNotSeparable {
-            why: "no grip core",
+            rule: Refusal::NoGripCore,
         })?;
     let core_width = smooth[core];
     let max_of = |r: std::ops::RangeInclusive<usize>| {
@@ -228,7 +228,7 @@ pub(crate) fn find_band_in(
     let above_width = max_of(core..=last);
     if below_width < min_contrast * core_width || above_width < min_contrast * core_width {
         return Err(EstimateError::PartsNotSeparable {
-            why: "grip not narrower than battery and body",
+            rule: Refusal::GripNotNarrower,
         });
     }
     // A part starts where the width is halfway to the part's, or already where it is
@@ -275,12 +275,12 @@ pub(crate) fn find_band_in(
     }
     if lo_i == first || hi_i == last {
         return Err(EstimateError::PartsNotSeparable {
-            why: "grip band reaches the end of the object",
+            rule: Refusal::GripBandAtEnd,
         });
     }
     if hi_i < lo_i + 2 {
         return Err(EstimateError::PartsNotSeparable {
-            why: "grip band too short",
+            rule: Refusal::GripBandTooShort,
         });
     }
     Ok(Band {

@@ -19,7 +19,7 @@ use super::ridge::{RidgeFit, fuse};
 use super::standing_grip::{GripShape, grip_centre, grip_centre_cut};
 use super::symmetry::FreeSpace;
 use super::{PartFit, Pt};
-use crate::{EstimateError, RobustConfig};
+use crate::{EstimateError, Refusal, RobustConfig};
 
 /// Reused storage of the standing fit.
 #[derive(Debug)]
@@ -81,6 +81,7 @@ pub(crate) fn fit(
         EstimateError::TooFewPoints {
             found: 0,
             needed: 4,
+            rule: Refusal::NoGripCentre,
         },
     )?;
     body.clear();
@@ -91,6 +92,7 @@ pub(crate) fn fit(
         return Err(EstimateError::TooFewPoints {
             found: body.len(),
             needed: 20,
+            rule: Refusal::TooFewBodyPoints,
         });
     }
     // The ground truth's grip starts at the battery top, below 45 % of the drill's height
@@ -99,7 +101,7 @@ pub(crate) fn fit(
     let top_m = body.iter().map(|p| p.z).fold(f32::NEG_INFINITY, f32::max) as f64;
     if band.lo as f64 > MAX_GRIP_FOOT_FRAC * top_m {
         return Err(EstimateError::PartsNotSeparable {
-            why: "grip band too high on the drill",
+            rule: Refusal::GripBandTooHigh,
         });
     }
     let range_m = g0.norm().hypot(fs.basis.origin.norm());
@@ -156,7 +158,7 @@ pub(crate) fn fit(
     // line, whose view angle decides which end is the trustworthy near one.
     let half_w = cfg.axis_strip_half_width_m;
     let (signed, _) = resolve_sign(body, g, dir, view, half_w, cfg.tip_reach_m, near_cut)
-        .map_err(|why| EstimateError::OrientationUndetermined { why })?;
+        .map_err(|rule| EstimateError::OrientationUndetermined { rule })?;
     let dir = aligned(dir, signed);
     // Off the axis, the body shows its length along it: 16 cm or more on every drill we
     // have. A line along which it spans less than 12 cm, and more across, is the plane
@@ -173,7 +175,7 @@ pub(crate) fn fit(
     };
     if runs_across {
         return Err(EstimateError::OrientationUndetermined {
-            why: "the body runs across the chuck line",
+            rule: Refusal::BodyAcrossChuckLine,
         });
     }
     let (c, s) = (fit.tilt_rad.cos(), fit.tilt_rad.sin());
