@@ -2,7 +2,7 @@
 # Per-frame results of the estimator on a fixed set, for behaviour-preserving refactors:
 #   scripts/identity.sh before/   (on the old commit)
 #   scripts/identity.sh after/    (on the new one)
-#   diff -r before after          (no output: bit-identical)
+#   scripts/identity-diff.py before after   (exit 0: bit-identical)
 # The set: the paper protocol with every drill, random seeds 0, 11 and 23, lying seed 0
 # (ground-truth boxes), and random seed 0 with the detector's boxes. Each file holds one
 # line per frame: the frame's parameters, the box used, the pose (full precision) or the

@@ -36,7 +36,7 @@ use rand_pcg::Pcg32;
 
 use crate::cloud::{PixelRect, for_each_point, stride_for};
 use crate::frame::{PlaneBasis, grasp_frame};
-use crate::plane::{PlaneParams, fit_support_plane};
+use crate::plane::{Plane, PlaneParams, fit_support_plane};
 use crate::{DepthImage, EstimateError, GraspEstimate, Posture, Refusal, RobustConfig};
 use profile::Profile;
 use segment::Segmenter;
@@ -100,15 +100,48 @@ impl RobustBuffers {
     }
 }
 
+/// The robust method, stage by stage; each stage's refusal ends it (the posture fit has its
+/// fallbacks inside [`fit_parts`]).
 pub(crate) fn estimate(
     cfg: &RobustConfig,
     buf: &mut RobustBuffers,
     depth: &DepthImage,
     rect: &PixelRect,
 ) -> Result<GraspEstimate, EstimateError> {
-    let k = depth.intrinsics;
-    // 1. Box samples, flagged when in the middle 40 % of the box (the detector centres
-    // its box on the drill; clutter enters at the edges).
+    let samples = sample_box(cfg, buf, depth, rect)?;
+    let support = support_plane(cfg, buf, depth, rect)?;
+    drill_cloud(cfg, buf, &support.basis)?;
+    let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
+    let parts = fit_parts(cfg, buf, depth, &support, samples.stride, cue)?;
+    let grasp = grasp_in_camera(&support.basis, &parts.fit)?;
+    let confidence = confidence(cfg, &support, buf.objects.len(), &parts.fit);
+    Ok(GraspEstimate {
+        camera_from_grasp: grasp.camera_from_grasp,
+        position_m: grasp.position,
+        chuck_axis: grasp.chuck,
+        floor_normal: grasp.up,
+        floor_offset_m: support.plane.offset_m,
+        posture: parts.posture,
+        confidence,
+        points_used: parts.points_used,
+    })
+}
+
+/// Stage 1's output: the box samples are in `buf.box_pts` (camera frame), flagged in
+/// `buf.central` when in the middle of the box.
+struct BoxSamples {
+    /// Pixel stride of the sampling.
+    stride: usize,
+}
+
+/// Stage 1: box samples, flagged when in the middle 40 % of the box (the detector centres
+/// its box on the drill; clutter enters at the edges).
+fn sample_box(
+    cfg: &RobustConfig,
+    buf: &mut RobustBuffers,
+    depth: &DepthImage,
+    rect: &PixelRect,
+) -> Result<BoxSamples, EstimateError> {
     let stride = stride_for(rect.area(), cfg.max_box_samples);
     let (cu, cv) = (
         (rect.u0 + rect.u1) as f32 * 0.5,
@@ -125,8 +158,25 @@ pub(crate) fn estimate(
     if buf.box_pts.is_empty() {
         return Err(EstimateError::NoValidDepth);
     }
+    Ok(BoxSamples { stride })
+}
 
-    // 2. Support plane from the box and a band beside and below it.
+/// Stage 2's output.
+struct Support {
+    plane: Plane,
+    basis: PlaneBasis,
+    /// Share of the plane samples that are its inliers.
+    inlier_frac: f64,
+}
+
+/// Stage 2: the support plane, from the box and a band beside and below it.
+fn support_plane(
+    cfg: &RobustConfig,
+    buf: &mut RobustBuffers,
+    depth: &DepthImage,
+    rect: &PixelRect,
+) -> Result<Support, EstimateError> {
+    let k = depth.intrinsics;
     buf.plane_pts.clear();
     let step = (buf.box_pts.len() / cfg.max_band_samples.max(1)).max(1);
     buf.plane_pts.extend(buf.box_pts.iter().step_by(step));
@@ -175,7 +225,20 @@ pub(crate) fn estimate(
     let plane = support.plane;
     let basis =
         PlaneBasis::new(&plane.normal, plane.offset_m).ok_or(EstimateError::NoSupportPlane)?;
+    Ok(Support {
+        plane,
+        basis,
+        inlier_frac: support.inliers as f64 / buf.plane_pts.len().max(1) as f64,
+    })
+}
 
+/// Stage 3: the drill's points, in plane coordinates, left in `buf.objects` (with every
+/// object before the component was chosen in `buf.objects_all`).
+fn drill_cloud(
+    cfg: &RobustConfig,
+    buf: &mut RobustBuffers,
+    basis: &PlaneBasis,
+) -> Result<(), EstimateError> {
     // Objects: box points above the noise margin and below any drill's height.
     buf.objects.clear();
     buf.objects_central.clear();
@@ -192,7 +255,7 @@ pub(crate) fn estimate(
         return Err(EstimateError::NoObjectAbovePlane);
     }
 
-    // 3. The drill's component.
+    // The drill's component.
     let seed = central_seed(&buf.objects, &buf.objects_central, &mut buf.heights);
     buf.central_fwd.clear();
     buf.central_fwd.extend(
@@ -202,7 +265,7 @@ pub(crate) fn estimate(
             .filter(|(_, c)| **c)
             .map(|(p, _)| p.y),
     );
-    let merge_cells = (cfg.merge_gap_m / cfg.grid_cell_m).ceil() as i32;
+    let merge_cells = merge_cells(cfg);
     buf.objects_all.clear();
     buf.objects_all.extend_from_slice(&buf.objects);
     buf.segmenter.keep_drill(
@@ -258,23 +321,66 @@ pub(crate) fn estimate(
             rule: Refusal::DrillNotFrontmost,
         });
     }
+    Ok(())
+}
 
-    // 4. Posture: a lying drill is as high as it is thick (~8 cm), a standing one ~20 cm.
-    buf.heights.clear();
-    buf.heights.extend(pts.iter().map(|p| p.z));
-    let i80 = buf.heights.len() * 4 / 5;
-    let h80 = *buf.heights.select_nth_unstable_by(i80, f32::total_cmp).1 as f64;
-    let i50 = buf.heights.len() / 2;
-    let h50 = *buf.heights.select_nth_unstable_by(i50, f32::total_cmp).1 as f64;
-    let mut posture = if h80 < cfg.lying_height_m {
+fn merge_cells(cfg: &RobustConfig) -> i32 {
+    (cfg.merge_gap_m / cfg.grid_cell_m).ceil() as i32
+}
+
+/// Stage 4: the posture the drill's heights suggest, and the percentiles it came from.
+#[derive(Debug, Clone, Copy)]
+struct PostureCue {
+    posture: Posture,
+    h80_m: f64,
+    h50_m: f64,
+}
+
+/// A lying drill is as high as it is thick (~8 cm), a standing one ~20 cm.
+fn posture_cue(cfg: &RobustConfig, pts: &[Pt], heights: &mut Vec<f32>) -> PostureCue {
+    heights.clear();
+    heights.extend(pts.iter().map(|p| p.z));
+    let i80 = heights.len() * 4 / 5;
+    let h80_m = *heights.select_nth_unstable_by(i80, f32::total_cmp).1 as f64;
+    let i50 = heights.len() / 2;
+    let h50_m = *heights.select_nth_unstable_by(i50, f32::total_cmp).1 as f64;
+    let posture = if h80_m < cfg.lying_height_m {
         Posture::Lying
     } else {
         Posture::Standing
     };
+    PostureCue {
+        posture,
+        h80_m,
+        h50_m,
+    }
+}
+
+/// Stage 5's output: the part fit, the posture it was made for and the points it used.
+struct Parts {
+    fit: PartFit,
+    posture: Posture,
+    points_used: usize,
+}
+
+/// Stage 5: the posture's fit (part split, grip centre, chuck direction and sign), with
+/// the fallbacks: standing -> lying where the heights allow it; lying -> joined pieces ->
+/// hidden grip (in [`lying_join::fit_lying`]).
+fn fit_parts(
+    cfg: &RobustConfig,
+    buf: &mut RobustBuffers,
+    depth: &DepthImage,
+    support: &Support,
+    stride: usize,
+    cue: PostureCue,
+) -> Result<Parts, EstimateError> {
+    let k = depth.intrinsics;
+    let basis = &support.basis;
+    let pts = &buf.objects;
     let fs = symmetry::FreeSpace {
         depth: depth.depth,
         k,
-        basis: &basis,
+        basis,
         tol_m: cfg.plane_tol_m + 0.005,
         tol_per_m2: 2.0 * cfg.plane_tol_per_m2,
         no_return: cfg.mirror_no_return,
@@ -284,9 +390,8 @@ pub(crate) fn estimate(
     let z_med = median_depth(&buf.box_pts, &mut buf.heights);
     let slice_m = cfg.profile_slice_m.max(3.0 * stride as f64 * z_med / k.fy);
     let spacing_per_m = stride as f64 / k.fx;
-    let mut used = pts.len();
     let cam = axis::CameraGeometry {
-        height_m: plane.offset_m,
+        height_m: support.plane.offset_m,
         spacing_per_m,
         depth_sigma_m: cfg.depth_sigma_m(z_med),
     };
@@ -298,41 +403,61 @@ pub(crate) fn estimate(
         jump_m: cfg.band_jump_m as f32,
         cell_m: cfg.grid_cell_m as f32,
         foot_m: cfg.lying_hidden_foot_m as f32,
-        merge_cells,
+        merge_cells: merge_cells(cfg),
     };
-    let fit = match posture {
-        Posture::Standing => match standing::fit(
-            cfg,
-            pts,
-            &fs,
-            slice_m as f32,
-            spacing_per_m,
-            &mut buf.standing,
-        ) {
-            Ok(f) => f,
-            // A lying drill's side handle stands up from the body and lifts the 80th
-            // percentile to a standing drill's, not the median (6-7 cm); a standing
-            // drill seen in part has a median that low only with its 80th percentile at
-            // 16 cm or more. Only where the standing fit fails: standing results stay.
-            Err(e) if h80 < cfg.lying_handle_h80_m && h50 < cfg.lying_handle_h50_m => {
-                let (f, n) = lying_join::fit_lying(pts, &mut join, &mut buf.standing, &cam)
-                    .map_err(|lying| e.then(lying))?;
-                posture = Posture::Lying;
-                used = n;
-                f
+    let lying = |join: &mut lying_join::LyingJoin, standing: &mut standing::StandingBuffers| {
+        lying_join::fit_lying(pts, join, standing, &cam).map(|(fit, points_used)| Parts {
+            fit,
+            posture: Posture::Lying,
+            points_used,
+        })
+    };
+    match cue.posture {
+        Posture::Lying => lying(&mut join, &mut buf.standing),
+        Posture::Standing => {
+            let standing = standing::fit(
+                cfg,
+                pts,
+                &fs,
+                slice_m as f32,
+                spacing_per_m,
+                &mut buf.standing,
+            );
+            match standing {
+                Ok(fit) => {
+                    check_footprint(pts, &fit.grip)?;
+                    Ok(Parts {
+                        fit,
+                        posture: Posture::Standing,
+                        points_used: pts.len(),
+                    })
+                }
+                // A lying drill's side handle stands up from the body and lifts the 80th
+                // percentile to a standing drill's, not the median (6-7 cm); a standing
+                // drill seen in part has a median that low only with its 80th percentile
+                // at 16 cm or more. Only where the standing fit fails: standing results
+                // stay.
+                Err(e)
+                    if cue.h80_m < cfg.lying_handle_h80_m && cue.h50_m < cfg.lying_handle_h50_m =>
+                {
+                    lying(&mut join, &mut buf.standing).map_err(|l| e.then(l))
+                }
+                Err(e) => Err(e),
             }
-            Err(e) => return Err(e),
-        },
-        Posture::Lying => {
-            let (f, n) = lying_join::fit_lying(pts, &mut join, &mut buf.standing, &cam)?;
-            used = n;
-            f
         }
-    };
-    if posture == Posture::Standing {
-        check_footprint(pts, &fit.grip)?;
     }
+}
 
+/// Stage 6's output, in the camera optical frame.
+struct Grasp {
+    camera_from_grasp: nalgebra::Isometry3<f64>,
+    position: Point3<f64>,
+    chuck: Unit<Vector3<f64>>,
+    up: Unit<Vector3<f64>>,
+}
+
+/// Stage 6: the grasp frame, back in the camera frame.
+fn grasp_in_camera(basis: &PlaneBasis, fit: &PartFit) -> Result<Grasp, EstimateError> {
     let up = Unit::new_unchecked(basis.up);
     let position = Point3::from(basis.point(&fit.grip));
     let chuck = Unit::new_normalize(basis.direction(&fit.axis));
@@ -340,21 +465,21 @@ pub(crate) fn estimate(
         grasp_frame(&position, &chuck, &up).ok_or(EstimateError::OrientationUndetermined {
             rule: Refusal::ChuckAxisVertical,
         })?;
-    let floor_frac = support.inliers as f64 / buf.plane_pts.len().max(1) as f64;
-    let c_floor = ((floor_frac - 0.1) / 0.3).clamp(0.0, 1.0);
-    let c_points = (pts.len() as f64 / (4.0 * cfg.min_points as f64)).min(1.0);
-    let c_parts = ((fit.contrast - 1.3) / 0.7).clamp(0.0, 1.0);
-    let confidence = (c_floor * c_points * c_parts * fit.axis_evidence).powf(0.25);
-    Ok(GraspEstimate {
+    Ok(Grasp {
         camera_from_grasp,
-        position_m: position,
-        chuck_axis: chuck,
-        floor_normal: up,
-        floor_offset_m: plane.offset_m,
-        posture,
-        confidence,
-        points_used: used,
+        position,
+        chuck,
+        up,
     })
+}
+
+/// How much the stages agreed with their models: floor support, point count, part
+/// contrast and axis evidence, each in 0..1, combined by a geometric mean.
+fn confidence(cfg: &RobustConfig, support: &Support, drill_points: usize, fit: &PartFit) -> f64 {
+    let c_floor = ((support.inlier_frac - 0.1) / 0.3).clamp(0.0, 1.0);
+    let c_points = (drill_points as f64 / (4.0 * cfg.min_points as f64)).min(1.0);
+    let c_parts = ((fit.contrast - 1.3) / 0.7).clamp(0.0, 1.0);
+    (c_floor * c_points * c_parts * fit.axis_evidence).powf(0.25)
 }
 
 /// How far in front of the kept component a point counts as another object before it.

@@ -1,0 +1,19 @@
+#!/usr/bin/env python3
+"""Compares two scripts/identity.sh outputs frame by frame: exit 1 on any difference."""
+import json, pathlib, sys
+
+a_dir, b_dir = map(pathlib.Path, sys.argv[1:3])
+bad = 0
+for a in sorted(a_dir.glob("*.frames")):
+    b = b_dir / a.name
+    la, lb = a.read_text().splitlines(), b.read_text().splitlines()
+    diff = sum(x != y for x, y in zip(la, lb)) + abs(len(la) - len(lb))
+    bad += diff
+    print(f"{a.stem}: {len(la)} frames, {diff} differ")
+    for x, y in zip(la, lb):
+        if x != y:
+            x, y = json.loads(x), json.loads(y)
+            keys = sorted(k for k in set(x) | set(y) if x.get(k) != y.get(k))
+            print("  first difference in", keys)
+            break
+sys.exit(1 if bad else 0)
