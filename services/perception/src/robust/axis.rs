@@ -18,14 +18,14 @@
 
 use nalgebra::Vector2;
 
-use super::Pt;
+use super::PlanePt;
 use super::sections::{Kasa, robust_line};
 use crate::Refusal;
 
 /// How many of `pts` (every `stride`-th, scaled back) lie in the strip through `g`
 /// along `d`, each weighted 1 - (offset / half width)^2.
 pub(crate) fn strip_score(
-    pts: &[Pt],
+    pts: &[PlanePt],
     stride: usize,
     g: Vector2<f64>,
     d: Vector2<f64>,
@@ -91,7 +91,7 @@ impl ReachHist {
 /// two short ends do not ([`Refusal::NearEndCut`]: a back cut short, or a chuck; at 0.45 m, chucks
 /// toward the camera were taken for backs this way).
 pub(crate) fn resolve_sign(
-    pts: &[Pt],
+    pts: &[PlanePt],
     g: Vector2<f64>,
     d: Vector2<f64>,
     view: Vector2<f64>,
@@ -196,7 +196,7 @@ pub(crate) struct CameraGeometry {
 /// (two passes), through the grip `g`. `h_ref` is a height near the body (conditioning
 /// only); looking (nearly) along the axis, flat end faces stand in for missing arcs.
 pub(crate) fn refine(
-    pts: &[Pt],
+    pts: &[PlanePt],
     g: Vector2<f64>,
     mut d: Vector2<f64>,
     h_ref: f64,
@@ -214,7 +214,7 @@ pub(crate) fn refine(
         refined = false;
         let mut fits = [Kasa::default(); BINS];
         let mut e_sum = [0.0f64; BINS];
-        let section = |p: &Pt| {
+        let section = |p: &PlanePt| {
             let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
             let (t, e) = (q.dot(&d), d.x * q.y - d.y * q.x);
             let b = (t - T0) / BIN_M;
@@ -374,10 +374,10 @@ mod tests {
         for i in 0..300 {
             // Back face, with depth noise along the view.
             let t = -0.075 - 0.004 * ((i % 7) as f32 - 3.0) / 3.0;
-            pts.push(Pt::new(0.01 * ((i % 5) as f32 - 2.0), t, 0.2));
+            pts.push(PlanePt::new(0.01 * ((i % 5) as f32 - 2.0), t, 0.2));
         }
         for i in 0..80 {
-            pts.push(Pt::new(0.0, -0.06 + 0.15 * i as f32 / 80.0, 0.23));
+            pts.push(PlanePt::new(0.0, -0.06 + 0.15 * i as f32 / 80.0, 0.23));
         }
         let (g, view) = (Vector2::zeros(), Vector2::y());
         // +y leads away from the camera; either starting sign must end pointing away.
@@ -387,9 +387,9 @@ mod tests {
         }
         // Seen from the front, the chuck's end comes toward the camera, reaching far, and
         // the back of the housing 7 cm the other way.
-        let flipped: Vec<Pt> = pts
+        let flipped: Vec<PlanePt> = pts
             .iter()
-            .map(|p| Pt::new(p.x, if p.y < 0.0 { -1.9 } else { -0.8 } * p.y, p.z))
+            .map(|p| PlanePt::new(p.x, if p.y < 0.0 { -1.9 } else { -0.8 } * p.y, p.z))
             .collect();
         let (s, _) = resolve_sign(&flipped, g, Vector2::y(), -view, 0.045, 0.095, false).unwrap();
         assert!(s.y > 0.9, "{s:?}");
@@ -403,7 +403,7 @@ mod tests {
         let mut pts = Vec::new();
         for i in 0..=200 {
             let t = -0.125 + 0.255 * i as f32 / 200.0;
-            pts.push(Pt::new(0.0, t, 0.23));
+            pts.push(PlanePt::new(0.0, t, 0.23));
         }
         let (g, view) = (Vector2::zeros(), Vector2::y());
         for d in [Vector2::y(), -Vector2::y()] {
@@ -411,9 +411,9 @@ mod tests {
             assert!(matches!(r, Err(Refusal::BothEndsChuckLong)), "{r:?}");
         }
         // With the far end 4 cm longer, it is the chuck.
-        let longer: Vec<Pt> = pts
+        let longer: Vec<PlanePt> = pts
             .iter()
-            .map(|p| Pt::new(p.x, if p.y > 0.0 { 1.3 } else { 1.0 } * p.y, p.z))
+            .map(|p| PlanePt::new(p.x, if p.y > 0.0 { 1.3 } else { 1.0 } * p.y, p.z))
             .collect();
         let (s, _) = resolve_sign(&longer, g, Vector2::y(), view, 0.045, 0.095, false).unwrap();
         assert!(s.y > 0.9, "{s:?}");
@@ -427,10 +427,10 @@ mod tests {
         let body = |cut_m: f32| {
             let mut pts = Vec::new();
             for i in 0..300 {
-                pts.push(Pt::new(0.01 * ((i % 5) as f32 - 2.0), -cut_m, 0.2));
+                pts.push(PlanePt::new(0.01 * ((i % 5) as f32 - 2.0), -cut_m, 0.2));
             }
             for i in 0..80 {
-                pts.push(Pt::new(0.0, -cut_m + 0.13 * i as f32 / 80.0, 0.23));
+                pts.push(PlanePt::new(0.0, -cut_m + 0.13 * i as f32 / 80.0, 0.23));
             }
             pts
         };

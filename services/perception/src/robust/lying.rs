@@ -14,15 +14,15 @@ use nalgebra::{Vector2, Vector3};
 use super::axis::{CameraGeometry, refine};
 use super::lying_sign::chuck_sign;
 use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band_in};
-use super::{PartFit, Pt, centroid_xy};
+use super::{PartFit, PlanePt, centroid_xy};
 use crate::{EstimateError, Refusal};
 
 pub(crate) fn fit(
-    pts: &[Pt],
+    pts: &[PlanePt],
     slice_m: f32,
     jump_m: f32,
     profile: &mut Profile,
-    body: &mut Vec<Pt>,
+    body: &mut Vec<PlanePt>,
     cam: &CameraGeometry,
 ) -> Result<PartFit, EstimateError> {
     let centre = centroid_xy(pts);
@@ -96,12 +96,12 @@ const SPARSE_CORE_DIV: u32 = 8;
 
 /// The points beyond the grip band on the body's side of it, for grip axis `d`'s normal.
 fn collect_body(
-    pts: &[Pt],
+    pts: &[PlanePt],
     centre: Vector2<f64>,
     d: Vector2<f64>,
     band: &Band,
     body_above: bool,
-    body: &mut Vec<Pt>,
+    body: &mut Vec<PlanePt>,
 ) {
     let m = Vector2::new(-d.y, d.x);
     body.clear();
@@ -175,7 +175,7 @@ fn grip_centre(
 /// grip band; also whether the body (longer along the chuck than the battery) is on the
 /// far side of the band.
 fn profile_along(
-    pts: &[Pt],
+    pts: &[PlanePt],
     core: CoreSearch,
     centre: Vector2<f64>,
     d: Vector2<f64>,
@@ -215,7 +215,7 @@ fn profile_along(
 
 /// How clearly the profile across direction `theta` shows a grip band (0 = none).
 fn band_contrast(
-    pts: &[Pt],
+    pts: &[PlanePt],
     core: CoreSearch,
     centre: Vector2<f64>,
     theta: f64,
@@ -233,7 +233,7 @@ fn band_contrast(
 /// Profile across `d` (slices along its normal, from the lowest point), each slice's
 /// extent along `d` and height: the view of the drill both lying fits read.
 pub(super) fn fill_across(
-    pts: &[Pt],
+    pts: &[PlanePt],
     centre: Vector2<f64>,
     d: Vector2<f64>,
     slice_m: f32,
@@ -254,7 +254,7 @@ pub(super) fn fill_across(
 /// `d` refined on the circular cross-sections of the lying drill's body, through the
 /// body's centroid (`d` itself where they do not refine it).
 pub(super) fn refined_on_body(
-    body: &[Pt],
+    body: &[PlanePt],
     d: Vector2<f64>,
     view: Vector2<f64>,
     cam: &CameraGeometry,
@@ -268,7 +268,7 @@ pub(super) fn refined_on_body(
 const CHUCK_LENGTH_M: f64 = 0.06;
 
 #[inline]
-pub(super) fn rel(p: &Pt, c: Vector2<f64>) -> Vector2<f64> {
+pub(super) fn rel(p: &PlanePt, c: Vector2<f64>) -> Vector2<f64> {
     Vector2::new(p.x as f64 - c.x, p.y as f64 - c.y)
 }
 

@@ -13,7 +13,7 @@ use super::axis::CameraGeometry;
 use super::lying::{fill_across, refined_on_body, rel};
 use super::lying_sign::chuck_sign;
 use super::profile::{MAX_SLICES, Profile};
-use super::{PartFit, Pt, centroid_xy, trimmed_range};
+use super::{PartFit, PlanePt, centroid_xy, trimmed_range};
 use crate::{EstimateError, Refusal};
 
 /// The grip meets the battery this far behind the battery's middle, along the chuck:
@@ -60,10 +60,10 @@ impl Split {
 }
 
 pub(crate) fn fit(
-    pts: &[Pt],
+    pts: &[PlanePt],
     slice_m: f32,
     profile: &mut Profile,
-    body: &mut Vec<Pt>,
+    body: &mut Vec<PlanePt>,
     scratch: &mut Vec<f32>,
     cam: &CameraGeometry,
 ) -> Result<PartFit, EstimateError> {
@@ -91,7 +91,7 @@ pub(crate) fn fit(
         return Err(not_split());
     }
     let m = Vector2::new(-s.d.y, s.d.x);
-    let across = |p: &Pt| rel(p, centre).dot(&m);
+    let across = |p: &PlanePt| rel(p, centre).dot(&m);
     let below = Part::of(
         pts.iter().filter(|p| across(p) < s.lo_m),
         centre,
@@ -187,7 +187,7 @@ fn not_split() -> EstimateError {
 /// The widest run of narrow or empty slices across direction `theta` with a part-wide
 /// strip on both sides; `None` if there is none.
 fn split(
-    pts: &[Pt],
+    pts: &[PlanePt],
     centre: Vector2<f64>,
     theta: f64,
     slice_m: f32,
@@ -242,7 +242,7 @@ struct Part {
 impl Part {
     /// Uses `scratch`.
     fn of<'a>(
-        pts: impl Iterator<Item = &'a Pt> + Clone,
+        pts: impl Iterator<Item = &'a PlanePt> + Clone,
         centre: Vector2<f64>,
         d: Vector2<f64>,
         scratch: &mut Vec<f32>,
@@ -274,14 +274,14 @@ mod tests {
     /// x (chuck toward +x, 15 cm ahead of the grip at x = 0), 6 cm across, and a battery
     /// strip 12 cm long whose middle is 2.2 cm ahead of the grip; the grip between them is
     /// hidden, leaving a 9 cm gap.
-    fn strips(battery_m: f32) -> Vec<Pt> {
+    fn strips(battery_m: f32) -> Vec<PlanePt> {
         let mut pts = Vec::new();
         let mut grid = |x0: f32, x1: f32, y0: f32, y1: f32, z: f32| {
             let mut x = x0;
             while x <= x1 {
                 let mut y = y0;
                 while y <= y1 {
-                    pts.push(Pt::new(x, y, z));
+                    pts.push(PlanePt::new(x, y, z));
                     y += 0.004;
                 }
                 x += 0.004;

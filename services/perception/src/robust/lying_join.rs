@@ -6,13 +6,13 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::Pt;
+use super::PlanePt;
 use crate::{EstimateError, Refusal};
 
 /// What [`fit_lying`] works with: the objects before the component was chosen (joined
 /// pieces are gathered there), their flags, the grid and settings.
 pub(super) struct LyingJoin<'a> {
-    pub all: &'a mut Vec<Pt>,
+    pub all: &'a mut Vec<PlanePt>,
     pub flags: &'a mut Vec<bool>,
     pub segmenter: &'a mut super::segment::Segmenter,
     pub slice_m: f32,
@@ -26,7 +26,7 @@ pub(super) struct LyingJoin<'a> {
 /// the pieces beside it, or, last, as two strips with the grip hidden between them
 /// ([`super::lying_gap`]); also the number of points used.
 pub(super) fn fit_lying(
-    pts: &[Pt],
+    pts: &[PlanePt],
     j: &mut LyingJoin,
     b: &mut super::standing::StandingBuffers,
     cam: &super::axis::CameraGeometry,
@@ -72,7 +72,7 @@ pub(super) fn fit_lying(
         }
     }
     // Last, the grip hidden altogether: two strips with a gap between them.
-    let cloud: &[Pt] = if grew { joined } else { pts };
+    let cloud: &[PlanePt] = if grew { joined } else { pts };
     super::lying_gap::fit(
         cloud,
         slice_m,
@@ -86,7 +86,7 @@ pub(super) fn fit_lying(
 }
 
 /// Sets `flags[i]` where `all[i]` is one of `sub`, an order-kept subsequence of `all`.
-pub(super) fn flag_subsequence(all: &[Pt], sub: &[Pt], flags: &mut Vec<bool>) {
+pub(super) fn flag_subsequence(all: &[PlanePt], sub: &[PlanePt], flags: &mut Vec<bool>) {
     flags.clear();
     let mut k = 0;
     for p in all {
@@ -98,8 +98,8 @@ pub(super) fn flag_subsequence(all: &[Pt], sub: &[Pt], flags: &mut Vec<bool>) {
 
 /// Centroids (floor plane) of `kept` and of the pieces `joined` adds to it; `None` where
 /// the pieces add fewer than `JOIN_MIN_FRAC` of the kept points.
-fn centroids(kept: &[Pt], joined: &[Pt]) -> Option<(Vector2<f64>, Vector2<f64>)> {
-    let sum = |v: &[Pt]| {
+fn centroids(kept: &[PlanePt], joined: &[PlanePt]) -> Option<(Vector2<f64>, Vector2<f64>)> {
+    let sum = |v: &[PlanePt]| {
         v.iter()
             .fold(Vector3::<f64>::zeros(), |a, p| a + p.cast::<f64>())
     };
@@ -115,7 +115,11 @@ fn centroids(kept: &[Pt], joined: &[Pt]) -> Option<(Vector2<f64>, Vector2<f64>)>
 /// or more, farther from the camera (their foot hidden behind the kept part) and across the
 /// chuck `axis` from it, as body and battery are; a piece ahead or behind along the axis,
 /// or in front, means the parts were misread or another object was joined.
-pub(super) fn joined_behind_across(kept: &[Pt], joined: &[Pt], axis: &Vector3<f64>) -> bool {
+pub(super) fn joined_behind_across(
+    kept: &[PlanePt],
+    joined: &[PlanePt],
+    axis: &Vector3<f64>,
+) -> bool {
     let Some((c0, added)) = centroids(kept, joined) else {
         return false;
     };
@@ -128,7 +132,7 @@ pub(super) fn joined_behind_across(kept: &[Pt], joined: &[Pt], axis: &Vector3<f6
 /// pieces' (which hold the grip and the other part). Where it is at or beyond the pieces'
 /// centroid the band was read on the far part (simulated: 0.42-0.79 when within 3 cm of
 /// the truth, 0.80-1.07 when 3-7 cm off or reversed).
-pub(super) fn grip_between(kept: &[Pt], joined: &[Pt], g: &Vector3<f64>) -> bool {
+pub(super) fn grip_between(kept: &[PlanePt], joined: &[PlanePt], g: &Vector3<f64>) -> bool {
     let Some((c0, added)) = centroids(kept, joined) else {
         return false;
     };
@@ -145,11 +149,11 @@ const GRIP_BETWEEN: std::ops::Range<f64> = 0.3..0.8;
 /// `GRIP_RADIUS_M`, most of them from the joined pieces. The part kept alone showed no
 /// grip, so the grip is what joining revealed; a centre in a void between the pieces, or
 /// on the kept part, is a band read from the gap between them.
-pub(super) fn grip_on_joined(kept: &[Pt], joined: &[Pt], g: &Vector3<f64>) -> bool {
+pub(super) fn grip_on_joined(kept: &[PlanePt], joined: &[PlanePt], g: &Vector3<f64>) -> bool {
     let g = g.cast::<f32>();
-    let r2 = |p: &&Pt| (p.x - g.x).powi(2) + (p.y - g.y).powi(2);
+    let r2 = |p: &&PlanePt| (p.x - g.x).powi(2) + (p.y - g.y).powi(2);
     let near = joined.iter().map(|p| r2(&p)).fold(f32::INFINITY, f32::min);
-    let within = |v: &[Pt]| v.iter().filter(|p| r2(p) < GRIP_RADIUS_M.powi(2)).count();
+    let within = |v: &[PlanePt]| v.iter().filter(|p| r2(p) < GRIP_RADIUS_M.powi(2)).count();
     let (all, on_kept) = (within(joined), within(kept));
     near.sqrt() <= GRIP_NEAR_M && all >= GRIP_MIN_POINTS && 2 * on_kept < all
 }
@@ -168,7 +172,7 @@ const JOIN_ALONG_MAX: f64 = 0.5;
 
 /// Whether a joined cloud still fits within a drill's footprint (its diagonal under
 /// `MAX_LYING_SPAN_M`): beyond that a neighbouring object was joined.
-pub(super) fn drill_sized(pts: &[Pt]) -> bool {
+pub(super) fn drill_sized(pts: &[PlanePt]) -> bool {
     let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
     for p in pts {
         lo = [lo[0].min(p.x), lo[1].min(p.y)];
@@ -185,10 +189,10 @@ const MAX_LYING_SPAN_M: f32 = 0.42;
 mod tests {
     use super::*;
 
-    fn strip(x0: f32, y0: f32, n: usize) -> Vec<Pt> {
+    fn strip(x0: f32, y0: f32, n: usize) -> Vec<PlanePt> {
         (0..n)
             .map(|i| {
-                Pt::new(
+                PlanePt::new(
                     x0 + 0.004 * (i % 50) as f32,
                     y0 + 0.004 * (i / 50) as f32,
                     0.05,
@@ -230,7 +234,10 @@ mod tests {
             &joined,
             &Vector3::new(0.05, 0.75, 0.04)
         ));
-        assert!(!drill_sized(&[Pt::zeros(), Pt::new(0.4, 0.2, 0.0)]));
+        assert!(!drill_sized(&[
+            PlanePt::new(0.0, 0.0, 0.0),
+            PlanePt::new(0.4, 0.2, 0.0)
+        ]));
     }
 
     #[test]

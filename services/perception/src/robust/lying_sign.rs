@@ -10,7 +10,7 @@
 
 use nalgebra::Vector2;
 
-use super::Pt;
+use super::PlanePt;
 use super::axis::ReachHist;
 
 /// Length of the end taken for its thickness.
@@ -49,7 +49,7 @@ impl End {
 /// the horizontal direction from the camera to the drill, `thickness_m` the drill's
 /// thickness (its height lying on its side, side handle aside).
 pub(crate) fn chuck_sign(
-    body: &[Pt],
+    body: &[PlanePt],
     g: Vector2<f64>,
     d: Vector2<f64>,
     view: Vector2<f64>,
@@ -88,8 +88,13 @@ pub(crate) fn chuck_sign(
 }
 
 /// Reach and end thickness of the body toward +d and -d from the grip.
-fn ends(body: &[Pt], g: Vector2<f64>, d: Vector2<f64>, thickness_m: f32) -> Option<(End, End)> {
-    let t_of = |p: &Pt| (p.x as f64 - g.x) * d.x + (p.y as f64 - g.y) * d.y;
+fn ends(
+    body: &[PlanePt],
+    g: Vector2<f64>,
+    d: Vector2<f64>,
+    thickness_m: f32,
+) -> Option<(End, End)> {
+    let t_of = |p: &PlanePt| (p.x as f64 - g.x) * d.x + (p.y as f64 - g.y) * d.y;
     let mut hist = ReachHist::default();
     for p in body {
         hist.add(t_of(p));
@@ -121,7 +126,7 @@ mod tests {
 
     /// A body strip along x at height 4-7 cm: from `back_m` behind the grip to `front_m`
     /// ahead of it, the last 3 cm ahead only 3 cm thick (the chuck).
-    fn body(back_m: f32, front_m: f32) -> Vec<Pt> {
+    fn body(back_m: f32, front_m: f32) -> Vec<PlanePt> {
         let mut pts = Vec::new();
         let mut x = -back_m;
         while x <= front_m {
@@ -131,7 +136,7 @@ mod tests {
                 (0.01, 0.07)
             };
             for k in 0..4 {
-                pts.push(Pt::new(x, 0.05, lo + (hi - lo) * k as f32 / 3.0));
+                pts.push(PlanePt::new(x, 0.05, lo + (hi - lo) * k as f32 / 3.0));
             }
             x += 0.004;
         }

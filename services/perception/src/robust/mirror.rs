@@ -18,7 +18,7 @@
 
 use nalgebra::Vector2;
 
-use super::Pt;
+use super::PlanePt;
 use super::symmetry::{FreeSpace, Sample};
 
 /// Result of [`fit_plane`].
@@ -70,7 +70,7 @@ const MAX_HALF_WIDTH_M: f32 = 0.05;
 /// to agree. `d`'s sign is kept.
 pub(crate) fn fit_plane(
     fs: &FreeSpace,
-    pts: &[Pt],
+    pts: &[PlanePt],
     g: Vector2<f64>,
     d: Vector2<f64>,
     tau_m: f64,

@@ -41,8 +41,26 @@ use crate::{DepthImage, EstimateError, GraspEstimate, Posture, Refusal, RobustCo
 use profile::Profile;
 use segment::Segmenter;
 
-/// A point in plane coordinates: x lateral, y forward, z height (metres).
-pub(crate) type Pt = Vector3<f32>;
+/// A point in support-plane coordinates: x lateral, y forward (away from the camera), z
+/// height above the plane, metres. Its own type, so that a camera-frame point (a plain
+/// `Vector3<f32>`, x right, y down, z forward) cannot be passed where one is expected.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(transparent)]
+pub(crate) struct PlanePt(pub Vector3<f32>);
+
+impl PlanePt {
+    #[cfg(test)]
+    pub fn new(x: f32, y: f32, z: f32) -> Self {
+        Self(Vector3::new(x, y, z))
+    }
+}
+
+impl std::ops::Deref for PlanePt {
+    type Target = Vector3<f32>;
+    fn deref(&self) -> &Vector3<f32> {
+        &self.0
+    }
+}
 
 /// What a posture-specific fit found, in plane coordinates.
 #[derive(Debug, Clone, Copy)]
@@ -63,10 +81,10 @@ pub(crate) struct RobustBuffers {
     mask: Vec<bool>,
     box_pts: Vec<Vector3<f32>>,
     central: Vec<bool>,
-    objects: Vec<Pt>,
+    objects: Vec<PlanePt>,
     objects_central: Vec<bool>,
     /// All the objects, before the drill's component is chosen.
-    objects_all: Vec<Pt>,
+    objects_all: Vec<PlanePt>,
     heights: Vec<f32>,
     central_fwd: Vec<f32>,
     segmenter: Segmenter,
@@ -247,7 +265,7 @@ fn drill_cloud(
         let z = p.z as f64;
         let margin = cfg.min_height_m + cfg.min_height_per_m2 * z * z;
         if q.z > margin && q.z < cfg.max_height_m {
-            buf.objects.push(q.cast::<f32>());
+            buf.objects.push(PlanePt(q.cast::<f32>()));
             buf.objects_central.push(c);
         }
     }
@@ -283,7 +301,7 @@ fn drill_cloud(
     // seen end-on, under the body) that outvoted it: choose again among the nearer points
     // only. Whatever is kept must then have at most 20 % of the middle in front of it, or
     // the drill is hidden.
-    let nearer_than = |pts: &[Pt], fwd: &[f32]| {
+    let nearer_than = |pts: &[PlanePt], fwd: &[f32]| {
         let front_m = pts.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
         fwd.iter().filter(|&&y| y < front_m - FRONT_GAP_M).count()
     };
@@ -337,7 +355,7 @@ struct PostureCue {
 }
 
 /// A lying drill is as high as it is thick (~8 cm), a standing one ~20 cm.
-fn posture_cue(cfg: &RobustConfig, pts: &[Pt], heights: &mut Vec<f32>) -> PostureCue {
+fn posture_cue(cfg: &RobustConfig, pts: &[PlanePt], heights: &mut Vec<f32>) -> PostureCue {
     heights.clear();
     heights.extend(pts.iter().map(|p| p.z));
     let i80 = heights.len() * 4 / 5;
@@ -496,7 +514,7 @@ const MAX_GRIP_OFFSET_M: f32 = 0.04;
 /// Refuses a grip centre that is not on the drill: a fit that went wrong somewhere (a
 /// wrong posture, a part taken for another) lands it off the cloud, and the arm would
 /// reach into empty space.
-fn check_footprint(pts: &[Pt], grip: &Vector3<f64>) -> Result<(), EstimateError> {
+fn check_footprint(pts: &[PlanePt], grip: &Vector3<f64>) -> Result<(), EstimateError> {
     let g = grip.cast::<f32>();
     let top = pts.iter().map(|p| p.z).fold(0.0f32, f32::max);
     let near = pts
@@ -513,7 +531,7 @@ fn check_footprint(pts: &[Pt], grip: &Vector3<f64>) -> Result<(), EstimateError>
 }
 
 /// Median (lateral, forward) of the points in the middle of the box (all if none are).
-fn central_seed(pts: &[Pt], central: &[bool], scratch: &mut Vec<f32>) -> [f32; 2] {
+fn central_seed(pts: &[PlanePt], central: &[bool], scratch: &mut Vec<f32>) -> [f32; 2] {
     let any = central.iter().any(|c| *c);
     let mut coord = |axis: usize| {
         scratch.clear();
@@ -530,7 +548,7 @@ fn central_seed(pts: &[Pt], central: &[bool], scratch: &mut Vec<f32>) -> [f32; 2
 }
 
 /// Mean floor-plane position of `pts` (not empty).
-fn centroid_xy(pts: &[Pt]) -> nalgebra::Vector2<f64> {
+fn centroid_xy(pts: &[PlanePt]) -> nalgebra::Vector2<f64> {
     pts.iter().fold(nalgebra::Vector2::zeros(), |a, p| {
         a + nalgebra::Vector2::new(p.x as f64, p.y as f64)
     }) / pts.len() as f64

@@ -11,7 +11,7 @@
 
 use nalgebra::Vector2;
 
-use super::Pt;
+use super::PlanePt;
 use super::axis::AxisFit;
 
 /// Combines the section (or mirror) direction with the ridge's (`floor`: the ridge's model
@@ -74,7 +74,7 @@ const HALF_WIDTH_M: f64 = 0.06;
 /// `pts` (the points above the grip); `sigma_m` is the depth noise at the drill's range.
 /// `None` when too few sections show a ridge.
 pub(crate) fn ridge(
-    pts: &[Pt],
+    pts: &[PlanePt],
     g: Vector2<f64>,
     d: Vector2<f64>,
     sigma_m: f64,
@@ -98,12 +98,12 @@ pub(crate) fn ridge(
 
 /// (slope, inliers, span, slope standard error) of the line through the section tops.
 fn ridge_once(
-    pts: &[Pt],
+    pts: &[PlanePt],
     g: Vector2<f64>,
     d: Vector2<f64>,
     sigma_m: f64,
 ) -> Option<(f64, usize, f64, f64)> {
-    let section = |p: &Pt| {
+    let section = |p: &PlanePt| {
         let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
         let (t, e) = (q.dot(&d), d.x * q.y - d.y * q.x);
         let b = (t - T0) / BIN_M;
@@ -273,7 +273,7 @@ mod tests {
                 let a = -1.4 + j as f64 * 1.7 / 25.0; // angle from the crest
                 let (e, z) = (0.03 * a.sin(), 0.2 + 0.03 * a.cos());
                 let q = d * t + n * e;
-                pts.push(Pt::new(q.x as f32, q.y as f32, z as f32));
+                pts.push(PlanePt::new(q.x as f32, q.y as f32, z as f32));
             }
         }
         let start = Vector2::new((th + 0.1).cos(), (th + 0.1).sin());

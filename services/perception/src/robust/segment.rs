@@ -6,7 +6,7 @@
 //! jumps such as chuck face vs. body seen from the front). The drill is the component with
 //! most points in the middle of the detector box.
 
-use nalgebra::Vector3;
+use super::PlanePt;
 
 /// Grid side in cells (64 × 1.5 cm ≈ 1 m, far more than a drill).
 pub(crate) const GRID: usize = 64;
@@ -55,7 +55,7 @@ impl Segmenter {
     /// chosen one are merged into it. Returns the number of components found.
     pub fn keep_drill(
         &mut self,
-        points: &mut Vec<Vector3<f32>>,
+        points: &mut Vec<PlanePt>,
         central: &[bool],
         seed: [f32; 2],
         cell_m: f32,
@@ -176,17 +176,17 @@ mod tests {
         for i in 0..20 {
             for j in 0..5 {
                 // drill-like blob around (0, 1)
-                pts.push(Vector3::new(i as f32 * 0.004, 1.0 + j as f32 * 0.004, 0.1));
+                pts.push(PlanePt::new(i as f32 * 0.004, 1.0 + j as f32 * 0.004, 0.1));
                 central.push(true);
                 // distractor 20 cm to the right
-                pts.push(Vector3::new(0.2 + i as f32 * 0.004, 1.0, 0.05));
+                pts.push(PlanePt::new(0.2 + i as f32 * 0.004, 1.0, 0.05));
                 central.push(false);
             }
         }
         let mut seg = Segmenter::new(1000);
         // a floating piece 6 cm in front of the drill (a chuck face seen head-on)
         for i in 0..5 {
-            pts.push(Vector3::new(0.03 + i as f32 * 0.004, 0.93, 0.2));
+            pts.push(PlanePt::new(0.03 + i as f32 * 0.004, 0.93, 0.2));
             central.push(true);
         }
         let n = seg.keep_drill(&mut pts, &central, [0.04, 1.0], 0.015, 0.05, 6);

@@ -18,7 +18,7 @@ use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band, find_band
 use super::ridge::{RidgeFit, fuse};
 use super::standing_grip::{GripShape, grip_centre, grip_centre_cut};
 use super::symmetry::FreeSpace;
-use super::{PartFit, Pt};
+use super::{PartFit, PlanePt};
 use crate::{EstimateError, Refusal, RobustConfig};
 
 /// Reused storage of the standing fit.
@@ -26,8 +26,8 @@ use crate::{EstimateError, Refusal, RobustConfig};
 pub(crate) struct StandingBuffers {
     pub profile: Box<Profile>,
     pub grip: Box<Profile>,
-    pub body: Vec<Pt>,
-    pub lower: Vec<Pt>,
+    pub body: Vec<PlanePt>,
+    pub lower: Vec<PlanePt>,
     /// Scratch for [`span_m`] and the hidden-grip fit's strip lengths.
     pub spans: Vec<f32>,
 }
@@ -38,7 +38,7 @@ const MAX_GRIP_FOOT_FRAC: f64 = 0.48;
 
 pub(crate) fn fit(
     cfg: &RobustConfig,
-    pts: &[Pt],
+    pts: &[PlanePt],
     fs: &FreeSpace,
     slice_m: f32,
     spacing_per_m: f64,
@@ -197,7 +197,7 @@ fn band_of(
     profile: &Profile,
     width: &[f32],
     jump_m: f32,
-    pts: &[Pt],
+    pts: &[PlanePt],
 ) -> Result<(Band, bool), EstimateError> {
     let top = pts.iter().map(|p| p.z).fold(f32::NEG_INFINITY, f32::max);
     let first = find_band(profile, width, 1.3, jump_m);
@@ -220,8 +220,8 @@ fn band_of(
 struct AxisContext<'a> {
     cfg: &'a RobustConfig,
     fs: &'a FreeSpace<'a>,
-    body: &'a [Pt],
-    lower: &'a [Pt],
+    body: &'a [PlanePt],
+    lower: &'a [PlanePt],
     /// The body's end toward the camera may be cut off by its minimum range.
     near_cut: bool,
     view: Vector2<f64>,
@@ -293,7 +293,7 @@ impl AxisContext<'_> {
     /// the sections (the plane across the drill, seen from the side, can agree as well).
     fn mirror_direction(
         &self,
-        pts: &[Pt],
+        pts: &[PlanePt],
         g: Vector2<f64>,
         d1: Vector2<f64>,
         fused: Vector2<f64>,
@@ -448,7 +448,7 @@ const NO_PLANE_HITS: usize = 20;
 const MAX_END_ON_WIDTH_M: f64 = 0.185;
 
 /// Extent of `pts` along `d` from the 2nd to the 98th percentile.
-fn span_m(pts: &[Pt], g: Vector2<f64>, d: Vector2<f64>, scratch: &mut Vec<f32>) -> f64 {
+fn span_m(pts: &[PlanePt], g: Vector2<f64>, d: Vector2<f64>, scratch: &mut Vec<f32>) -> f64 {
     scratch.clear();
     let (gx, gy, dx, dy) = (g.x as f32, g.y as f32, d.x as f32, d.y as f32);
     scratch.extend(pts.iter().map(|p| (p.x - gx) * dx + (p.y - gy) * dy));

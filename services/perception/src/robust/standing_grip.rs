@@ -3,7 +3,7 @@
 
 use nalgebra::Vector2;
 
-use super::Pt;
+use super::PlanePt;
 use super::profile::{Band, MAX_SLICES, Profile};
 
 /// Centre of the grip's cross-sections (plane x-y), averaged over the slices inside the
@@ -103,7 +103,7 @@ fn robust_mean(c: &[(Vector2<f64>, f64)], gate_m: f64) -> Option<Vector2<f64>> {
 /// in every slice and nothing is cut.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn grip_centre_cut(
-    pts: &[Pt],
+    pts: &[PlanePt],
     band: &Band,
     view: Vector2<f64>,
     lat: Vector2<f64>,
@@ -116,7 +116,7 @@ pub(super) fn grip_centre_cut(
     let (lo, hi) = (band.lo + 0.5 * slice, band.hi - 0.5 * slice);
     let n_sl = band.last + 1 - band.first;
     let mut front = [f32::NEG_INFINITY; MAX_SLICES];
-    let along = |p: &Pt| ((p.x as f64 - g0.x) * d.x + (p.y as f64 - g0.y) * d.y) as f32;
+    let along = |p: &PlanePt| ((p.x as f64 - g0.x) * d.x + (p.y as f64 - g0.y) * d.y) as f32;
     // z >= lo: truncation is the floor.
     let idx = |z: f32| (((z - lo) / slice) as isize).clamp(0, n_sl as isize - 1) as usize;
     for p in pts.iter().filter(|p| p.z >= lo && p.z < hi) {

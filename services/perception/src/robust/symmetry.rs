@@ -14,7 +14,7 @@
 use nalgebra::{Vector2, Vector3};
 use shared_types::CameraIntrinsics;
 
-use super::Pt;
+use super::PlanePt;
 use crate::frame::PlaneBasis;
 
 /// Looks reflected points up in the depth image.
@@ -39,7 +39,7 @@ impl FreeSpace<'_> {
     #[allow(clippy::too_many_arguments)]
     pub fn search(
         &self,
-        pts: &[Pt],
+        pts: &[PlanePt],
         g: Vector2<f64>,
         start: f64,
         step: f64,
@@ -92,7 +92,7 @@ pub(crate) struct Sample {
 
 impl Sample {
     /// Every `stride`-th of `pts` (raised so that at most [`MAX_SAMPLE`] are kept).
-    pub fn new(fs: &FreeSpace, pts: &[Pt], stride: usize) -> Self {
+    pub fn new(fs: &FreeSpace, pts: &[PlanePt], stride: usize) -> Self {
         let stride = stride.max(pts.len().div_ceil(MAX_SAMPLE)).max(1);
         let mut s = Self {
             plane: [[0.0; 2]; MAX_SAMPLE],
