@@ -19,7 +19,7 @@
 use nalgebra::Vector2;
 
 use super::PlanePt;
-use super::sections::{Kasa, robust_line};
+use super::sections::{Centre, Kasa, robust_line};
 use crate::Refusal;
 
 /// How many of `pts` (every `stride`-th, scaled back) lie in the strip through `g`
@@ -265,8 +265,7 @@ pub(crate) fn refine(
         let chuck_from = last_bin.map_or(f64::INFINITY, |lb| {
             T0 + (lb as f64 + 1.0) * BIN_M - chuck_length_m
         });
-        // Section centres (t, lateral centre, weight, in the chuck region, height).
-        let mut centres = [(0.0, 0.0, 0.0, false, 0.0); BINS];
+        let mut centres = [Centre::default(); BINS];
         let mut nc = 0;
         sections = 0;
         for (i, f) in fits.iter().enumerate() {
@@ -291,19 +290,33 @@ pub(crate) fn refine(
                     let in_chuck = t >= chuck_from;
                     let kasa = f.solve().filter(|_| in_chuck);
                     let (cx, cy) = kasa.map_or((cx, cy), |(kx, ky, _, _)| (kx, ky));
-                    (t, cx, 1.0, in_chuck, cy + h_ref)
+                    Centre {
+                        t_m: t,
+                        lateral_m: cx,
+                        weight: 1.0,
+                        in_chuck,
+                        height_m: cy + h_ref,
+                    }
                 }
                 // An end face seen head-on is symmetric about the axis: use its middle.
-                false if axial => (t, e_sum[i] / f.n, 0.5, false, f64::NAN),
+                false if axial => Centre {
+                    t_m: t,
+                    lateral_m: e_sum[i] / f.n,
+                    weight: 0.5,
+                    in_chuck: false,
+                    height_m: f64::NAN,
+                },
                 false => continue,
             };
             nc += 1;
         }
         let centres = &centres[..nc];
-        let chuck_iter = || centres.iter().filter(|c| c.3);
+        let chuck_iter = || centres.iter().filter(|c| c.in_chuck);
         let n_chuck = chuck_iter().count();
-        let chuck_span = chuck_iter().map(|c| c.0).fold(f64::NEG_INFINITY, f64::max)
-            - chuck_iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
+        let chuck_span = chuck_iter()
+            .map(|c| c.t_m)
+            .fold(f64::NEG_INFINITY, f64::max)
+            - chuck_iter().map(|c| c.t_m).fold(f64::INFINITY, f64::min);
         // The chuck's sections are true circles (the ground truth's axis is fitted to
         // them), the motor housing's only roughly round; but a line through the chuck
         // alone is short and noisy. All sections count, the chuck's double, and the grip
@@ -315,20 +328,19 @@ pub(crate) fn refine(
         let mut chuck = [(0.0, 0.0); BINS];
         let mut k = 0;
         for c in chuck_iter() {
-            chuck[k] = (c.0, c.4);
+            chuck[k] = (c.t_m, c.height_m);
             k += 1;
         }
         let n_chuck = k;
-        if let Some(p) = line.filter(|p| p[3] < MAX_SLOPE_ERROR) {
-            let delta = p[2].atan();
+        if let Some(line) = line.filter(|l| l.beta_se < MAX_SLOPE_ERROR) {
+            let delta = line.beta.atan();
             // Seen from the side the search is loose and many sections correct it; a large
             // correction from a few sections is a side handle's: keep the direction.
             if delta.abs() > MAX_CORRECTION_RAD && sections < 5 {
                 break;
             }
             refined = true;
-            let (s, c) = delta.sin_cos();
-            d = Vector2::new(c * d.x - s * d.y, s * d.x + c * d.y).normalize();
+            d = super::rotate(d, delta).normalize();
         }
         tilt = fit_tilt(&chuck[..n_chuck]);
     }

@@ -14,6 +14,7 @@ use nalgebra::{Vector2, Vector3};
 use super::axis::{CameraGeometry, refine};
 use super::lying_sign::chuck_sign;
 use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band_in};
+use super::stats::median;
 use super::{PartFit, PlanePt, centroid_xy};
 use crate::{EstimateError, Refusal};
 
@@ -270,9 +271,4 @@ const CHUCK_LENGTH_M: f64 = 0.06;
 #[inline]
 pub(super) fn rel(p: &PlanePt, c: Vector2<f64>) -> Vector2<f64> {
     Vector2::new(p.x as f64 - c.x, p.y as f64 - c.y)
-}
-
-fn median(v: &mut [f32]) -> f32 {
-    let mid = v.len() / 2;
-    *v.select_nth_unstable_by(mid, f32::total_cmp).1
 }

@@ -28,6 +28,7 @@ mod sections;
 mod segment;
 mod standing;
 mod standing_grip;
+mod stats;
 mod symmetry;
 
 use nalgebra::{Point3, Unit, Vector3};
@@ -359,9 +360,8 @@ fn posture_cue(cfg: &RobustConfig, pts: &[PlanePt], heights: &mut Vec<f32>) -> P
     heights.clear();
     heights.extend(pts.iter().map(|p| p.z));
     let i80 = heights.len() * 4 / 5;
-    let h80_m = *heights.select_nth_unstable_by(i80, f32::total_cmp).1 as f64;
-    let i50 = heights.len() / 2;
-    let h50_m = *heights.select_nth_unstable_by(i50, f32::total_cmp).1 as f64;
+    let h80_m = stats::nth(heights, i80) as f64;
+    let h50_m = stats::median(heights) as f64;
     let posture = if h80_m < cfg.lying_height_m {
         Posture::Lying
     } else {
@@ -547,6 +547,11 @@ fn central_seed(pts: &[PlanePt], central: &[bool], scratch: &mut Vec<f32>) -> [f
     [coord(0), coord(1)]
 }
 
+/// `d` turned by `angle_rad` about the plane's up (counter-clockwise seen from above).
+pub(crate) fn rotate(d: nalgebra::Vector2<f64>, angle_rad: f64) -> nalgebra::Vector2<f64> {
+    nalgebra::UnitComplex::new(angle_rad) * d
+}
+
 /// Mean floor-plane position of `pts` (not empty).
 fn centroid_xy(pts: &[PlanePt]) -> nalgebra::Vector2<f64> {
     pts.iter().fold(nalgebra::Vector2::zeros(), |a, p| {
@@ -571,6 +576,5 @@ fn trimmed_range(v: &mut [f32]) -> Option<(f32, f32)> {
 fn median_depth(pts: &[Vector3<f32>], scratch: &mut Vec<f32>) -> f64 {
     scratch.clear();
     scratch.extend(pts.iter().map(|p| p.z));
-    let mid = scratch.len() / 2;
-    *scratch.select_nth_unstable_by(mid, f32::total_cmp).1 as f64
+    stats::median(scratch) as f64
 }

@@ -13,6 +13,7 @@ use nalgebra::Vector2;
 
 use super::PlanePt;
 use super::axis::AxisFit;
+use super::stats::median;
 
 /// Combines the section (or mirror) direction with the ridge's (`floor`: the ridge's model
 /// error as a slope, added to its standard error). Where they agree within
@@ -34,8 +35,7 @@ pub(crate) fn fuse(fit: &AxisFit, ridge: Option<&RidgeFit>, floor: f64) -> (Vect
     if delta.abs() > 8f64.to_radians() {
         return (if r.is_tight() { r.dir } else { fit.dir }, agreement);
     }
-    let (s, c) = (delta * w_ridge / (w_ridge + w_fit)).sin_cos();
-    let d = Vector2::new(c * fit.dir.x - s * fit.dir.y, s * fit.dir.x + c * fit.dir.y);
+    let d = super::rotate(fit.dir, delta * w_ridge / (w_ridge + w_fit));
     (d, agreement)
 }
 
@@ -84,8 +84,7 @@ pub(crate) fn ridge(
     for _ in 0..2 {
         let fit = ridge_once(pts, g, d, sigma_m)?;
         let delta = fit.0.atan();
-        let (s, c) = delta.sin_cos();
-        d = Vector2::new(c * d.x - s * d.y, s * d.x + c * d.y).normalize();
+        d = super::rotate(d, delta).normalize();
         out = Some(RidgeFit {
             dir: d,
             inliers: fit.1,
@@ -192,11 +191,6 @@ fn ridge_once(
     }
     let s_res = (sr2 / (sw - 2.0).max(1.0)).sqrt().max(0.0005);
     Some((b, sw as usize, t_max - t_min, s_res / var_t.sqrt()))
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    let mid = v.len() / 2;
-    *v.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// Least-squares parabola z = a + b e + c e^2 through a section's top points.

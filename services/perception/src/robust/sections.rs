@@ -1,9 +1,29 @@
 //! Cross-sections of the body across a candidate chuck direction: an algebraic circle
 //! per section, and the robust line through the section centres.
 
-/// A section centre: (t along the axis, lateral centre e, weight, in the chuck region,
-/// centre height).
-pub(crate) type Centre = (f64, f64, f64, bool, f64);
+/// The centre of one cross-section across a candidate chuck line.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct Centre {
+    /// Along the line from the grip, metres.
+    pub t_m: f64,
+    /// The centre's lateral offset from the line, metres.
+    pub lateral_m: f64,
+    pub weight: f64,
+    /// In the chuck region, whose sections are true circles.
+    pub in_chuck: bool,
+    /// The centre's height above the support plane (NaN for an end face seen head-on).
+    pub height_m: f64,
+}
+
+/// The lines `lateral = alpha + beta t` through the section centres, one intercept per part
+/// and one slope, with the slope's standard error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SectionLine {
+    pub alpha_chuck_m: f64,
+    pub alpha_housing_m: f64,
+    pub beta: f64,
+    pub beta_se: f64,
+}
 
 /// Running sums of the algebraic (Kasa) circle fit of one section, in (lateral, height).
 #[derive(Debug, Clone, Copy, Default)]
@@ -60,8 +80,7 @@ impl Kasa {
     }
 }
 
-/// (alpha_chuck, alpha_housing, beta, standard error of beta) of the lines
-/// e = alpha_part + beta t through the section centres: the chuck's sections and the motor housing's each get their
+/// The lines e = alpha_part + beta t through the section centres: the chuck's sections and the motor housing's each get their
 /// own intercept, because a housing that is not round puts its half-disc centres a
 /// constant few millimetres off the axis, which would tilt a single line by degrees;
 /// the housing still lends its length to the slope. The chuck counts double; the grip
@@ -78,7 +97,7 @@ pub(crate) fn robust_line(
     anchor: f64,
     sigma_m: f64,
     consensus: bool,
-) -> Option<[f64; 4]> {
+) -> Option<SectionLine> {
     type C = Centre;
     // Weighted least squares for (alpha_chuck, alpha_housing, beta).
     let fit = |weight: &dyn Fn(&C) -> f64| -> Option<[f64; 3]> {
@@ -98,14 +117,14 @@ pub(crate) fn robust_line(
             if w <= 0.0 {
                 continue;
             }
-            let x = if c.3 {
-                nalgebra::Vector3::new(1.0, 0.0, c.0)
+            let x = if c.in_chuck {
+                nalgebra::Vector3::new(1.0, 0.0, c.t_m)
             } else {
-                nalgebra::Vector3::new(0.0, 1.0, c.0)
+                nalgebra::Vector3::new(0.0, 1.0, c.t_m)
             };
-            add(x, c.1, w);
-            let r = if c.3 { &mut tc } else { &mut th };
-            *r = (r.0.min(c.0), r.1.max(c.0));
+            add(x, c.lateral_m, w);
+            let r = if c.in_chuck { &mut tc } else { &mut th };
+            *r = (r.0.min(c.t_m), r.1.max(c.t_m));
         }
         // A part without sections keeps its intercept out of the system.
         for i in 0..2 {
@@ -146,8 +165,8 @@ pub(crate) fn robust_line(
         if wi > 0.0 {
             let r = residual(c, &p);
             sw += wi;
-            st += wi * c.0;
-            stt += wi * c.0 * c.0;
+            st += wi * c.t_m;
+            stt += wi * c.t_m * c.t_m;
             sr2 += wi * r * r;
             n += 1.0;
         }
@@ -158,18 +177,23 @@ pub(crate) fn robust_line(
         .sqrt()
         .max(0.3 * sigma_m + 0.0003);
     let se_beta = s_res / (var_t / sw.max(1e-12) * n).max(1e-12).sqrt();
-    Some([p[0], p[1], p[2], se_beta])
+    Some(SectionLine {
+        alpha_chuck_m: p[0],
+        alpha_housing_m: p[1],
+        beta: p[2],
+        beta_se: se_beta,
+    })
 }
 
 /// A section's weight before reweighting: the chuck's sections are true circles and
 /// count double.
 fn base_weight(c: &Centre) -> f64 {
-    if c.3 { 2.0 * c.2 } else { c.2 }
+    if c.in_chuck { 2.0 * c.weight } else { c.weight }
 }
 
 /// Lateral offset of a section centre from the line (alpha_chuck, alpha_housing, beta).
 fn residual(c: &Centre, p: &[f64; 3]) -> f64 {
-    c.1 - if c.3 { p[0] } else { p[1] } - p[2] * c.0
+    c.lateral_m - if c.in_chuck { p[0] } else { p[1] } - p[2] * c.t_m
 }
 
 /// [`base_weight`] times Tukey's biweight of the residual at `scale`.
@@ -196,8 +220,8 @@ fn consensus_line(centres: &[Centre], tol_m: f64) -> Option<[f64; 3]> {
         for (k, chuck) in [true, false].into_iter().enumerate() {
             let mut r = [(0.0f64, 0.0f64); MAX];
             let mut n = 0;
-            for c in centres.iter().filter(|c| c.3 == chuck) {
-                r[n] = (c.1 - beta * c.0, base_weight(c));
+            for c in centres.iter().filter(|c| c.in_chuck == chuck) {
+                r[n] = (c.lateral_m - beta * c.t_m, base_weight(c));
                 n += 1;
             }
             if n == 0 {
@@ -267,7 +291,13 @@ mod tests {
                 } else {
                     0.0
                 };
-                (t, alpha + beta * t + clamp + ripple(i), 1.0, chuck, 0.2)
+                Centre {
+                    t_m: t,
+                    lateral_m: alpha + beta * t + clamp + ripple(i),
+                    weight: 1.0,
+                    in_chuck: chuck,
+                    height_m: 0.2,
+                }
             })
             .collect()
     }
@@ -279,10 +309,11 @@ mod tests {
         let plain = robust_line(&c, 0.0, 0.002, false).unwrap();
         let cons = robust_line(&c, 0.0, 0.002, true).unwrap();
         // The shifted run pulls the noise-scaled Tukey fit by over half a degree...
-        assert!((plain[2] - beta).abs() > 0.01, "{plain:?}");
+        assert!((plain.beta - beta).abs() > 0.01, "{plain:?}");
         // ... and the consensus line stays on the others.
-        assert!((cons[2] - beta).abs() < 0.002, "{cons:?}");
-        assert!((cons[0] + 0.001).abs() < 0.0005 && (cons[1] - 0.003).abs() < 0.0005);
+        assert!((cons.beta - beta).abs() < 0.002, "{cons:?}");
+        assert!((cons.alpha_chuck_m + 0.001).abs() < 0.0005);
+        assert!((cons.alpha_housing_m - 0.003).abs() < 0.0005);
     }
 
     #[test]
@@ -290,15 +321,18 @@ mod tests {
         let c: Vec<Centre> = side_view(-0.03)
             .into_iter()
             .map(|mut c| {
-                if (0.055..0.095).contains(&c.0) {
-                    c.1 += 0.005;
+                if (0.055..0.095).contains(&c.t_m) {
+                    c.lateral_m += 0.005;
                 }
                 c
             })
             .collect();
         let plain = robust_line(&c, 0.0, 0.002, false).unwrap();
         let cons = robust_line(&c, 0.0, 0.002, true).unwrap();
-        assert!((plain[2] + 0.03).abs() < 0.002, "{plain:?}");
-        assert!((cons[2] - plain[2]).abs() < 0.001, "{cons:?} vs {plain:?}");
+        assert!((plain.beta + 0.03).abs() < 0.002, "{plain:?}");
+        assert!(
+            (cons.beta - plain.beta).abs() < 0.001,
+            "{cons:?} vs {plain:?}"
+        );
     }
 }

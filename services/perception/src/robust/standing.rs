@@ -464,8 +464,7 @@ fn aligned(d: Vector2<f64>, like: Vector2<f64>) -> Vector2<f64> {
 fn slerp(a: Vector2<f64>, b: Vector2<f64>, w: f64) -> Vector2<f64> {
     let b = aligned(b, a);
     let delta = (a.x * b.y - a.y * b.x).atan2(a.dot(&b)) * w;
-    let (s, c) = delta.sin_cos();
-    Vector2::new(c * a.x - s * a.y, s * a.x + c * a.y)
+    super::rotate(a, delta)
 }
 
 fn angle(d: Vector2<f64>) -> f64 {
