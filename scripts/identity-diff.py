@@ -1,12 +1,26 @@
 #!/usr/bin/env python3
-"""Compares two scripts/identity.sh outputs frame by frame: exit 1 on any difference."""
+"""Compares two scripts/identity.sh outputs frame by frame: exit 1 on any difference.
+
+scripts/identity-diff.py A B [KEY ...] ignores the named keys of each frame's `estimate`
+(fields added since A was made)."""
 import json, pathlib, sys
 
 a_dir, b_dir = map(pathlib.Path, sys.argv[1:3])
+ignored = set(sys.argv[3:])
+
+
+def strip(line):
+    p = json.loads(line)
+    for k in ignored:
+        (p.get("estimate") or {}).pop(k, None)
+    return json.dumps(p, sort_keys=True)
+
+
 bad = 0
 for a in sorted(a_dir.glob("*.frames")):
     b = b_dir / a.name
-    la, lb = a.read_text().splitlines(), b.read_text().splitlines()
+    la = [strip(x) for x in a.read_text().splitlines()]
+    lb = [strip(x) for x in b.read_text().splitlines()]
     diff = sum(x != y for x, y in zip(la, lb)) + abs(len(la) - len(lb))
     bad += diff
     print(f"{a.stem}: {len(la)} frames, {diff} differ")

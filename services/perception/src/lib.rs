@@ -86,6 +86,39 @@ pub struct GraspEstimate {
     pub confidence: f64,
     /// Drill points the estimate was computed from.
     pub points_used: usize,
+    /// What the confidence was made from (robust method only).
+    pub evidence: Option<Evidence>,
+}
+
+/// Which fit of the robust method produced a pose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FitPath {
+    Standing,
+    /// The lying fit on the drill's component.
+    Lying,
+    /// Lying, on the component joined with the pieces beside it.
+    LyingJoined,
+    /// Lying, with the grip hidden between two strips.
+    LyingHiddenGrip,
+}
+
+/// The robust method's evidence for a pose, each term in 0..1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Evidence {
+    /// Share of the floor samples on the support plane.
+    pub floor: f64,
+    /// Drill points against four times the minimum.
+    pub points: f64,
+    /// Width contrast of the grip against its neighbours.
+    pub parts: f64,
+    /// Support of the chuck axis and its sign.
+    pub axis: f64,
+    /// How clearly the chuck end was told from the other.
+    pub sign_margin: f64,
+    pub path: FitPath,
+    /// Geometric mean of floor, points, parts and axis.
+    pub raw: f64,
 }
 
 impl GraspEstimate {

@@ -205,5 +205,6 @@ pub(crate) fn estimate(
         posture: Posture::Standing,
         confidence,
         points_used: buf.points.len(),
+        evidence: None,
     })
 }

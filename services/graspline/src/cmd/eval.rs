@@ -89,6 +89,8 @@ pub struct EstimateOut {
     pub posture: graspline_perception::Posture,
     pub confidence: f64,
     pub points_used: usize,
+    /// What the confidence was made from (robust method).
+    pub evidence: Option<graspline_perception::Evidence>,
 }
 
 #[derive(Debug, Serialize)]
@@ -325,6 +327,7 @@ pub fn evaluate(
                 posture: est.posture,
                 confidence: est.confidence,
                 points_used: est.points_used,
+                evidence: est.evidence,
             });
             p.position_error_m = Some(metrics::position_error_m(
                 &est.position_m,

@@ -175,6 +175,8 @@ pub(crate) fn fit(
         axis: Vector3::new(dir.x, dir.y, 0.0),
         contrast: CONTRAST,
         axis_evidence: 0.5 + 0.5 * margin,
+        sign_margin: margin,
+        path: crate::FitPath::LyingHiddenGrip,
     })
 }
 

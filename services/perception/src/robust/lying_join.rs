@@ -61,6 +61,10 @@ pub(super) fn fit_lying(
                     && grip_on_joined(pts, joined, &f.grip)
                     && grip_between(pts, joined, &f.grip) =>
             {
+                let f = super::PartFit {
+                    path: crate::FitPath::LyingJoined,
+                    ..f
+                };
                 return Ok((f, joined.len()));
             }
             Ok(_) => {

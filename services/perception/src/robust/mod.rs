@@ -38,7 +38,9 @@ use rand_pcg::Pcg32;
 use crate::cloud::{PixelRect, for_each_point, stride_for};
 use crate::frame::{PlaneBasis, grasp_frame};
 use crate::plane::{Plane, PlaneParams, fit_support_plane};
-use crate::{DepthImage, EstimateError, GraspEstimate, Posture, Refusal, RobustConfig};
+use crate::{
+    DepthImage, EstimateError, Evidence, FitPath, GraspEstimate, Posture, Refusal, RobustConfig,
+};
 use profile::Profile;
 use segment::Segmenter;
 
@@ -73,6 +75,9 @@ pub(crate) struct PartFit {
     pub contrast: f64,
     /// 0..1 support of the axis and its sign.
     pub axis_evidence: f64,
+    /// 0..1 how clearly the chuck end was told from the other.
+    pub sign_margin: f64,
+    pub path: FitPath,
 }
 
 /// Reused storage of the robust method.
@@ -133,7 +138,7 @@ pub(crate) fn estimate(
     let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
     let parts = fit_parts(cfg, buf, depth, &support, samples.stride, cue)?;
     let grasp = grasp_in_camera(&support.basis, &parts.fit)?;
-    let confidence = confidence(cfg, &support, buf.objects.len(), &parts.fit);
+    let evidence = evidence(cfg, &support, buf.objects.len(), &parts.fit);
     Ok(GraspEstimate {
         camera_from_grasp: grasp.camera_from_grasp,
         position_m: grasp.position,
@@ -141,8 +146,9 @@ pub(crate) fn estimate(
         floor_normal: grasp.up,
         floor_offset_m: support.plane.offset_m,
         posture: parts.posture,
-        confidence,
+        confidence: evidence.raw,
         points_used: parts.points_used,
+        evidence: Some(evidence),
     })
 }
 
@@ -492,12 +498,20 @@ fn grasp_in_camera(basis: &PlaneBasis, fit: &PartFit) -> Result<Grasp, EstimateE
 }
 
 /// How much the stages agreed with their models: floor support, point count, part
-/// contrast and axis evidence, each in 0..1, combined by a geometric mean.
-fn confidence(cfg: &RobustConfig, support: &Support, drill_points: usize, fit: &PartFit) -> f64 {
-    let c_floor = ((support.inlier_frac - 0.1) / 0.3).clamp(0.0, 1.0);
-    let c_points = (drill_points as f64 / (4.0 * cfg.min_points as f64)).min(1.0);
-    let c_parts = ((fit.contrast - 1.3) / 0.7).clamp(0.0, 1.0);
-    (c_floor * c_points * c_parts * fit.axis_evidence).powf(0.25)
+/// contrast and axis evidence, each in 0..1, and their geometric mean.
+fn evidence(cfg: &RobustConfig, support: &Support, drill_points: usize, fit: &PartFit) -> Evidence {
+    let floor = ((support.inlier_frac - 0.1) / 0.3).clamp(0.0, 1.0);
+    let points = (drill_points as f64 / (4.0 * cfg.min_points as f64)).min(1.0);
+    let parts = ((fit.contrast - 1.3) / 0.7).clamp(0.0, 1.0);
+    Evidence {
+        floor,
+        points,
+        parts,
+        axis: fit.axis_evidence,
+        sign_margin: fit.sign_margin,
+        path: fit.path,
+        raw: (floor * points * parts * fit.axis_evidence).powf(0.25),
+    }
 }
 
 /// How far in front of the kept component a point counts as another object before it.

@@ -186,6 +186,8 @@ pub(crate) fn fit(
         axis_evidence: (0.5 * strip_frac + 0.5 * (fit.sections as f64 / 6.0).min(1.0))
             * (0.5 + 0.5 * sign_margin)
             * (0.5 + 0.5 * agreement),
+        sign_margin,
+        path: crate::FitPath::Standing,
     })
 }
 
