@@ -17,6 +17,7 @@
 //! buffer, so `estimate` does not allocate once the first frame of a size has been seen.
 
 mod cloud;
+mod confidence;
 mod config;
 mod error;
 mod frame;
@@ -81,8 +82,9 @@ pub struct GraspEstimate {
     /// `d` of the support plane `n·p + d = 0` in the camera frame: the camera's height above it.
     pub floor_offset_m: f64,
     pub posture: Posture,
-    /// 0..1: how much the stages that produced this estimate agreed with their models
-    /// (floor support, point count, part contrast, axis evidence). Below ~0.3, distrust.
+    /// 0..1. Robust method: the estimated probability that the pose is within 2 cm and
+    /// 10 deg of the truth, calibrated from [`Evidence`] (see `confidence.rs`); paper
+    /// method: how well its k-means parts and point count held up (not a probability).
     pub confidence: f64,
     /// Drill points the estimate was computed from.
     pub points_used: usize,

@@ -52,6 +52,9 @@ pub struct EvalArgs {
     /// The detector used by --boxes detector.
     #[command(flatten)]
     pub detector: DetectorArgs,
+    /// Draw the confidence reliability diagram (PNG) here.
+    #[arg(long)]
+    pub reliability_png: Option<PathBuf>,
 }
 
 /// One evaluated frame, as written to the JSON report.
@@ -78,6 +81,28 @@ pub struct Pattern {
     pub box_xyxy_px: Option<[f32; 4]>,
     /// What the estimator returned, in the camera optical frame.
     pub estimate: Option<EstimateOut>,
+}
+
+impl Pattern {
+    /// A frame of `drill` not evaluated yet.
+    pub fn empty(drill: &str) -> Self {
+        Self {
+            drill: drill.into(),
+            params: Map::new(),
+            detected: false,
+            estimated: false,
+            position_error_m: None,
+            orientation_error_deg: None,
+            orientation_error_3d_deg: None,
+            confidence: None,
+            failure: None,
+            failure_detail: None,
+            refusals: Vec::new(),
+            refusal_stage: None,
+            box_xyxy_px: None,
+            estimate: None,
+        }
+    }
 }
 
 /// A returned pose, in the camera optical frame (REP 103: x right, y down, z forward).
@@ -107,6 +132,8 @@ struct Summary {
     /// Refused frames per first rule, per stage of it, and per rule anywhere in the chain
     /// of fallbacks.
     refusals: RefusalSummary,
+    /// Per confidence bin: poses and their share within 2 cm / 10 deg.
+    reliability: super::reliability::Reliability,
     position_error_m: Stats,
     orientation_error_deg: Stats,
     orientation_error_3d_deg: Stats,
@@ -224,6 +251,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
             .collect();
         println!("refused, by first rule: {}", list.join(", "));
     }
+    super::reliability::print(&summary.reliability);
+    if let Some(png) = &args.reliability_png {
+        super::reliability::draw(&summary.reliability, png)?;
+        println!("wrote {}", png.display());
+    }
     let report = Report {
         method,
         scenario,
@@ -270,25 +302,13 @@ pub fn evaluate(
     truth: &GroundTruth,
     detector: Option<&mut OrtDetector>,
 ) -> Pattern {
-    let mut p = Pattern {
-        drill: truth
+    let mut p = Pattern::empty(
+        &truth
             .drill
             .as_ref()
             .map_or_else(|| "none".into(), |d| d.name.clone()),
-        params: truth.params.clone(),
-        detected: false,
-        estimated: false,
-        position_error_m: None,
-        orientation_error_deg: None,
-        orientation_error_3d_deg: None,
-        confidence: None,
-        failure: None,
-        failure_detail: None,
-        refusals: Vec::new(),
-        refusal_stage: None,
-        box_xyxy_px: None,
-        estimate: None,
-    };
+    );
+    p.params = truth.params.clone();
     let Some(d) = &truth.drill else {
         p.failure = Some("no_drill_in_ground_truth".into());
         return p;
@@ -372,6 +392,7 @@ fn summarize(patterns: &[Pattern]) -> Summary {
             ok as f64 / patterns.len() as f64
         },
         refusals: RefusalSummary::of(patterns),
+        reliability: super::reliability::table(patterns),
         position_error_m: stats(|p| p.position_error_m),
         orientation_error_deg: stats(|p| p.orientation_error_deg),
         orientation_error_3d_deg: stats(|p| p.orientation_error_3d_deg),

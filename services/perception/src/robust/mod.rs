@@ -1,20 +1,34 @@
-//! The robust method.
+//! The robust method, as [`estimate`] runs it:
 //!
-//! 1. Sample the box on a pixel stride (≤ `max_box_samples` points) and the floor band
-//!    around and below it.
-//! 2. Support plane by RANSAC over normals within `max_plane_tilt_deg` of the camera's up,
-//!    preferring the lowest plane; points above it (past a depth-dependent noise margin)
-//!    are the objects.
-//! 3. Connected components of a floor-plane occupancy grid; the drill is the component
-//!    with most points in the middle of the box, or, where more than a few of those lie
-//!    in front of it (a drill seen end-on, background filling the box beside it), the one
-//!    with most of the nearer points.
-//! 4. Posture from the height of the drill's points; then [`standing`] or [`lying`] (with
-//!    [`lying_join`] for a drill split on the grid and [`lying_gap`] for one whose grip is
-//!    hidden).
+//! ```text
+//!  depth + box (camera frame)
+//!      │ sample_box ........ box samples, the middle 40 % flagged        NoValidDepth
+//!      ▼
+//!  support_plane ......... RANSAC over normals within max_plane_tilt_deg  NoSupportPlane
+//!      │                   of the camera's up, the lowest plane preferred
+//!      ▼
+//!  drill_cloud ........... points above the plane, in plane coordinates   NoObjectAbovePlane,
+//!      │                   (PlanePt); the drill's component on a floor    TooFewDrillPoints,
+//!      │                   grid, chosen again among nearer points         DrillNotFrontmost
+//!      ▼
+//!  posture_cue ........... 80th / 50th percentile heights
+//!      ▼
+//!  fit_parts ──standing──▶ standing::fit: part split (profile), grip      PartSplit, GripCentre,
+//!      │                   centre, chuck direction (mirror, sections,     ChuckDirection and
+//!      │                   ridge), sign                                   ChuckSign rules
+//!      │   └─ refused, low enough ─▶ lying (below)
+//!      └────lying─────────▶ lying::fit ─▶ joined pieces (lying_join) ─▶  each refusal kept:
+//!                           hidden grip (lying_gap)                       FallbacksRefused
+//!      ▼
+//!  grasp_in_camera ....... grasp frame back in the camera frame           ChuckAxisVertical
+//!      ▼
+//!  evidence + confidence . floor, points, parts, axis, sign margin, fit
+//!                          path -> calibrated P(within 2 cm / 10 deg)
+//! ```
 //!
-//! Internally points are in plane coordinates (x lateral, y forward away from the camera,
-//! z height above the support), converted back to the camera frame at the end.
+//! Every refusal names its rule ([`crate::Refusal`]); a rule is decided in one place.
+//! Internally points are in plane coordinates ([`PlanePt`]: x lateral, y forward away from
+//! the camera, z height above the support), converted back to the camera frame at the end.
 
 mod axis;
 mod lying;
@@ -146,7 +160,7 @@ pub(crate) fn estimate(
         floor_normal: grasp.up,
         floor_offset_m: support.plane.offset_m,
         posture: parts.posture,
-        confidence: evidence.raw,
+        confidence: crate::confidence::calibrated(&evidence),
         points_used: parts.points_used,
         evidence: Some(evidence),
     })

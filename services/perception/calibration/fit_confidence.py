@@ -1,0 +1,131 @@
+#!/usr/bin/env python3
+"""Fits the robust method's calibrated confidence on `graspline eval` reports.
+
+    python3 fit_confidence.py DEV.json [DEV.json ...] > table.txt
+
+Each frame with a pose is a sample: the label is "within 2 cm and 10 deg" (position error
+and the floor-plane orientation error of the paper's equations), the features are those of
+`features()` from the pose's evidence. The model is a logistic regression, fitted by Newton's
+method with a small ridge (no third-party packages). It prints the coefficients in the order
+of `FEATURES`, for `services/perception/src/confidence.rs`, and the reliability table on the
+files given. Run it on the development set only; check the result with `graspline eval` on
+the held-out set (services/perception/README.md, "Tuning discipline").
+"""
+import json
+import math
+import sys
+
+GOOD_POSITION_M = 0.02
+GOOD_ORIENTATION_DEG = 10.0
+FLOOR = 0.02  # terms are clamped to [0, 1]; logs of zero are taken at this
+FEATURES = [
+    "bias",
+    "ln_floor",
+    "ln_points",
+    "ln_parts",
+    "ln_axis",
+    "sign_margin",
+    "lying",
+    "lying_joined",
+    "lying_hidden_grip",
+]
+RIDGE = 1e-3
+
+
+def features(ev):
+    ln = lambda v: math.log(max(v, FLOOR))
+    path = ev["path"]
+    return [
+        1.0,
+        ln(ev["floor"]),
+        ln(ev["points"]),
+        ln(ev["parts"]),
+        ln(ev["axis"]),
+        ev["sign_margin"],
+        1.0 if path == "lying" else 0.0,
+        1.0 if path == "lying_joined" else 0.0,
+        1.0 if path == "lying_hidden_grip" else 0.0,
+    ]
+
+
+def samples(paths):
+    for path in paths:
+        for p in json.load(open(path))["patterns"]:
+            est = p.get("estimate")
+            if not est or not est.get("evidence"):
+                continue
+            good = (
+                p["position_error_m"] <= GOOD_POSITION_M
+                and p["orientation_error_deg"] <= GOOD_ORIENTATION_DEG
+            )
+            yield features(est["evidence"]), 1.0 if good else 0.0, p
+
+
+def sigmoid(z):
+    return 1.0 / (1.0 + math.exp(-max(-40.0, min(40.0, z))))
+
+
+def solve(a, b):
+    """Gaussian elimination with partial pivoting (a is small and square)."""
+    n = len(b)
+    m = [row[:] + [b[i]] for i, row in enumerate(a)]
+    for c in range(n):
+        piv = max(range(c, n), key=lambda r: abs(m[r][c]))
+        m[c], m[piv] = m[piv], m[c]
+        for r in range(n):
+            if r != c and m[c][c] != 0.0:
+                f = m[r][c] / m[c][c]
+                for k in range(c, n + 1):
+                    m[r][k] -= f * m[c][k]
+    return [m[i][n] / m[i][i] for i in range(n)]
+
+
+def fit(xs, ys):
+    n = len(FEATURES)
+    w = [0.0] * n
+    for _ in range(50):
+        grad = [0.0] * n
+        hess = [[0.0] * n for _ in range(n)]
+        for x, y in zip(xs, ys):
+            p = sigmoid(sum(wi * xi for wi, xi in zip(w, x)))
+            g = p - y
+            h = p * (1.0 - p)
+            for i in range(n):
+                grad[i] += g * x[i]
+                for j in range(n):
+                    hess[i][j] += h * x[i] * x[j]
+        for i in range(1, n):
+            grad[i] += RIDGE * len(xs) * w[i]
+            hess[i][i] += RIDGE * len(xs)
+        step = solve(hess, grad)
+        w = [wi - si for wi, si in zip(w, step)]
+        if max(abs(s) for s in step) < 1e-9:
+            break
+    return w
+
+
+def main():
+    data = list(samples(sys.argv[1:]))
+    xs = [d[0] for d in data]
+    ys = [d[1] for d in data]
+    w = fit(xs, ys)
+    print(f"# {len(xs)} poses, {sum(ys):.0f} within 2 cm / 10 deg")
+    for name, v in zip(FEATURES, w):
+        print(f"{name} = {v!r}")
+    bins = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.01]
+    print("# confidence bin: count, share good, worst position m / orientation deg")
+    for lo, hi in zip(bins, bins[1:]):
+        sel = [
+            (y, p)
+            for x, y, p in data
+            if lo <= sigmoid(sum(wi * xi for wi, xi in zip(w, x))) < hi
+        ]
+        if sel:
+            good = sum(y for y, _ in sel) / len(sel)
+            wp = max(p["position_error_m"] for _, p in sel)
+            wo = max(p["orientation_error_deg"] for _, p in sel)
+            print(f"# [{lo:.1f}, {min(hi, 1.0):.1f}): {len(sel)}, {good:.3f}, {wp:.3f} / {wo:.1f}")
+
+
+if __name__ == "__main__":
+    main()
