@@ -6,7 +6,9 @@
 Each frame with a pose is a sample: the label is "within 2 cm and 10 deg" (position error
 and the floor-plane orientation error of the paper's equations), the features are those of
 `features()` from the pose's evidence. The model is a logistic regression, fitted by Newton's
-method with a small ridge (no third-party packages). It prints the coefficients in the order
+method with a small ridge (no third-party packages). More evidence must never lower the
+confidence: an evidence term whose coefficient comes out negative (collinear terms can do
+that) is fixed at 0 and the rest refitted. It prints the coefficients in the order
 of `FEATURES`, for `services/perception/src/confidence.rs`, and the reliability table on the
 files given. Run it on the development set only; check the result with `graspline eval` on
 the held-out set (services/perception/README.md, "Tuning discipline").
@@ -28,7 +30,11 @@ FEATURES = [
     "lying",
     "lying_joined",
     "lying_hidden_grip",
+    "near_min_range",
 ]
+# Coefficients that must not be negative: evidence for a good pose.
+NON_NEGATIVE = {"ln_floor", "ln_points", "ln_parts", "ln_axis", "sign_margin"}
+NEAR_RANGE_M = 0.2
 RIDGE = 1e-3
 
 
@@ -45,6 +51,7 @@ def features(ev):
         1.0 if path == "lying" else 0.0,
         1.0 if path == "lying_joined" else 0.0,
         1.0 if path == "lying_hidden_grip" else 0.0,
+        min(max((NEAR_RANGE_M - ev["beyond_min_range_m"]) / NEAR_RANGE_M, 0.0), 1.0),
     ]
 
 
@@ -81,7 +88,23 @@ def solve(a, b):
 
 
 def fit(xs, ys):
+    """Newton's method on the free coefficients; `fixed` ones stay 0."""
+    fixed = set()
+    while True:
+        w = fit_free(xs, ys, fixed)
+        neg = [
+            i
+            for i, name in enumerate(FEATURES)
+            if name in NON_NEGATIVE and i not in fixed and w[i] < 0.0
+        ]
+        if not neg:
+            return w
+        fixed.add(min(neg, key=lambda i: w[i]))
+
+
+def fit_free(xs, ys, fixed):
     n = len(FEATURES)
+    xs = [[0.0 if i in fixed else v for i, v in enumerate(x)] for x in xs]
     w = [0.0] * n
     for _ in range(50):
         grad = [0.0] * n
@@ -97,6 +120,12 @@ def fit(xs, ys):
         for i in range(1, n):
             grad[i] += RIDGE * len(xs) * w[i]
             hess[i][i] += RIDGE * len(xs)
+        for i in fixed:
+            grad[i] = 0.0
+            hess[i] = [0.0] * n
+            for j in range(n):
+                hess[j][i] = 0.0
+            hess[i][i] = 1.0
         step = solve(hess, grad)
         w = [wi - si for wi, si in zip(w, step)]
         if max(abs(s) for s in step) < 1e-9:

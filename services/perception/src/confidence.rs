@@ -1,8 +1,9 @@
 //! The robust method's confidence: an estimate of the probability that a pose is within
 //! 2 cm and 10 deg (floor-plane angle) of the truth, from its [`Evidence`].
 //!
-//! A logistic regression on the logs of the evidence terms, the sign margin and which fit
-//! produced the pose. The coefficients were fitted by
+//! A logistic regression on the logs of the evidence terms, the sign margin, which fit
+//! produced the pose and how near the camera's minimum range it is; no evidence term may
+//! lower it (the axis term, collinear with the others, came out at 0). The coefficients were fitted by
 //! `services/perception/calibration/fit_confidence.py` on the development set only (random
 //! scenes, seeds 0-9, 500 frames each, 20 % lying, every drill, the shipped detector's
 //! boxes: 4,670 poses) and are checked on the held-out set (seeds 1000-1009) by
@@ -12,6 +13,8 @@ use crate::{Evidence, FitPath};
 
 /// Evidence terms are clamped to [0, 1]; a log of zero is taken at this.
 const LOG_FLOOR: f64 = 0.02;
+/// Within this of the camera's minimum range, an end of the drill may be cut off.
+const NEAR_RANGE_M: f64 = 0.2;
 
 /// The fitted coefficients, in the script's `FEATURES` order.
 struct Coefficients {
@@ -24,20 +27,23 @@ struct Coefficients {
     lying: f64,
     lying_joined: f64,
     lying_hidden_grip: f64,
+    /// Per unit of `near_min_range` (0 from 20 cm beyond the minimum range, 1 at it).
+    near_min_range: f64,
 }
 
 /// `fit_confidence.py /tmp/cal/dev_detector_{0..9}.json` (seeds 0-9, `--count 500
 /// --lying 0.2 --boxes detector`).
 const FITTED: Coefficients = Coefficients {
-    bias: 3.1669033736529015,
-    ln_floor: 0.3181319037393416,
-    ln_points: 0.4147953847041482,
-    ln_parts: 1.0485575822227649,
-    ln_axis: -0.1399398860405551,
-    sign_margin: 1.0346181813805846,
-    lying: -2.173273977373933,
-    lying_joined: -1.2008805087461214,
-    lying_hidden_grip: -2.140177406150282,
+    bias: 3.2801220753313807,
+    ln_floor: 0.3170486403588715,
+    ln_points: 0.41748278431757885,
+    ln_parts: 1.0460670353260997,
+    ln_axis: 0.0,
+    sign_margin: 0.9882475139396374,
+    lying: -2.2316215652601676,
+    lying_joined: -1.2338832457209137,
+    lying_hidden_grip: -2.1899115437192043,
+    near_min_range: -0.4007958327457516,
 };
 
 /// The calibrated confidence of a pose with evidence `e`, in (0, 1).
@@ -56,6 +62,7 @@ pub(crate) fn calibrated(e: &Evidence) -> f64 {
         + c.ln_parts * ln(e.parts)
         + c.ln_axis * ln(e.axis)
         + c.sign_margin * e.sign_margin
+        + c.near_min_range * ((NEAR_RANGE_M - e.beyond_min_range_m) / NEAR_RANGE_M).clamp(0.0, 1.0)
         + path;
     let p = 1.0 / (1.0 + (-z).exp());
     // NaN evidence (it cannot arise from clamped terms) must not read as confident.
@@ -74,6 +81,7 @@ mod tests {
             axis: all,
             sign_margin: all,
             path,
+            beyond_min_range_m: 0.5,
             raw: all,
         }
     }

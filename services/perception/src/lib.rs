@@ -119,6 +119,9 @@ pub struct Evidence {
     /// How clearly the chuck end was told from the other.
     pub sign_margin: f64,
     pub path: FitPath,
+    /// The grip centre's range beyond the camera's minimum range (`min_range_m`), metres:
+    /// near it, an end of the drill may be cut off.
+    pub beyond_min_range_m: f64,
     /// Geometric mean of floor, points, parts and axis.
     pub raw: f64,
 }

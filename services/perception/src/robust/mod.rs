@@ -152,7 +152,8 @@ pub(crate) fn estimate(
     let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
     let parts = fit_parts(cfg, buf, depth, &support, samples.stride, cue)?;
     let grasp = grasp_in_camera(&support.basis, &parts.fit)?;
-    let evidence = evidence(cfg, &support, buf.objects.len(), &parts.fit);
+    let mut evidence = evidence(cfg, &support, buf.objects.len(), &parts.fit);
+    evidence.beyond_min_range_m = grasp.position.coords.norm() - cfg.min_range_m;
     Ok(GraspEstimate {
         camera_from_grasp: grasp.camera_from_grasp,
         position_m: grasp.position,
@@ -524,6 +525,7 @@ fn evidence(cfg: &RobustConfig, support: &Support, drill_points: usize, fit: &Pa
         axis: fit.axis_evidence,
         sign_margin: fit.sign_margin,
         path: fit.path,
+        beyond_min_range_m: f64::INFINITY,
         raw: (floor * points * parts * fit.axis_evidence).powf(0.25),
     }
 }
