@@ -155,8 +155,9 @@ pub struct RobustConfig {
     /// nearer is the back of the motor housing.
     pub tip_reach_m: f64,
     /// Nearest depth the camera returns (0.4 m for a Kinect-like structured-light camera;
-    /// 0 if it sees down to the lens). Within 2 cm of it, the end of the drill toward
-    /// the camera may be cut off, and how far it reaches says nothing.
+    /// 0 if it sees down to the lens). Where 20 or more of the drill's body points lie
+    /// within 5 mm of it, its end toward the camera is taken as cut off there, and how far
+    /// it reaches says nothing (`standing.rs`, `NEAR_CUT_POINTS` / `NEAR_CUT_MARGIN_M`).
     pub min_range_m: f64,
     /// Depth noise the fits allow for, sigma(z) = a + b (z - 0.4)^2 + c z^2 (axial noise
     /// plus disparity quantisation of a structured-light camera; 0 for an ideal one).

@@ -204,9 +204,7 @@ pub(crate) fn refine(
     view: Vector2<f64>,
     camera: &CameraGeometry,
 ) -> AxisFit {
-    const BINS: usize = 48;
-    const BIN_M: f64 = 0.01;
-    const T0: f64 = -0.16;
+    use super::sections::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
     let mut tilt = 0.0;
     let mut sections = 0;
     let mut refined = false;

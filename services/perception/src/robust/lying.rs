@@ -13,7 +13,7 @@ use nalgebra::{Vector2, Vector3};
 
 use super::axis::{CameraGeometry, refine};
 use super::lying_sign::chuck_sign;
-use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band_in};
+use super::profile::{Band, CoreSearch, MAX_SLICES, MIN_PART_CONTRAST, Profile, find_band_in};
 use super::stats::median;
 use super::{PartFit, PlanePt, centroid_xy};
 use crate::{EstimateError, Refusal};
@@ -25,6 +25,7 @@ pub(crate) fn fit(
     profile: &mut Profile,
     body: &mut Vec<PlanePt>,
     cam: &CameraGeometry,
+    chuck_length_m: f64,
 ) -> Result<PartFit, EstimateError> {
     let centre = centroid_xy(pts);
     let view = centre.try_normalize(1e-9).unwrap_or(Vector2::y());
@@ -71,7 +72,7 @@ pub(crate) fn fit(
             rule: Refusal::LyingTooFewBodyPoints,
         });
     }
-    let d = refined_on_body(body, d, view, cam);
+    let d = refined_on_body(body, d, view, cam, chuck_length_m);
     let (band, body_above) = profile_along(pts, core, centre, d, slice_m, jump_m, profile)?;
     let grip = grip_centre(profile, &band, body_above, centre, d)?;
     collect_body(pts, centre, d, &band, body_above, body);
@@ -193,7 +194,13 @@ fn profile_along(
             *w = s.s_max - s.s_min;
         }
     }
-    let band = find_band_in(profile, &width[..profile.len], 1.3, jump_m, core)?;
+    let band = find_band_in(
+        profile,
+        &width[..profile.len],
+        MIN_PART_CONTRAST as f32,
+        jump_m,
+        core,
+    )?;
     let ratio = band.above_width / band.below_width;
     if !(0.87..1.15).contains(&ratio) {
         return Ok((band, ratio > 1.0));
@@ -261,14 +268,12 @@ pub(super) fn refined_on_body(
     d: Vector2<f64>,
     view: Vector2<f64>,
     cam: &CameraGeometry,
+    chuck_length_m: f64,
 ) -> Vector2<f64> {
     let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / body.len() as f64;
-    let fit = refine(body, centroid_xy(body), d, h_ref, CHUCK_LENGTH_M, view, cam);
+    let fit = refine(body, centroid_xy(body), d, h_ref, chuck_length_m, view, cam);
     if fit.refined { fit.dir } else { d }
 }
-
-/// Length of the chuck's end of a lying drill's body taken as circular sections.
-const CHUCK_LENGTH_M: f64 = 0.06;
 
 #[inline]
 pub(super) fn rel(p: &PlanePt, c: Vector2<f64>) -> Vector2<f64> {

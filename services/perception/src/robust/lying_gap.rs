@@ -66,6 +66,7 @@ pub(crate) fn fit(
     body: &mut Vec<PlanePt>,
     scratch: &mut Vec<f32>,
     cam: &CameraGeometry,
+    chuck_length_m: f64,
 ) -> Result<PartFit, EstimateError> {
     let n = pts.len() as f64;
     let centre = centroid_xy(pts);
@@ -136,7 +137,7 @@ pub(crate) fn fit(
 
     // The direction refined on the body's sections, as for a lying drill in full view.
     let view = centre.try_normalize(1e-9).unwrap_or(Vector2::y());
-    let d = refined_on_body(body, s.d, view, cam);
+    let d = refined_on_body(body, s.d, view, cam, chuck_length_m);
     // The gap is widest within a few degrees of the strips' normal (at most 8° off on the
     // simulated drills); sections that turn the line further followed something else.
     if d.dot(&s.d).abs() < MAX_TURN_COS {
@@ -313,6 +314,7 @@ mod tests {
             &mut body,
             &mut scratch,
             &camera(),
+            crate::RobustConfig::default().chuck_length_m,
         )
     }
 

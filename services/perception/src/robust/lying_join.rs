@@ -20,6 +20,8 @@ pub(super) struct LyingJoin<'a> {
     pub cell_m: f32,
     pub foot_m: f32,
     pub merge_cells: i32,
+    /// The chuck's length along the body (`RobustConfig::chuck_length_m`).
+    pub chuck_length_m: f64,
 }
 
 /// The lying fit on the drill's component `pts`, or, where that fails, on it joined with
@@ -32,8 +34,17 @@ pub(super) fn fit_lying(
     cam: &super::axis::CameraGeometry,
 ) -> Result<(super::PartFit, usize), EstimateError> {
     let (slice_m, jump_m) = (j.slice_m, j.jump_m);
-    let first = super::lying::fit(pts, slice_m, jump_m, &mut b.profile, &mut b.body, cam)
-        .and_then(|f| super::check_footprint(pts, &f.grip).map(|_| f));
+    let chuck_m = j.chuck_length_m;
+    let first = super::lying::fit(
+        pts,
+        slice_m,
+        jump_m,
+        &mut b.profile,
+        &mut b.body,
+        cam,
+        chuck_m,
+    )
+    .and_then(|f| super::check_footprint(pts, &f.grip).map(|_| f));
     let e = match first {
         Ok(f) => return Ok((f, pts.len())),
         Err(e) => e,
@@ -53,8 +64,16 @@ pub(super) fn fit_lying(
     let grew = joined.len() > pts.len() && drill_sized(joined);
     let mut e = e;
     if grew {
-        let f = super::lying::fit(joined, slice_m, jump_m, &mut b.profile, &mut b.body, cam)
-            .and_then(|f| super::check_footprint(joined, &f.grip).map(|_| f));
+        let f = super::lying::fit(
+            joined,
+            slice_m,
+            jump_m,
+            &mut b.profile,
+            &mut b.body,
+            cam,
+            chuck_m,
+        )
+        .and_then(|f| super::check_footprint(joined, &f.grip).map(|_| f));
         match f {
             Ok(f)
                 if joined_behind_across(pts, joined, &f.axis)
@@ -84,6 +103,7 @@ pub(super) fn fit_lying(
         &mut b.body,
         &mut b.spans,
         cam,
+        chuck_m,
     )
     .map(|f| (f, cloud.len()))
     .map_err(|gap| e.then(gap))

@@ -443,6 +443,7 @@ fn fit_parts(
         cell_m: cfg.grid_cell_m as f32,
         foot_m: cfg.lying_hidden_foot_m as f32,
         merge_cells: merge_cells(cfg),
+        chuck_length_m: cfg.chuck_length_m,
     };
     let lying = |join: &mut lying_join::LyingJoin, standing: &mut standing::StandingBuffers| {
         lying_join::fit_lying(pts, join, standing, &cam).map(|(fit, points_used)| Parts {
@@ -517,7 +518,7 @@ fn grasp_in_camera(basis: &PlaneBasis, fit: &PartFit) -> Result<Grasp, EstimateE
 fn evidence(cfg: &RobustConfig, support: &Support, drill_points: usize, fit: &PartFit) -> Evidence {
     let floor = ((support.inlier_frac - 0.1) / 0.3).clamp(0.0, 1.0);
     let points = (drill_points as f64 / (4.0 * cfg.min_points as f64)).min(1.0);
-    let parts = ((fit.contrast - 1.3) / 0.7).clamp(0.0, 1.0);
+    let parts = ((fit.contrast - profile::MIN_PART_CONTRAST) / 0.7).clamp(0.0, 1.0);
     Evidence {
         floor,
         points,

@@ -65,9 +65,8 @@ impl RidgeFit {
     }
 }
 
-const BINS: usize = 48;
-const BIN_M: f64 = 0.01;
-const T0: f64 = -0.16;
+use super::sections::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
+
 const HALF_WIDTH_M: f64 = 0.06;
 
 /// Refines the direction `d` through grip `g` from the top points of 1 cm sections of

@@ -1,6 +1,13 @@
 //! Cross-sections of the body across a candidate chuck direction: an algebraic circle
 //! per section, and the robust line through the section centres.
 
+/// Cross-sections across a candidate chuck line are 1 cm bins along it, from 16 cm behind
+/// the grip to 32 cm ahead. Shared by the sections' circles ([`super::axis::refine`]) and
+/// the top ridge ([`super::ridge`]), which had their own copies.
+pub(crate) const SECTION_BINS: usize = 48;
+pub(crate) const SECTION_BIN_M: f64 = 0.01;
+pub(crate) const SECTION_T0_M: f64 = -0.16;
+
 /// The centre of one cross-section across a candidate chuck line.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub(crate) struct Centre {

@@ -14,7 +14,9 @@ use nalgebra::{Vector2, Vector3};
 
 use super::axis::{AxisFit, CameraGeometry, SIDE_VIEW_COS, refine, resolve_sign, strip_score};
 use super::mirror::{NEAR, WIDE, fit_plane};
-use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band, find_band_in};
+use super::profile::{
+    Band, CoreSearch, MAX_SLICES, MIN_PART_CONTRAST, Profile, find_band, find_band_in,
+};
 use super::ridge::{RidgeFit, fuse};
 use super::standing_grip::{GripShape, grip_centre, grip_centre_cut};
 use super::symmetry::FreeSpace;
@@ -202,7 +204,7 @@ fn band_of(
     pts: &[PlanePt],
 ) -> Result<(Band, bool), EstimateError> {
     let top = pts.iter().map(|p| p.z).fold(f32::NEG_INFINITY, f32::max);
-    let first = find_band(profile, width, 1.3, jump_m);
+    let first = find_band(profile, width, MIN_PART_CONTRAST as f32, jump_m);
     if let Ok(b) = first
         && (b.lo as f64) <= MAX_GRIP_FOOT_FRAC * top as f64
     {
@@ -213,7 +215,7 @@ fn band_of(
         to: 0.45,
         sparse_div: 4,
     };
-    find_band_in(profile, width, 1.3, jump_m, low)
+    find_band_in(profile, width, MIN_PART_CONTRAST as f32, jump_m, low)
         .map(|b| (b, true))
         .or(first.map(|b| (b, false)))
 }
