@@ -20,6 +20,7 @@ use nalgebra::Vector2;
 
 use super::PlanePt;
 use super::sections::{Centre, Kasa, robust_line};
+use super::tuning::{MAX_CORRECTION_RAD, MAX_SLOPE_ERROR, SIDE_VIEW_COS};
 use crate::Refusal;
 
 /// How many of `pts` (every `stride`-th, scaled back) lie in the strip through `g`
@@ -173,14 +174,6 @@ pub(crate) struct AxisFit {
     pub refined: bool,
 }
 
-const MAX_CORRECTION_RAD: f64 = 0.2;
-/// Seen within this of square to the axis (|cos| of the view to it, 17°), the sections
-/// are the only evidence of the direction (the mirror plane has nothing to compare), and
-/// their line is also taken by consensus (see [`robust_line`]).
-pub(crate) const SIDE_VIEW_COS: f64 = 0.3;
-/// Standard error of the section line's slope (tan of the angle) above which it is noise.
-const MAX_SLOPE_ERROR: f64 = 0.07;
-
 /// Where the camera is and how densely it samples, for the sections' half-disc model.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct CameraGeometry {
@@ -204,7 +197,7 @@ pub(crate) fn refine(
     view: Vector2<f64>,
     camera: &CameraGeometry,
 ) -> AxisFit {
-    use super::sections::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
+    use super::tuning::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
     let mut tilt = 0.0;
     let mut sections = 0;
     let mut refined = false;

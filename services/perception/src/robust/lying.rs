@@ -13,8 +13,10 @@ use nalgebra::{Vector2, Vector3};
 
 use super::axis::{CameraGeometry, refine};
 use super::lying_sign::chuck_sign;
-use super::profile::{Band, CoreSearch, MAX_SLICES, MIN_PART_CONTRAST, Profile, find_band_in};
+use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band_in};
 use super::stats::median;
+use super::tuning::MIN_PART_CONTRAST;
+use super::tuning::SPARSE_CORE_DIV;
 use super::{PartFit, PlanePt, centroid_xy};
 use crate::{EstimateError, Refusal};
 
@@ -93,10 +95,6 @@ pub(crate) fn fit(
         path: crate::FitPath::Lying,
     })
 }
-
-/// A grip core slice may hold as few as 1 / this of the typical slice's points, where no
-/// band is found otherwise.
-const SPARSE_CORE_DIV: u32 = 8;
 
 /// The points beyond the grip band on the body's side of it, for grip axis `d`'s normal.
 fn collect_body(

@@ -13,36 +13,12 @@ use super::axis::CameraGeometry;
 use super::lying::{fill_across, refined_on_body, rel};
 use super::lying_sign::chuck_sign;
 use super::profile::{MAX_SLICES, Profile};
+use super::tuning::{
+    BODY_OVER_BATTERY, CONTRAST, GAP_M, GRIP_BEHIND_BATTERY_M, MAX_TURN_COS, MIN_BODY_FRAC,
+    MIN_PART_FRAC, MIN_PART_SLICES, NARROW_M, PART_M,
+};
 use super::{PartFit, PlanePt, centroid_xy, trimmed_range};
 use crate::{EstimateError, Refusal};
-
-/// The grip meets the battery this far behind the battery's middle, along the chuck:
-/// 1.9-2.4 cm on the meshes and the procedural drills.
-const GRIP_BEHIND_BATTERY_M: f64 = 0.022;
-/// Gap between the strips accepted: a grip is 8-9 cm long, and the strips' near edges
-/// hide or add a little of it.
-const GAP_M: std::ops::RangeInclusive<f64> = 0.03..=0.12;
-/// Along the chuck, a slice of the gap is narrower than this (a grip, trigger included,
-/// is 4-6 cm deep) or empty; a slice of a strip is wider than [`PART_M`] (batteries are
-/// 10-14 cm long, bodies 15-25 cm).
-const NARROW_M: f32 = 0.07;
-const PART_M: f32 = 0.08;
-/// Each strip shows at least this many part-wide slices.
-const MIN_PART_SLICES: usize = 3;
-/// Each strip holds at least this share of the points, and the body (the longer, larger
-/// part) this one: 34-76 % where the fit was right; 13 % was only the body's top seen over
-/// the battery, whose ends then gave the wrong sign.
-const MIN_PART_FRAC: f64 = 0.12;
-const MIN_BODY_FRAC: f64 = 0.25;
-/// The body is at least this much longer along the chuck than the battery (15-25 cm
-/// against 10-14 cm; 1.44-2.1 seen on the simulated drills, 1.27 where the split was
-/// 30° off).
-const BODY_OVER_BATTERY: f64 = 1.4;
-/// The sections may turn the split's direction by at most this (cos 15°).
-const MAX_TURN_COS: f64 = 0.966;
-/// Neighbour-to-grip contrast reported: the grip was not measured, so the parts'
-/// confidence is halved.
-const CONTRAST: f64 = 1.65;
 
 /// The two strips and the gap between them, across direction `d` (the chuck's).
 #[derive(Debug, Clone, Copy)]

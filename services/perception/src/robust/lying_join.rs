@@ -7,6 +7,10 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::PlanePt;
+use super::tuning::{
+    GRIP_BETWEEN, GRIP_MIN_POINTS, GRIP_NEAR_M, GRIP_RADIUS_M, JOIN_ALONG_MAX, JOIN_MIN_FRAC,
+    MAX_LYING_SPAN_M,
+};
 use crate::{EstimateError, Refusal};
 
 /// What [`fit_lying`] works with: the objects before the component was chosen (joined
@@ -165,9 +169,6 @@ pub(super) fn grip_between(kept: &[PlanePt], joined: &[PlanePt], g: &Vector3<f64
     GRIP_BETWEEN.contains(&frac)
 }
 
-/// Range of [`grip_between`]'s fraction accepted.
-const GRIP_BETWEEN: std::ops::Range<f64> = 0.3..0.8;
-
 /// Whether the grip centre `g` lies under the joined pieces' visible grip: a point
 /// within `GRIP_NEAR_M` of it horizontally, at least `GRIP_MIN_POINTS` within
 /// `GRIP_RADIUS_M`, most of them from the joined pieces. The part kept alone showed no
@@ -182,18 +183,6 @@ pub(super) fn grip_on_joined(kept: &[PlanePt], joined: &[PlanePt], g: &Vector3<f
     near.sqrt() <= GRIP_NEAR_M && all >= GRIP_MIN_POINTS && 2 * on_kept < all
 }
 
-/// Most the grip centre may lie from the nearest joined point (its visible top is above it).
-const GRIP_NEAR_M: f32 = 0.008;
-/// Radius of the grip's neighbourhood and the least points in it.
-const GRIP_RADIUS_M: f32 = 0.02;
-const GRIP_MIN_POINTS: usize = 8;
-
-/// Least share of the kept part's point count the joined pieces must add.
-const JOIN_MIN_FRAC: f64 = 0.1;
-
-/// Most the offset of the joined pieces may point along the chuck (cos 60°).
-const JOIN_ALONG_MAX: f64 = 0.5;
-
 /// Whether a joined cloud still fits within a drill's footprint (its diagonal under
 /// `MAX_LYING_SPAN_M`): beyond that a neighbouring object was joined.
 pub(super) fn drill_sized(pts: &[PlanePt]) -> bool {
@@ -204,10 +193,6 @@ pub(super) fn drill_sized(pts: &[PlanePt]) -> bool {
     }
     (hi[0] - lo[0]).hypot(hi[1] - lo[1]) < MAX_LYING_SPAN_M
 }
-
-/// Longest diagonal of a lying drill's footprint (the longest drills are ~30 cm long and
-/// ~25 cm from chuck to battery's base).
-const MAX_LYING_SPAN_M: f32 = 0.42;
 
 #[cfg(test)]
 mod tests {

@@ -12,23 +12,7 @@ use nalgebra::Vector2;
 
 use super::PlanePt;
 use super::axis::ReachHist;
-
-/// Length of the end taken for its thickness.
-const END_M: f64 = 0.02;
-/// The longer reach is the chuck's only when longer by this much.
-const REACH_MARGIN_M: f64 = 0.02;
-/// A near end reaching this far from the grip is the chuck's (its tip is 11-16 cm ahead of
-/// the grip, the housing's back at most 10 cm behind it, within the 1 cm bins).
-const NEAR_CHUCK_MIN_M: f64 = 0.105;
-/// An end this many times as high as the drill is thick is a side handle standing up from
-/// the body: it sits ahead of the grip, on the chuck's side.
-const TALL_END: f64 = 1.3;
-/// A body shorter than this along the axis (grip to both ends) is not a drill's: its
-/// housing and chuck span 15-25 cm; a shorter one is a misread of the parts (or another
-/// object), and even with its far end hidden a drill shows more.
-const MIN_BODY_M: f64 = 0.14;
-/// |cos| of the angle between the view and the axis above which the far end may hide.
-const ALONG_VIEW: f64 = 0.5;
+use super::tuning::{ALONG_VIEW, END_M, MIN_BODY_M, NEAR_CHUCK_MIN_M, REACH_MARGIN_M, TALL_END};
 
 /// What the body shows at one end.
 #[derive(Debug, Clone, Copy)]

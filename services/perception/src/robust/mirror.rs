@@ -20,6 +20,7 @@ use nalgebra::Vector2;
 
 use super::PlanePt;
 use super::symmetry::{FreeSpace, Sample};
+use super::tuning::{MAX_HALF_WIDTH_M, SELF_MIRROR_M};
 
 /// Result of [`fit_plane`].
 #[derive(Debug, Clone, Copy)]
@@ -56,14 +57,6 @@ pub(crate) const WIDE: &Grids = &[
 
 /// At most this many points take part in a mirror fit.
 const SAMPLE: usize = 512;
-
-/// Points this near a candidate plane take no part in its test: they are their own
-/// reflections whatever its angle.
-const SELF_MIRROR_M: f32 = 0.01;
-
-/// Nor do points farther from it than half the widest drill (a battery, up to 9.6 cm): a
-/// side handle, or clutter joined to the drill, has no mirror image.
-const MAX_HALF_WIDTH_M: f32 = 0.05;
 
 /// The mirror plane near the vertical plane through `g` (plane coordinates) along `d`,
 /// searched over `grids`; `tau_m` is how near the observed surface a reflection must land

@@ -44,6 +44,7 @@ mod standing;
 mod standing_grip;
 mod stats;
 mod symmetry;
+mod tuning;
 
 use nalgebra::{Point3, Unit, Vector3};
 use rand::SeedableRng;
@@ -57,6 +58,7 @@ use crate::{
 };
 use profile::Profile;
 use segment::Segmenter;
+use tuning::{FRONT_GAP_M, MAX_GRIP_OFFSET_M, MIN_PART_CONTRAST, RETRY_DIV};
 
 /// A point in support-plane coordinates: x lateral, y forward (away from the camera), z
 /// height above the plane, metres. Its own type, so that a camera-frame point (a plain
@@ -518,7 +520,7 @@ fn grasp_in_camera(basis: &PlaneBasis, fit: &PartFit) -> Result<Grasp, EstimateE
 fn evidence(cfg: &RobustConfig, support: &Support, drill_points: usize, fit: &PartFit) -> Evidence {
     let floor = ((support.inlier_frac - 0.1) / 0.3).clamp(0.0, 1.0);
     let points = (drill_points as f64 / (4.0 * cfg.min_points as f64)).min(1.0);
-    let parts = ((fit.contrast - profile::MIN_PART_CONTRAST) / 0.7).clamp(0.0, 1.0);
+    let parts = ((fit.contrast - MIN_PART_CONTRAST) / 0.7).clamp(0.0, 1.0);
     Evidence {
         floor,
         points,
@@ -530,17 +532,6 @@ fn evidence(cfg: &RobustConfig, support: &Support, drill_points: usize, fit: &Pa
         raw: (floor * points * parts * fit.axis_evidence).powf(0.25),
     }
 }
-
-/// How far in front of the kept component a point counts as another object before it.
-const FRONT_GAP_M: f32 = 0.03;
-
-/// The component is chosen again among the nearer points when more than 1 / `RETRY_DIV`
-/// of the middle of the box lies in front of it.
-const RETRY_DIV: usize = 20;
-
-/// Most the grip centre may lie from the nearest drill point, horizontally: it is inside
-/// the grip, whose visible surface is at most a grip's depth (~5 cm) away.
-const MAX_GRIP_OFFSET_M: f32 = 0.04;
 
 /// Refuses a grip centre that is not on the drill: a fit that went wrong somewhere (a
 /// wrong posture, a part taken for another) lands it off the cloud, and the arm would

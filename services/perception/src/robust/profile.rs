@@ -10,11 +10,6 @@ use crate::{EstimateError, Refusal};
 /// Slices the profile can hold (5 mm slices → 64 cm).
 pub(crate) const MAX_SLICES: usize = 128;
 
-/// The least width contrast (the grip's neighbours over the grip) that makes a grip band,
-/// standing or lying; less is refused as no grip. Also the zero of the confidence's part
-/// term. (It was written out as 1.3 in four places.)
-pub(crate) const MIN_PART_CONTRAST: f64 = 1.3;
-
 /// Statistics of one slice in a 2-D (s, r) frame: s lateral to the view, r along it.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Slice {

@@ -65,9 +65,8 @@ impl RidgeFit {
     }
 }
 
-use super::sections::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
-
-const HALF_WIDTH_M: f64 = 0.06;
+use super::tuning::HALF_WIDTH_M;
+use super::tuning::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
 
 /// Refines the direction `d` through grip `g` from the top points of 1 cm sections of
 /// `pts` (the points above the grip); `sigma_m` is the depth noise at the drill's range.

@@ -1,12 +1,7 @@
 //! Cross-sections of the body across a candidate chuck direction: an algebraic circle
 //! per section, and the robust line through the section centres.
 
-/// Cross-sections across a candidate chuck line are 1 cm bins along it, from 16 cm behind
-/// the grip to 32 cm ahead. Shared by the sections' circles ([`super::axis::refine`]) and
-/// the top ridge ([`super::ridge`]), which had their own copies.
-pub(crate) const SECTION_BINS: usize = 48;
-pub(crate) const SECTION_BIN_M: f64 = 0.01;
-pub(crate) const SECTION_T0_M: f64 = -0.16;
+use super::tuning::CONSENSUS_REACH;
 
 /// The centre of one cross-section across a candidate chuck line.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -208,9 +203,6 @@ fn tukey_weight(c: &Centre, p: &[f64; 3], scale: f64) -> f64 {
     let r = residual(c, p) / scale;
     base_weight(c) * (1.0 - r * r).max(0.0).powi(2)
 }
-
-/// How far (in slope, about 3°) the consensus line may lie from the least-squares one.
-const CONSENSUS_REACH: f64 = 0.05;
 
 /// The line (alpha_chuck, alpha_housing, beta) that the most section centres lie within
 /// `tol_m` of: slopes scanned coarsely over ±0.1 and then finely, each scored by the

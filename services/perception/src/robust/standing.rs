@@ -12,14 +12,17 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::axis::{AxisFit, CameraGeometry, SIDE_VIEW_COS, refine, resolve_sign, strip_score};
+use super::axis::{AxisFit, CameraGeometry, refine, resolve_sign, strip_score};
 use super::mirror::{NEAR, WIDE, fit_plane};
-use super::profile::{
-    Band, CoreSearch, MAX_SLICES, MIN_PART_CONTRAST, Profile, find_band, find_band_in,
-};
+use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band, find_band_in};
 use super::ridge::{RidgeFit, fuse};
 use super::standing_grip::{GripShape, grip_centre, grip_centre_cut};
 use super::symmetry::FreeSpace;
+use super::tuning::{
+    ALT_COS, ALT_MARGIN, FAR_COS, MAX_END_ON_WIDTH_M, MAX_GRIP_FOOT_FRAC, MAX_MIRROR_WEIGHT,
+    MIN_PART_CONTRAST, MIRROR_TAU_M, NEAR_CUT_MARGIN_M, NEAR_CUT_POINTS, NO_PLANE_HITS,
+    SIDE_VIEW_COS, STRIP_GAIN,
+};
 use super::{PartFit, PlanePt};
 use crate::{EstimateError, Refusal, RobustConfig};
 
@@ -33,10 +36,6 @@ pub(crate) struct StandingBuffers {
     /// Scratch for [`span_m`] and the hidden-grip fit's strip lengths.
     pub spans: Vec<f32>,
 }
-
-/// Highest battery top (grip band foot) accepted, as a fraction of the drill's height:
-/// 0.18-0.35 on the meshes, up to 0.45 on the randomised procedural drills.
-const MAX_GRIP_FOOT_FRAC: f64 = 0.48;
 
 pub(crate) fn fit(
     cfg: &RobustConfig,
@@ -413,43 +412,6 @@ impl AxisContext<'_> {
         (g, fit2)
     }
 }
-
-/// The mirror plane's largest share of the final direction. Seen obliquely, it leans
-/// toward the line of sight (where only end faces agree, and on Gazebo's battery, which is
-/// not quite symmetric: 1.3-3° there) and the sections and ridge lean away from it (1-7°):
-/// a quarter left to them cancels part of both. Paper set, orientation max: Gazebo 2.99 ->
-/// 1.93°, DFKI 1.66 -> 1.39°; random p95 lower on all nine seeds. 0.7-0.8 keep both under
-/// 2°; at 0.6 DFKI's sections tell (2.22°), at 0.85 Gazebo's mirror (2.17°).
-const MAX_MIRROR_WEIGHT: f64 = 0.75;
-
-/// How near the observed surface a reflection must land to agree: depth is quantised to
-/// a millimetre and a reflection lands up to a pixel off its partner. Not widened for
-/// depth noise: on the random set (structured light) a window of 3 mm + 1-2 sigma did no
-/// better there and biased the ideal-depth paper set by up to 2°.
-const MIRROR_TAU_M: f64 = 0.003;
-
-/// This many body points within this of the camera's minimum range are a face cut off
-/// there (depth noise and disparity steps put the cut within 3 mm; a drill's end that
-/// stops short of the range by a centimetre has none).
-const NEAR_CUT_POINTS: usize = 20;
-const NEAR_CUT_MARGIN_M: f64 = 0.005;
-
-/// Directions farther apart than this (cos 8°) are alternatives, not estimates to average.
-const FAR_COS: f64 = 0.990;
-/// A ridge replaces the sections' line when this much more of the body lies along it.
-const STRIP_GAIN: f64 = 1.1;
-
-/// The coarse line is tried again for the mirror plane when the final one is farther
-/// from it than the fine fit reaches (cos 7.5°)...
-const ALT_COS: f64 = 0.9914;
-/// ... and wins by this much agreement.
-const ALT_MARGIN: f64 = 50.0;
-/// Fewer agreeing reflections than this (scaled to all points) is no plane: 24 at most
-/// where the wide search then found nothing on the random sets, 276 where it did.
-const NO_PLANE_HITS: usize = 20;
-
-/// Widest body seen end-on along the chuck line (see [`fit`]).
-const MAX_END_ON_WIDTH_M: f64 = 0.185;
 
 /// Extent of `pts` along `d` from the 2nd to the 98th percentile.
 fn span_m(pts: &[PlanePt], g: Vector2<f64>, d: Vector2<f64>, scratch: &mut Vec<f32>) -> f64 {

@@ -1,0 +1,215 @@
+//! Every named threshold of the robust method, once, grouped by the stage that uses it.
+//!
+//! Each says its unit (in its name: `_m` metres, `_rad` radians, `_cos` the cosine of an
+//! angle, `_frac` a share; plain numbers are ratios or counts) and what it guards against.
+//! [`crate::RobustConfig`] holds what a deployment may change (the camera's noise and
+//! range, sampling budgets, the segmentation grid); what is here are properties of drills
+//! and of the method.
+//!
+//! How the values were chosen: on simulated scenes of the paper protocol and random seeds
+//! (the comments give the measurements where they were recorded), before the tuning
+//! discipline of the crate README separated development seeds from held-out ones; the
+//! figures published since are on held-out seeds. A new rule or a changed value enters
+//! with its effect on both sets in its commit message.
+//!
+//! Numbers still written inline in the stages are local geometry (a half, a bin centre) or
+//! are listed as not yet moved here in the closing notes.
+
+// Drill cloud and grip check (mod.rs)
+
+/// How far in front of the kept component a point counts as another object before it.
+pub(crate) const FRONT_GAP_M: f32 = 0.03;
+
+/// The component is chosen again among the nearer points when more than 1 / `RETRY_DIV`
+/// of the middle of the box lies in front of it.
+pub(crate) const RETRY_DIV: usize = 20;
+
+/// Most the grip centre may lie from the nearest drill point, horizontally: it is inside
+/// the grip, whose visible surface is at most a grip's depth (~5 cm) away.
+pub(crate) const MAX_GRIP_OFFSET_M: f32 = 0.04;
+
+// Part split (profile.rs)
+
+/// The least width contrast (the grip's neighbours over the grip) that makes a grip band,
+/// standing or lying; less is refused as no grip. Also the zero of the confidence's part
+/// term. (It was written out as 1.3 in four places.)
+pub(crate) const MIN_PART_CONTRAST: f64 = 1.3;
+
+// Standing fit (standing.rs)
+
+/// Highest battery top (grip band foot) accepted, as a fraction of the drill's height:
+/// 0.18-0.35 on the meshes, up to 0.45 on the randomised procedural drills.
+pub(crate) const MAX_GRIP_FOOT_FRAC: f64 = 0.48;
+
+/// The mirror plane's largest share of the final direction. Seen obliquely, it leans
+/// toward the line of sight (where only end faces agree, and on Gazebo's battery, which is
+/// not quite symmetric: 1.3-3° there) and the sections and ridge lean away from it (1-7°):
+/// a quarter left to them cancels part of both. Paper set, orientation max: Gazebo 2.99 ->
+/// 1.93°, DFKI 1.66 -> 1.39°; random p95 lower on all nine seeds. 0.7-0.8 keep both under
+/// 2°; at 0.6 DFKI's sections tell (2.22°), at 0.85 Gazebo's mirror (2.17°).
+pub(crate) const MAX_MIRROR_WEIGHT: f64 = 0.75;
+
+/// How near the observed surface a reflection must land to agree: depth is quantised to
+/// a millimetre and a reflection lands up to a pixel off its partner. Not widened for
+/// depth noise: on the random set (structured light) a window of 3 mm + 1-2 sigma did no
+/// better there and biased the ideal-depth paper set by up to 2°.
+pub(crate) const MIRROR_TAU_M: f64 = 0.003;
+
+/// This many body points within this of the camera's minimum range are a face cut off
+/// there (depth noise and disparity steps put the cut within 3 mm; a drill's end that
+/// stops short of the range by a centimetre has none).
+pub(crate) const NEAR_CUT_POINTS: usize = 20;
+
+pub(crate) const NEAR_CUT_MARGIN_M: f64 = 0.005;
+
+/// Directions farther apart than this (cos 8°) are alternatives, not estimates to average.
+pub(crate) const FAR_COS: f64 = 0.990;
+
+/// A ridge replaces the sections' line when this much more of the body lies along it.
+pub(crate) const STRIP_GAIN: f64 = 1.1;
+
+/// The coarse line is tried again for the mirror plane when the final one is farther
+/// from it than the fine fit reaches (cos 7.5°)...
+pub(crate) const ALT_COS: f64 = 0.9914;
+
+/// ... and wins by this much agreement.
+pub(crate) const ALT_MARGIN: f64 = 50.0;
+
+/// Fewer agreeing reflections than this (scaled to all points) is no plane: 24 at most
+/// where the wide search then found nothing on the random sets, 276 where it did.
+pub(crate) const NO_PLANE_HITS: usize = 20;
+
+/// Widest body seen end-on along the chuck line (see [`fit`]).
+pub(crate) const MAX_END_ON_WIDTH_M: f64 = 0.185;
+
+// Chuck axis and sign (axis.rs)
+
+pub(crate) const MAX_CORRECTION_RAD: f64 = 0.2;
+
+/// Seen within this of square to the axis (|cos| of the view to it, 17°), the sections
+/// are the only evidence of the direction (the mirror plane has nothing to compare), and
+/// their line is also taken by consensus (see [`robust_line`]).
+pub(crate) const SIDE_VIEW_COS: f64 = 0.3;
+
+/// Standard error of the section line's slope (tan of the angle) above which it is noise.
+pub(crate) const MAX_SLOPE_ERROR: f64 = 0.07;
+
+// Cross-sections (sections.rs)
+
+/// Cross-sections across a candidate chuck line are 1 cm bins along it, from 16 cm behind
+/// the grip to 32 cm ahead. Shared by the sections' circles ([`super::axis::refine`]) and
+/// the top ridge ([`super::ridge`]), which had their own copies.
+pub(crate) const SECTION_BINS: usize = 48;
+
+pub(crate) const SECTION_BIN_M: f64 = 0.01;
+
+pub(crate) const SECTION_T0_M: f64 = -0.16;
+
+/// How far (in slope, about 3°) the consensus line may lie from the least-squares one.
+pub(crate) const CONSENSUS_REACH: f64 = 0.05;
+
+// Top ridge (ridge.rs)
+
+pub(crate) const HALF_WIDTH_M: f64 = 0.06;
+
+// Mirror plane (mirror.rs)
+
+/// Points this near a candidate plane take no part in its test: they are their own
+/// reflections whatever its angle.
+pub(crate) const SELF_MIRROR_M: f32 = 0.01;
+
+/// Nor do points farther from it than half the widest drill (a battery, up to 9.6 cm): a
+/// side handle, or clutter joined to the drill, has no mirror image.
+pub(crate) const MAX_HALF_WIDTH_M: f32 = 0.05;
+
+// Lying fit (lying.rs)
+
+/// A grip core slice may hold as few as 1 / this of the typical slice's points, where no
+/// band is found otherwise.
+pub(crate) const SPARSE_CORE_DIV: u32 = 8;
+
+// Lying, joined pieces (lying_join.rs)
+
+/// Range of [`grip_between`]'s fraction accepted.
+pub(crate) const GRIP_BETWEEN: std::ops::Range<f64> = 0.3..0.8;
+
+/// Most the grip centre may lie from the nearest joined point (its visible top is above it).
+pub(crate) const GRIP_NEAR_M: f32 = 0.008;
+
+/// Radius of the grip's neighbourhood and the least points in it.
+pub(crate) const GRIP_RADIUS_M: f32 = 0.02;
+
+pub(crate) const GRIP_MIN_POINTS: usize = 8;
+
+/// Least share of the kept part's point count the joined pieces must add.
+pub(crate) const JOIN_MIN_FRAC: f64 = 0.1;
+
+/// Most the offset of the joined pieces may point along the chuck (cos 60°).
+pub(crate) const JOIN_ALONG_MAX: f64 = 0.5;
+
+/// Longest diagonal of a lying drill's footprint (the longest drills are ~30 cm long and
+/// ~25 cm from chuck to battery's base).
+pub(crate) const MAX_LYING_SPAN_M: f32 = 0.42;
+
+// Lying, grip hidden (lying_gap.rs)
+
+/// The grip meets the battery this far behind the battery's middle, along the chuck:
+/// 1.9-2.4 cm on the meshes and the procedural drills.
+pub(crate) const GRIP_BEHIND_BATTERY_M: f64 = 0.022;
+
+/// Gap between the strips accepted: a grip is 8-9 cm long, and the strips' near edges
+/// hide or add a little of it.
+pub(crate) const GAP_M: std::ops::RangeInclusive<f64> = 0.03..=0.12;
+
+/// Along the chuck, a slice of the gap is narrower than this (a grip, trigger included,
+/// is 4-6 cm deep) or empty; a slice of a strip is wider than [`PART_M`] (batteries are
+/// 10-14 cm long, bodies 15-25 cm).
+pub(crate) const NARROW_M: f32 = 0.07;
+
+pub(crate) const PART_M: f32 = 0.08;
+
+/// Each strip shows at least this many part-wide slices.
+pub(crate) const MIN_PART_SLICES: usize = 3;
+
+/// Each strip holds at least this share of the points, and the body (the longer, larger
+/// part) this one: 34-76 % where the fit was right; 13 % was only the body's top seen over
+/// the battery, whose ends then gave the wrong sign.
+pub(crate) const MIN_PART_FRAC: f64 = 0.12;
+
+pub(crate) const MIN_BODY_FRAC: f64 = 0.25;
+
+/// The body is at least this much longer along the chuck than the battery (15-25 cm
+/// against 10-14 cm; 1.44-2.1 seen on the simulated drills, 1.27 where the split was
+/// 30° off).
+pub(crate) const BODY_OVER_BATTERY: f64 = 1.4;
+
+/// The sections may turn the split's direction by at most this (cos 15°).
+pub(crate) const MAX_TURN_COS: f64 = 0.966;
+
+/// Neighbour-to-grip contrast reported: the grip was not measured, so the parts'
+/// confidence is halved.
+pub(crate) const CONTRAST: f64 = 1.65;
+
+// Lying, chuck end (lying_sign.rs)
+
+/// Length of the end taken for its thickness.
+pub(crate) const END_M: f64 = 0.02;
+
+/// The longer reach is the chuck's only when longer by this much.
+pub(crate) const REACH_MARGIN_M: f64 = 0.02;
+
+/// A near end reaching this far from the grip is the chuck's (its tip is 11-16 cm ahead of
+/// the grip, the housing's back at most 10 cm behind it, within the 1 cm bins).
+pub(crate) const NEAR_CHUCK_MIN_M: f64 = 0.105;
+
+/// An end this many times as high as the drill is thick is a side handle standing up from
+/// the body: it sits ahead of the grip, on the chuck's side.
+pub(crate) const TALL_END: f64 = 1.3;
+
+/// A body shorter than this along the axis (grip to both ends) is not a drill's: its
+/// housing and chuck span 15-25 cm; a shorter one is a misread of the parts (or another
+/// object), and even with its far end hidden a drill shows more.
+pub(crate) const MIN_BODY_M: f64 = 0.14;
+
+/// |cos| of the angle between the view and the axis above which the far end may hide.
+pub(crate) const ALONG_VIEW: f64 = 0.5;
