@@ -79,7 +79,7 @@ pub(crate) const ALT_MARGIN: f64 = 50.0;
 /// where the wide search then found nothing on the random sets, 276 where it did.
 pub(crate) const NO_PLANE_HITS: usize = 20;
 
-/// Widest body seen end-on along the chuck line (see [`fit`]).
+/// Widest body seen end-on along the chuck line (see [`super::standing::fit`]).
 pub(crate) const MAX_END_ON_WIDTH_M: f64 = 0.185;
 
 // Chuck axis and sign (axis.rs)
@@ -88,7 +88,7 @@ pub(crate) const MAX_CORRECTION_RAD: f64 = 0.2;
 
 /// Seen within this of square to the axis (|cos| of the view to it, 17°), the sections
 /// are the only evidence of the direction (the mirror plane has nothing to compare), and
-/// their line is also taken by consensus (see [`robust_line`]).
+/// their line is also taken by consensus (see [`super::sections::robust_line`]).
 pub(crate) const SIDE_VIEW_COS: f64 = 0.3;
 
 /// Standard error of the section line's slope (tan of the angle) above which it is noise.
@@ -130,7 +130,7 @@ pub(crate) const SPARSE_CORE_DIV: u32 = 8;
 
 // Lying, joined pieces (lying_join.rs)
 
-/// Range of [`grip_between`]'s fraction accepted.
+/// Range of `lying_join::grip_between`'s fraction accepted.
 pub(crate) const GRIP_BETWEEN: std::ops::Range<f64> = 0.3..0.8;
 
 /// Most the grip centre may lie from the nearest joined point (its visible top is above it).
