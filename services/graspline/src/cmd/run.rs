@@ -417,11 +417,13 @@ pub fn resolve_boxes(
     source: &str,
     file: &ConfigFile,
 ) -> anyhow::Result<&'static str> {
+    // A driver command that runs sim-camera (directly or through a wrapper) is simulated;
+    // this is only an early, friendly refusal: the detector itself gives oracle boxes only
+    // for frames that carry simulator ground truth.
     let simulated = source == "sim"
         || source
             .strip_prefix("driver:")
-            .and_then(|c| c.split_whitespace().next())
-            .is_some_and(|p| p.ends_with("sim-camera"));
+            .is_some_and(|c| c.contains("sim-camera"));
     let model_path: PathBuf = file
         .section::<toml::Table>("detector")?
         .get("model_path")
