@@ -89,4 +89,15 @@ fn main() {
         ),
         Err(e) => println!("ERR {e}"),
     }
+    // The truth's chuck direction as an angle in the support plane's frame (lateral along
+    // the camera's x, forward away from it), as the robust method's debug output gives it.
+    let up = -Vector3::from(f.truth.floor_normal).normalize();
+    let up = if up.y > 0.0 { -up } else { up };
+    let lateral = (Vector3::x() - up * up.x).normalize();
+    let forward = up.cross(&lateral);
+    let t = Vector3::from(d.chuck_axis);
+    println!(
+        "truth plane angle {:.1} deg",
+        t.dot(&forward).atan2(t.dot(&lateral)).to_degrees()
+    );
 }
