@@ -37,6 +37,7 @@ pub(crate) struct StandingBuffers {
     pub spans: Vec<f32>,
 }
 
+/// The standing fit: part split -> grip centre -> chuck line -> sign, each a step below.
 pub(crate) fn fit(
     cfg: &RobustConfig,
     pts: &[PlanePt],
@@ -57,22 +58,7 @@ pub(crate) fn fit(
         .try_normalize(1e-9)
         .unwrap_or(Vector2::y());
     let lat = Vector2::new(view.y, -view.x);
-
-    profile.reset(0.0, slice_m);
-    for p in pts {
-        let q = Vector2::new(p.x as f64, p.y as f64);
-        profile.add(p.z, q.dot(&lat) as f32, q.dot(&view) as f32);
-    }
-    // Width = the larger of the lateral and depth extents: one of them is long for the
-    // battery and the body from any side, and both are short for the grip.
-    let mut width = [f32::NAN; MAX_SLICES];
-    for (w, s) in width.iter_mut().zip(&profile.slices[..profile.len]) {
-        if s.count >= 3 {
-            *w = (s.s_max - s.s_min).max(s.r_max - s.r_min);
-        }
-    }
-    let (band, fallback) = band_of(profile, &width[..profile.len], cfg.band_jump_m as f32, pts)?;
-
+    let (band, fallback) = split_parts(cfg, pts, view, lat, slice_m, profile)?;
     let shape = GripShape {
         aspect: cfg.grip_aspect,
         spacing_per_m,
@@ -85,26 +71,7 @@ pub(crate) fn fit(
             rule: Refusal::NoGripCentre,
         },
     )?;
-    body.clear();
-    body.extend(pts.iter().filter(|p| p.z > band.hi).copied());
-    lower.clear();
-    lower.extend(pts.iter().filter(|p| p.z <= band.hi).copied());
-    if body.len() < 20 {
-        return Err(EstimateError::TooFewPoints {
-            found: body.len(),
-            needed: 20,
-            rule: Refusal::TooFewBodyPoints,
-        });
-    }
-    // The ground truth's grip starts at the battery top, below 45 % of the drill's height
-    // on every drill we know; a band starting higher is a narrow piece of the body (a
-    // motor housing seen end-on) and everything derived from it would be wrong.
-    let top_m = body.iter().map(|p| p.z).fold(f32::NEG_INFINITY, f32::max) as f64;
-    if band.lo as f64 > MAX_GRIP_FOOT_FRAC * top_m {
-        return Err(EstimateError::PartsNotSeparable {
-            rule: Refusal::GripBandTooHigh,
-        });
-    }
+    let top_m = split_body(pts, &band, body, lower)?;
     let range_m = g0.norm().hypot(fs.basis.origin.norm());
     let cam = CameraGeometry {
         height_m: fs.basis.origin.norm(),
@@ -127,11 +94,107 @@ pub(crate) fn fit(
         h_ref: band.hi as f64 + 0.04,
         cam,
     };
+    let line = chuck_line(&ctx, pts, g0, top_m, |d| {
+        grip_centre_cut(pts, &band, view, lat, d, g0, &shape, grip).unwrap_or(g0)
+    });
+    let dir = chuck_sign(&ctx, &line, spans)?;
+    let (g, fit) = (line.grip, line.fit);
+    let (c, s) = (fit.tilt_rad.cos(), fit.tilt_rad.sin());
+    Ok(PartFit {
+        grip: Vector3::new(g.x, g.y, 0.5 * (band.lo + band.hi) as f64),
+        axis: Vector3::new(dir.x * c, dir.y * c, s),
+        contrast: band.contrast() as f64,
+        axis_evidence: (0.5 * line.strip_frac + 0.5 * (fit.sections as f64 / 6.0).min(1.0))
+            * (0.5 + 0.5 * line.sign_margin)
+            * (0.5 + 0.5 * line.agreement),
+        sign_margin: line.sign_margin,
+        path: crate::FitPath::Standing,
+    })
+}
+
+/// Part split: the height profile of the drill (slices up the support normal) and the
+/// grip band in it; with whether the fallback search found it.
+fn split_parts(
+    cfg: &RobustConfig,
+    pts: &[PlanePt],
+    view: Vector2<f64>,
+    lat: Vector2<f64>,
+    slice_m: f32,
+    profile: &mut Profile,
+) -> Result<(Band, bool), EstimateError> {
+    profile.reset(0.0, slice_m);
+    for p in pts {
+        let q = Vector2::new(p.x as f64, p.y as f64);
+        profile.add(p.z, q.dot(&lat) as f32, q.dot(&view) as f32);
+    }
+    // Width = the larger of the lateral and depth extents: one of them is long for the
+    // battery and the body from any side, and both are short for the grip.
+    let mut width = [f32::NAN; MAX_SLICES];
+    for (w, s) in width.iter_mut().zip(&profile.slices[..profile.len]) {
+        if s.count >= 3 {
+            *w = (s.s_max - s.s_min).max(s.r_max - s.r_min);
+        }
+    }
+    band_of(profile, &width[..profile.len], cfg.band_jump_m as f32, pts)
+}
+
+/// The body (above the grip band) and what is below its top into `body` and `lower`; the
+/// body's top height. Refuses a body too sparse to fit, and a band too high on the drill.
+fn split_body(
+    pts: &[PlanePt],
+    band: &Band,
+    body: &mut Vec<PlanePt>,
+    lower: &mut Vec<PlanePt>,
+) -> Result<f64, EstimateError> {
+    body.clear();
+    body.extend(pts.iter().filter(|p| p.z > band.hi).copied());
+    lower.clear();
+    lower.extend(pts.iter().filter(|p| p.z <= band.hi).copied());
+    if body.len() < 20 {
+        return Err(EstimateError::TooFewPoints {
+            found: body.len(),
+            needed: 20,
+            rule: Refusal::TooFewBodyPoints,
+        });
+    }
+    // The ground truth's grip starts at the battery top, below 45 % of the drill's height
+    // on every drill we know; a band starting higher is a narrow piece of the body (a
+    // motor housing seen end-on) and everything derived from it would be wrong.
+    let top_m = body.iter().map(|p| p.z).fold(f32::NEG_INFINITY, f32::max) as f64;
+    if band.lo as f64 > MAX_GRIP_FOOT_FRAC * top_m {
+        return Err(EstimateError::PartsNotSeparable {
+            rule: Refusal::GripBandTooHigh,
+        });
+    }
+    Ok(top_m)
+}
+
+/// The chuck line through the corrected grip, unsigned in principle (the coarse sign
+/// rides along), with the evidence for it.
+struct ChuckLine {
+    grip: Vector2<f64>,
+    dir: Vector2<f64>,
+    fit: AxisFit,
+    /// Coarse search: the body's share in the line's strip, and the sign's margin.
+    strip_frac: f64,
+    sign_margin: f64,
+    /// How well the top ridge agreed with the sections.
+    agreement: f64,
+}
+
+/// Chuck direction: coarse mirror search, sections through the grip corrected for the
+/// view (`grip_with`), the top ridge, then the fine mirror plane.
+fn chuck_line(
+    ctx: &AxisContext,
+    pts: &[PlanePt],
+    g0: Vector2<f64>,
+    top_m: f64,
+    grip_with: impl FnMut(Vector2<f64>) -> Vector2<f64>,
+) -> ChuckLine {
+    let (view, cam, body) = (ctx.view, ctx.cam, ctx.body);
     let (d1, strip_frac, sign_margin) = ctx.coarse(g0);
     // The grip correction depends on the view angle to the axis: once the axis is known,
     // redo it with the trigger cut; then the axis through the corrected grip.
-    let grip_with =
-        |d: Vector2<f64>| grip_centre_cut(pts, &band, view, lat, d, g0, &shape, grip).unwrap_or(g0);
     let (g, fit) = ctx.direction(g0, d1, grip_with);
     let ridge = super::ridge::ridge(body, g, fit.dir, cam.depth_sigma_m);
     // A camera below the body's top sees its crest only as a limb, which leans toward it
@@ -155,12 +218,37 @@ pub(crate) fn fit(
         fused = aligned(r.dir, fused);
     }
     let dir = ctx.mirror_direction(pts, g, d1, fused, ridge.as_ref());
+    ChuckLine {
+        grip: g,
+        dir,
+        fit,
+        strip_frac,
+        sign_margin,
+        agreement,
+    }
+}
+
+/// Chuck sign on the final line, and the check that the body runs along it.
+fn chuck_sign(
+    ctx: &AxisContext,
+    line: &ChuckLine,
+    spans: &mut Vec<f32>,
+) -> Result<Vector2<f64>, EstimateError> {
+    let (cfg, body, view, g) = (ctx.cfg, ctx.body, ctx.view, line.grip);
     // The coarse line can be tens of degrees off; its sign is judged again on the final
     // line, whose view angle decides which end is the trustworthy near one.
     let half_w = cfg.axis_strip_half_width_m;
-    let (signed, _) = resolve_sign(body, g, dir, view, half_w, cfg.tip_reach_m, near_cut)
-        .map_err(|rule| EstimateError::OrientationUndetermined { rule })?;
-    let dir = aligned(dir, signed);
+    let (signed, _) = resolve_sign(
+        body,
+        g,
+        line.dir,
+        view,
+        half_w,
+        cfg.tip_reach_m,
+        ctx.near_cut,
+    )
+    .map_err(|rule| EstimateError::OrientationUndetermined { rule })?;
+    let dir = aligned(line.dir, signed);
     // Off the axis, the body shows its length along it: 16 cm or more on every drill we
     // have. A line along which it spans less than 12 cm, and more across, is the plane
     // across the drill, which the coarse search can take from the side (and from afar,
@@ -179,17 +267,7 @@ pub(crate) fn fit(
             rule: Refusal::BodyAcrossChuckLine,
         });
     }
-    let (c, s) = (fit.tilt_rad.cos(), fit.tilt_rad.sin());
-    Ok(PartFit {
-        grip: Vector3::new(g.x, g.y, 0.5 * (band.lo + band.hi) as f64),
-        axis: Vector3::new(dir.x * c, dir.y * c, s),
-        contrast: band.contrast() as f64,
-        axis_evidence: (0.5 * strip_frac + 0.5 * (fit.sections as f64 / 6.0).min(1.0))
-            * (0.5 + 0.5 * sign_margin)
-            * (0.5 + 0.5 * agreement),
-        sign_margin,
-        path: crate::FitPath::Standing,
-    })
+    Ok(dir)
 }
 
 /// The grip band; where the first search fails or lands too high on the drill (seen from
