@@ -162,62 +162,10 @@ pub(crate) fn find_band_in(
     jump_m: f32,
     core: CoreSearch,
 ) -> Result<Band, EstimateError> {
-    let search = core;
     let n = width.len().min(profile.len);
-    let valid: &dyn Fn(usize) -> bool = &|i: usize| width[i].is_finite();
-    let first = (0..n).find(|&i| valid(i));
-    let last = (0..n).rev().find(|&i| valid(i));
-    let (Some(first), Some(last)) = (first, last) else {
-        return Err(EstimateError::PartsNotSeparable {
-            rule: Refusal::EmptyProfile,
-        });
-    };
-    if last - first < 8 {
-        return Err(EstimateError::PartsNotSeparable {
-            rule: Refusal::ObjectTooShort,
-        });
-    }
-    // Median of five to keep a noisy slice, or a sliver of another part, from looking like
-    // the grip.
-    let mut smooth = [f32::NAN; MAX_SLICES];
-    for (i, out) in smooth.iter_mut().enumerate().take(last + 1).skip(first) {
-        let mut v = [f32::NAN; 5];
-        let mut k = 0;
-        let near = i.saturating_sub(2)..(i + 3).min(last + 1);
-        for &w in width[near].iter().filter(|w| w.is_finite()) {
-            v[k] = w;
-            k += 1;
-        }
-        if k > 0 {
-            v[..k].sort_by(f32::total_cmp);
-            *out = v[k / 2];
-        }
-    }
-    // The ground truth looks for the grip core in 15-75 % of the height; so do we.
-    let span = (last - first) as f32;
-    let c0 = first + (search.from * span).round() as usize;
-    let c1 = first + (search.to * span).round() as usize;
-    // A slice the camera sees only part of (under the body's overhang, say) is sparse
-    // and looks narrow: the core must be a well-populated slice.
-    let mut counts = [0u32; MAX_SLICES];
-    let mut nc = 0;
-    for i in (c0..=c1).filter(|&i| valid(i)) {
-        counts[nc] = profile.slices[i].count;
-        nc += 1;
-    }
-    if nc == 0 {
-        return Err(EstimateError::PartsNotSeparable {
-            rule: Refusal::NoGripCore,
-        });
-    }
-    let typical = *counts[..nc].select_nth_unstable(nc / 2).1;
-    let dense = |i: usize| search.sparse_div * profile.slices[i].count >= typical;
-    let core = (c0..=c1)
-        .filter(|&i| smooth[i].is_finite() && dense(i))
-        .min_by(|&a, &b| smooth[a].total_cmp(&smooth[b]))
-        .ok_or(EstimateError::PartsNotSeparable {
-            rule: Refusal::NoGripCore,
-        })?;
+    let (first, last) = extent(width, n)?;
+    let smooth = smoothed(width, first, last);
+    let core = grip_core(profile, width, &smooth, first, last, core)?;
     let core_width = smooth[core];
     let max_of = |r: std::ops::RangeInclusive<usize>| {
         r.filter(|&i| smooth[i].is_finite())
@@ -231,48 +179,16 @@ pub(crate) fn find_band_in(
             rule: Refusal::GripNotNarrower,
         });
     }
-    // A part starts where the width is halfway to the part's, or already where it is
-    // 1.5 x the core (the ground truth's rule on areas) if it grew on both sides: a side
-    // handle makes the body look much wider than where it begins, but the trigger in
-    // front of the grip's top widens it on one side only and belongs to the grip band.
-    let t_lo = core_width + 0.5 * (below_width - core_width);
-    let t_hi = core_width + 0.5 * (above_width - core_width);
-    let c = profile.slices[core];
-    let grew_both_ways = |i: usize| {
-        let s = &profile.slices[i];
-        let out_s = (c.s_min - s.s_min).min(s.s_max - c.s_max);
-        let out_r = (c.r_min - s.r_min).min(s.r_max - c.r_max);
-        out_s.max(out_r) > 0.2 * core_width
+    let walk = BandWalk {
+        profile,
+        width,
+        core,
+        core_width,
+        jump_m,
     };
-    // Walk out from the core over raw widths; an empty slice does not end the band. The
-    // first wide slice straddles the boundary: put the boundary in its middle.
-    let is_wide = |i: usize, t: f32| {
-        valid(i) && (width[i] > t || (width[i] > 1.5 * core_width && grew_both_ways(i)))
-    };
-    let mean = |i: usize| {
-        let s = &profile.slices[i];
-        [s.mean_s() as f32, s.mean_r() as f32]
-    };
-    let jumps = |from: [f32; 2], i: usize| {
-        let m = mean(i);
-        valid(i) && ((m[0] - from[0]).powi(2) + (m[1] - from[1]).powi(2)).sqrt() > jump_m
-    };
-    let mut lo_i = core;
-    let mut last_mean = mean(core);
-    while lo_i > first && !is_wide(lo_i - 1, t_lo) && !jumps(last_mean, lo_i - 1) {
-        lo_i -= 1;
-        if valid(lo_i) {
-            last_mean = mean(lo_i);
-        }
-    }
-    let mut hi_i = core;
-    last_mean = mean(core);
-    while hi_i < last && !is_wide(hi_i + 1, t_hi) && !jumps(last_mean, hi_i + 1) {
-        hi_i += 1;
-        if valid(hi_i) {
-            last_mean = mean(hi_i);
-        }
-    }
+    // A part starts where the width is halfway to the part's.
+    let lo_i = walk.out(first, core_width + 0.5 * (below_width - core_width), false);
+    let hi_i = walk.out(last, core_width + 0.5 * (above_width - core_width), true);
     if lo_i == first || hi_i == last {
         return Err(EstimateError::PartsNotSeparable {
             rule: Refusal::GripBandAtEnd,
@@ -292,6 +208,144 @@ pub(crate) fn find_band_in(
         below_width,
         above_width,
     })
+}
+
+/// The first and last slices with a width; refused when none has one or they span fewer
+/// than 8 slices.
+fn extent(width: &[f32], n: usize) -> Result<(usize, usize), EstimateError> {
+    let first = (0..n).find(|&i| width[i].is_finite());
+    let last = (0..n).rev().find(|&i| width[i].is_finite());
+    let (Some(first), Some(last)) = (first, last) else {
+        return Err(EstimateError::PartsNotSeparable {
+            rule: Refusal::EmptyProfile,
+        });
+    };
+    if last - first < 8 {
+        return Err(EstimateError::PartsNotSeparable {
+            rule: Refusal::ObjectTooShort,
+        });
+    }
+    Ok((first, last))
+}
+
+/// Median of five, to keep a noisy slice, or a sliver of another part, from looking like
+/// the grip.
+fn smoothed(width: &[f32], first: usize, last: usize) -> [f32; MAX_SLICES] {
+    let mut smooth = [f32::NAN; MAX_SLICES];
+    for (i, out) in smooth.iter_mut().enumerate().take(last + 1).skip(first) {
+        let mut v = [f32::NAN; 5];
+        let mut k = 0;
+        let near = i.saturating_sub(2)..(i + 3).min(last + 1);
+        for &w in width[near].iter().filter(|w| w.is_finite()) {
+            v[k] = w;
+            k += 1;
+        }
+        if k > 0 {
+            v[..k].sort_by(f32::total_cmp);
+            *out = v[k / 2];
+        }
+    }
+    smooth
+}
+
+/// The grip core: the narrowest well-populated slice in the search's share of the height.
+fn grip_core(
+    profile: &Profile,
+    width: &[f32],
+    smooth: &[f32; MAX_SLICES],
+    first: usize,
+    last: usize,
+    search: CoreSearch,
+) -> Result<usize, EstimateError> {
+    // The ground truth looks for the grip core in 15-75 % of the height; so do we.
+    let span = (last - first) as f32;
+    let c0 = first + (search.from * span).round() as usize;
+    let c1 = first + (search.to * span).round() as usize;
+    // A slice the camera sees only part of (under the body's overhang, say) is sparse
+    // and looks narrow: the core must be a well-populated slice.
+    let mut counts = [0u32; MAX_SLICES];
+    let mut nc = 0;
+    for i in (c0..=c1).filter(|&i| width[i].is_finite()) {
+        counts[nc] = profile.slices[i].count;
+        nc += 1;
+    }
+    if nc == 0 {
+        return Err(EstimateError::PartsNotSeparable {
+            rule: Refusal::NoGripCore,
+        });
+    }
+    let typical = *counts[..nc].select_nth_unstable(nc / 2).1;
+    let dense = |i: usize| search.sparse_div * profile.slices[i].count >= typical;
+    (c0..=c1)
+        .filter(|&i| smooth[i].is_finite() && dense(i))
+        .min_by(|&a, &b| smooth[a].total_cmp(&smooth[b]))
+        .ok_or(EstimateError::PartsNotSeparable {
+            rule: Refusal::NoGripCore,
+        })
+}
+
+/// Walking out from the grip core to where a part starts.
+struct BandWalk<'a> {
+    profile: &'a Profile,
+    width: &'a [f32],
+    core: usize,
+    core_width: f32,
+    jump_m: f32,
+}
+
+impl BandWalk<'_> {
+    fn valid(&self, i: usize) -> bool {
+        self.width[i].is_finite()
+    }
+
+    /// A part starts where the width passes `t`, or already where it is 1.5 x the core (the
+    /// ground truth's rule on areas) if it grew on both sides: a side handle makes the
+    /// body look much wider than where it begins, but the trigger in front of the grip's
+    /// top widens it on one side only and belongs to the grip band.
+    fn is_wide(&self, i: usize, t: f32) -> bool {
+        let c = self.profile.slices[self.core];
+        let grew_both_ways = || {
+            let s = &self.profile.slices[i];
+            let out_s = (c.s_min - s.s_min).min(s.s_max - c.s_max);
+            let out_r = (c.r_min - s.r_min).min(s.r_max - c.r_max);
+            out_s.max(out_r) > 0.2 * self.core_width
+        };
+        self.valid(i)
+            && (self.width[i] > t || (self.width[i] > 1.5 * self.core_width && grew_both_ways()))
+    }
+
+    fn mean(&self, i: usize) -> [f32; 2] {
+        let s = &self.profile.slices[i];
+        [s.mean_s() as f32, s.mean_r() as f32]
+    }
+
+    /// The mean point of slice `i` lies more than `jump_m` from `from`: another part.
+    fn jumps(&self, from: [f32; 2], i: usize) -> bool {
+        let m = self.mean(i);
+        self.valid(i) && ((m[0] - from[0]).powi(2) + (m[1] - from[1]).powi(2)).sqrt() > self.jump_m
+    }
+
+    /// The last band slice from the core toward `end` (up when `up`), over raw widths; an
+    /// empty slice does not end the band. The first wide slice straddles the boundary:
+    /// the caller puts the boundary in its middle.
+    fn out(&self, end: usize, t: f32, up: bool) -> usize {
+        let mut i = self.core;
+        let mut last_mean = self.mean(self.core);
+        loop {
+            let next = match up {
+                true if i < end => i + 1,
+                false if i > end => i - 1,
+                _ => return i,
+            };
+            if self.is_wide(next, t) || self.jumps(last_mean, next) {
+                return i;
+            }
+            i = next;
+            if self.valid(i) {
+                last_mean = self.mean(i);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
