@@ -21,6 +21,7 @@ use nalgebra::Vector2;
 use super::PlanePt;
 use super::sections::{Centre, Kasa, robust_line};
 use super::tuning::{MAX_CORRECTION_RAD, MAX_SLOPE_ERROR, SIDE_VIEW_COS};
+use super::tuning::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
 use crate::Refusal;
 
 /// How many of `pts` (every `stride`-th, scaled back) lie in the strip through `g`
@@ -197,110 +198,14 @@ pub(crate) fn refine(
     view: Vector2<f64>,
     camera: &CameraGeometry,
 ) -> AxisFit {
-    use super::tuning::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
     let mut tilt = 0.0;
     let mut sections = 0;
     let mut refined = false;
     for _ in 0..2 {
         refined = false;
-        let mut fits = [Kasa::default(); BINS];
-        let mut e_sum = [0.0f64; BINS];
-        let section = |p: &PlanePt| {
-            let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
-            let (t, e) = (q.dot(&d), d.x * q.y - d.y * q.x);
-            let b = (t - T0) / BIN_M;
-            (e.abs() <= 0.06 && (0.0..BINS as f64).contains(&b)).then_some((
-                b as usize,
-                e,
-                p.z as f64 - h_ref,
-            ))
-        };
-        for p in pts {
-            if let Some((b, e, h)) = section(p) {
-                fits[b].add(e, h);
-                e_sum[b] += e;
-            }
-        }
-        // Each section's centre from the half-disc model: the direction to the camera in
-        // the section's plane, the radius from the extent across it (the silhouette), and
-        // the visible points' mean sitting pi/4 of the radius toward the camera. Sturdier
-        // than the algebraic circle's centre, whose radius a not-quite-round half arc
-        // leaves loose.
-        let e_cam = -(d.x * g.y - d.y * g.x);
-        let h_cam = camera.height_m - h_ref;
-        let mut toward = [Vector2::zeros(); BINS];
-        let mut across = [(f64::INFINITY, f64::NEG_INFINITY); BINS];
-        for (i, f) in fits.iter().enumerate() {
-            if f.n >= 8.0 {
-                let (me, mh) = (f.sx / f.n, f.sy / f.n);
-                toward[i] = Vector2::new(e_cam - me, h_cam - mh)
-                    .try_normalize(1e-9)
-                    .unwrap_or(Vector2::x());
-            }
-        }
-        for p in pts {
-            if let Some((b, e, h)) = section(p) {
-                let u = toward[b].y * e - toward[b].x * h;
-                across[b] = (across[b].0.min(u), across[b].1.max(u));
-            }
-        }
-        let half_disc = |i: usize| {
-            let f = &fits[i];
-            let r = 0.5 * (across[i].1 - across[i].0) + 0.5 * camera.spacing_per_m * g.norm();
-            let c = Vector2::new(f.sx / f.n, f.sy / f.n)
-                - toward[i] * (std::f64::consts::FRAC_PI_4 * r);
-            (c.x, c.y, r)
-        };
-        let axial = view.dot(&d).abs() > 0.9;
-        let last_bin = (0..BINS).rev().find(|&i| fits[i].n >= 8.0);
-        let chuck_from = last_bin.map_or(f64::INFINITY, |lb| {
-            T0 + (lb as f64 + 1.0) * BIN_M - chuck_length_m
-        });
-        let mut centres = [Centre::default(); BINS];
-        let mut nc = 0;
-        sections = 0;
-        for (i, f) in fits.iter().enumerate() {
-            if f.n < 8.0 {
-                continue;
-            }
-            let t = T0 + (i as f64 + 0.5) * BIN_M;
-            // The algebraic circle only vouches that the section is round.
-            let (cx, cy, r) = half_disc(i);
-            let noise = 2.0 * camera.depth_sigma_m;
-            let round = f.solve().is_some_and(|(_, _, rk, rms)| {
-                (0.008..0.07).contains(&r)
-                    && rms < 0.002 + 0.08 * rk + noise
-                    && (rk - r).abs() < 0.3 * r + 0.002 + noise
-            });
-            centres[nc] = match round {
-                true => {
-                    sections += 1;
-                    // The chuck tapers: seen obliquely, more or less than half of a section
-                    // shows, which shifts the half-disc centre; the algebraic circle is
-                    // exact on a round section whatever arc shows.
-                    let in_chuck = t >= chuck_from;
-                    let kasa = f.solve().filter(|_| in_chuck);
-                    let (cx, cy) = kasa.map_or((cx, cy), |(kx, ky, _, _)| (kx, ky));
-                    Centre {
-                        t_m: t,
-                        lateral_m: cx,
-                        weight: 1.0,
-                        in_chuck,
-                        height_m: cy + h_ref,
-                    }
-                }
-                // An end face seen head-on is symmetric about the axis: use its middle.
-                false if axial => Centre {
-                    t_m: t,
-                    lateral_m: e_sum[i] / f.n,
-                    weight: 0.5,
-                    in_chuck: false,
-                    height_m: f64::NAN,
-                },
-                false => continue,
-            };
-            nc += 1;
-        }
+        let (centres, nc, n_round) =
+            section_centres(pts, g, d, h_ref, chuck_length_m, view, camera);
+        sections = n_round;
         let centres = &centres[..nc];
         let chuck_iter = || centres.iter().filter(|c| c.in_chuck);
         let n_chuck = chuck_iter().count();
@@ -341,6 +246,118 @@ pub(crate) fn refine(
         sections,
         refined,
     }
+}
+
+/// The centres of the body's 1 cm cross-sections across `d` through `g`, in order along
+/// it, and how many were round (the others, looking along the axis, are end faces).
+fn section_centres(
+    pts: &[PlanePt],
+    g: Vector2<f64>,
+    d: Vector2<f64>,
+    h_ref: f64,
+    chuck_length_m: f64,
+    view: Vector2<f64>,
+    camera: &CameraGeometry,
+) -> ([Centre; BINS], usize, usize) {
+    let mut fits = [Kasa::default(); BINS];
+    let mut e_sum = [0.0f64; BINS];
+    let section = |p: &PlanePt| {
+        let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
+        let (t, e) = (q.dot(&d), d.x * q.y - d.y * q.x);
+        let b = (t - T0) / BIN_M;
+        (e.abs() <= 0.06 && (0.0..BINS as f64).contains(&b)).then_some((
+            b as usize,
+            e,
+            p.z as f64 - h_ref,
+        ))
+    };
+    for p in pts {
+        if let Some((b, e, h)) = section(p) {
+            fits[b].add(e, h);
+            e_sum[b] += e;
+        }
+    }
+    // Each section's centre from the half-disc model: the direction to the camera in
+    // the section's plane, the radius from the extent across it (the silhouette), and
+    // the visible points' mean sitting pi/4 of the radius toward the camera. Sturdier
+    // than the algebraic circle's centre, whose radius a not-quite-round half arc
+    // leaves loose.
+    let e_cam = -(d.x * g.y - d.y * g.x);
+    let h_cam = camera.height_m - h_ref;
+    let mut toward = [Vector2::zeros(); BINS];
+    let mut across = [(f64::INFINITY, f64::NEG_INFINITY); BINS];
+    for (i, f) in fits.iter().enumerate() {
+        if f.n >= 8.0 {
+            let (me, mh) = (f.sx / f.n, f.sy / f.n);
+            toward[i] = Vector2::new(e_cam - me, h_cam - mh)
+                .try_normalize(1e-9)
+                .unwrap_or(Vector2::x());
+        }
+    }
+    for p in pts {
+        if let Some((b, e, h)) = section(p) {
+            let u = toward[b].y * e - toward[b].x * h;
+            across[b] = (across[b].0.min(u), across[b].1.max(u));
+        }
+    }
+    let half_disc = |i: usize| {
+        let f = &fits[i];
+        let r = 0.5 * (across[i].1 - across[i].0) + 0.5 * camera.spacing_per_m * g.norm();
+        let c =
+            Vector2::new(f.sx / f.n, f.sy / f.n) - toward[i] * (std::f64::consts::FRAC_PI_4 * r);
+        (c.x, c.y, r)
+    };
+    let axial = view.dot(&d).abs() > 0.9;
+    let last_bin = (0..BINS).rev().find(|&i| fits[i].n >= 8.0);
+    let chuck_from = last_bin.map_or(f64::INFINITY, |lb| {
+        T0 + (lb as f64 + 1.0) * BIN_M - chuck_length_m
+    });
+    let mut centres = [Centre::default(); BINS];
+    let mut nc = 0;
+    let mut sections = 0;
+    for (i, f) in fits.iter().enumerate() {
+        if f.n < 8.0 {
+            continue;
+        }
+        let t = T0 + (i as f64 + 0.5) * BIN_M;
+        // The algebraic circle only vouches that the section is round.
+        let (cx, cy, r) = half_disc(i);
+        let noise = 2.0 * camera.depth_sigma_m;
+        let round = f.solve().is_some_and(|(_, _, rk, rms)| {
+            (0.008..0.07).contains(&r)
+                && rms < 0.002 + 0.08 * rk + noise
+                && (rk - r).abs() < 0.3 * r + 0.002 + noise
+        });
+        centres[nc] = match round {
+            true => {
+                sections += 1;
+                // The chuck tapers: seen obliquely, more or less than half of a section
+                // shows, which shifts the half-disc centre; the algebraic circle is
+                // exact on a round section whatever arc shows.
+                let in_chuck = t >= chuck_from;
+                let kasa = f.solve().filter(|_| in_chuck);
+                let (cx, cy) = kasa.map_or((cx, cy), |(kx, ky, _, _)| (kx, ky));
+                Centre {
+                    t_m: t,
+                    lateral_m: cx,
+                    weight: 1.0,
+                    in_chuck,
+                    height_m: cy + h_ref,
+                }
+            }
+            // An end face seen head-on is symmetric about the axis: use its middle.
+            false if axial => Centre {
+                t_m: t,
+                lateral_m: e_sum[i] / f.n,
+                weight: 0.5,
+                in_chuck: false,
+                height_m: f64::NAN,
+            },
+            false => continue,
+        };
+        nc += 1;
+    }
+    (centres, nc, sections)
 }
 
 /// Slope of section-centre height over the chuck length, as an angle; 0 if too few.
