@@ -58,7 +58,12 @@ use crate::{
 };
 use profile::Profile;
 use segment::Segmenter;
-use tuning::{FRONT_GAP_M, MAX_GRIP_OFFSET_M, MIN_PART_CONTRAST, RETRY_DIV};
+use tuning::{
+    CENTRAL_HALF_FRAC, CONTRAST_SPAN, FLOOR_FRAC_SPAN, FLOOR_FRAC_ZERO, FREE_SPACE_EXTRA_TOL_M,
+    FREE_SPACE_TOL_GAIN, FRONT_GAP_M, HIDDEN_DIV, MAX_GRIP_OFFSET_M, MIN_OBJECT_DIV,
+    MIN_OBJECT_POINTS, MIN_PART_CONTRAST, MIN_PLANE_INLIERS, MIN_SLICE_ROWS, POINTS_FULL_MULT,
+    RETRY_DIV,
+};
 
 /// A point in support-plane coordinates: x lateral, y forward (away from the camera), z
 /// height above the plane, metres. Its own type, so that a camera-frame point (a plain
@@ -189,7 +194,10 @@ fn sample_box(
         (rect.u0 + rect.u1) as f32 * 0.5,
         (rect.v0 + rect.v1) as f32 * 0.5,
     );
-    let (hu, hv) = (rect.width() as f32 * 0.2, rect.height() as f32 * 0.2);
+    let (hu, hv) = (
+        rect.width() as f32 * CENTRAL_HALF_FRAC,
+        rect.height() as f32 * CENTRAL_HALF_FRAC,
+    );
     buf.box_pts.clear();
     buf.central.clear();
     for_each_point(depth, rect, stride, |u, v, p| {
@@ -262,7 +270,7 @@ fn support_plane(
         &mut rng,
         &mut buf.mask,
     )
-    .filter(|f| f.inliers >= 30)
+    .filter(|f| f.inliers >= MIN_PLANE_INLIERS)
     .ok_or(EstimateError::NoSupportPlane)?;
     let plane = support.plane;
     let basis =
@@ -293,7 +301,7 @@ fn drill_cloud(
             buf.objects_central.push(c);
         }
     }
-    if buf.objects.len() < 30.max(buf.box_pts.len() / 100) {
+    if buf.objects.len() < MIN_OBJECT_POINTS.max(buf.box_pts.len() / MIN_OBJECT_DIV) {
         return Err(EstimateError::NoObjectAbovePlane);
     }
 
@@ -358,7 +366,7 @@ fn drill_cloud(
             rule: Refusal::TooFewDrillPoints,
         });
     }
-    if nearer_than(pts, &buf.central_fwd) * 5 > buf.central_fwd.len() {
+    if nearer_than(pts, &buf.central_fwd) * HIDDEN_DIV > buf.central_fwd.len() {
         return Err(EstimateError::PartsNotSeparable {
             rule: Refusal::DrillNotFrontmost,
         });
@@ -422,14 +430,16 @@ fn fit_parts(
         depth: depth.depth,
         k,
         basis,
-        tol_m: cfg.plane_tol_m + 0.005,
-        tol_per_m2: 2.0 * cfg.plane_tol_per_m2,
+        tol_m: cfg.plane_tol_m + FREE_SPACE_EXTRA_TOL_M,
+        tol_per_m2: FREE_SPACE_TOL_GAIN * cfg.plane_tol_per_m2,
         no_return: cfg.mirror_no_return,
     };
     // Slices must hold a few sample rows, or the grip's narrowest slice is just the
     // sparsest one.
     let z_med = median_depth(&buf.box_pts, &mut buf.heights);
-    let slice_m = cfg.profile_slice_m.max(3.0 * stride as f64 * z_med / k.fy);
+    let slice_m = cfg
+        .profile_slice_m
+        .max(MIN_SLICE_ROWS * stride as f64 * z_med / k.fy);
     let spacing_per_m = stride as f64 / k.fx;
     let cam = axis::CameraGeometry {
         height_m: support.plane.offset_m,
@@ -518,9 +528,9 @@ fn grasp_in_camera(basis: &PlaneBasis, fit: &PartFit) -> Result<Grasp, EstimateE
 /// How much the stages agreed with their models: floor support, point count, part
 /// contrast and axis evidence, each in 0..1, and their geometric mean.
 fn evidence(cfg: &RobustConfig, support: &Support, drill_points: usize, fit: &PartFit) -> Evidence {
-    let floor = ((support.inlier_frac - 0.1) / 0.3).clamp(0.0, 1.0);
-    let points = (drill_points as f64 / (4.0 * cfg.min_points as f64)).min(1.0);
-    let parts = ((fit.contrast - MIN_PART_CONTRAST) / 0.7).clamp(0.0, 1.0);
+    let floor = ((support.inlier_frac - FLOOR_FRAC_ZERO) / FLOOR_FRAC_SPAN).clamp(0.0, 1.0);
+    let points = (drill_points as f64 / (POINTS_FULL_MULT * cfg.min_points as f64)).min(1.0);
+    let parts = ((fit.contrast - MIN_PART_CONTRAST) / CONTRAST_SPAN).clamp(0.0, 1.0);
     Evidence {
         floor,
         points,

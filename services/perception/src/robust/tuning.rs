@@ -15,7 +15,42 @@
 //! Numbers still written inline in the stages are local geometry (a half, a bin centre) or
 //! are listed as not yet moved here in the closing notes.
 
-// Drill cloud and grip check (mod.rs)
+// Box samples, support plane, drill cloud and grip check (mod.rs)
+
+/// Box samples within this fraction of the box's size from its centre, each way, are its
+/// middle (the middle 40 %): the detector centres its box on the drill, clutter enters at
+/// the edges.
+pub(crate) const CENTRAL_HALF_FRAC: f32 = 0.2;
+
+/// A support plane needs this many inliers among the plane samples.
+pub(crate) const MIN_PLANE_INLIERS: usize = 30;
+
+/// Fewer object points above the plane than this, or than 1 / `MIN_OBJECT_DIV` of the box
+/// samples, is nothing standing on it (a box over empty floor).
+pub(crate) const MIN_OBJECT_POINTS: usize = 30;
+pub(crate) const MIN_OBJECT_DIV: usize = 100;
+
+/// More than 1 / `HIDDEN_DIV` of the middle of the box in front of the kept component: the
+/// drill is hidden behind something.
+pub(crate) const HIDDEN_DIV: usize = 5;
+
+/// The free-space test allows this much more than the plane's inlier tolerance, and this
+/// many times its growth with range: it looks through the drill's own edges.
+pub(crate) const FREE_SPACE_EXTRA_TOL_M: f64 = 0.005;
+pub(crate) const FREE_SPACE_TOL_GAIN: f64 = 2.0;
+
+/// A profile slice spans at least this many sample rows, or the grip's narrowest slice
+/// is just the sparsest one.
+pub(crate) const MIN_SLICE_ROWS: f64 = 3.0;
+
+/// Confidence evidence, each term mapped to 0..1 (`evidence` in mod.rs): the floor term
+/// from a plane-inlier share of `FLOOR_FRAC_ZERO` (0) to that plus `FLOOR_FRAC_SPAN` (1);
+/// the point term full at `POINTS_FULL_MULT` times `min_points`; the part term from
+/// `MIN_PART_CONTRAST` (0) to that plus `CONTRAST_SPAN` (1).
+pub(crate) const FLOOR_FRAC_ZERO: f64 = 0.1;
+pub(crate) const FLOOR_FRAC_SPAN: f64 = 0.3;
+pub(crate) const POINTS_FULL_MULT: f64 = 4.0;
+pub(crate) const CONTRAST_SPAN: f64 = 0.7;
 
 /// How far in front of the kept component a point counts as another object before it.
 pub(crate) const FRONT_GAP_M: f32 = 0.03;
