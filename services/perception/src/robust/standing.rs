@@ -19,9 +19,11 @@ use super::ridge::{RidgeFit, fuse};
 use super::standing_grip::{GripShape, grip_centre, grip_centre_cut};
 use super::symmetry::FreeSpace;
 use super::tuning::{
-    ALT_COS, ALT_MARGIN, FAR_COS, MAX_END_ON_WIDTH_M, MAX_GRIP_FOOT_FRAC, MAX_MIRROR_WEIGHT,
-    MIN_PART_CONTRAST, MIRROR_TAU_M, NEAR_CUT_MARGIN_M, NEAR_CUT_POINTS, NO_PLANE_HITS,
-    SIDE_VIEW_COS, STRIP_GAIN,
+    ACROSS_EXCESS_M, ALT_COS, ALT_MARGIN, BODY_REF_ABOVE_BAND_M, END_ON_VIEW_COS, FAR_COS,
+    FULL_EVIDENCE_SECTIONS, MAX_END_FACE_ALONG_M, MAX_END_ON_WIDTH_M, MAX_GRIP_FOOT_FRAC,
+    MAX_MIRROR_WEIGHT, MIN_BODY_ALONG_M, MIN_PART_CONTRAST, MIRROR_TAU_M, NEAR_CUT_MARGIN_M,
+    NEAR_CUT_POINTS, NO_PLANE_HITS, RIDGE_FLOOR, RIDGE_FLOOR_LIMB, RIDGE_FLOOR_SIDE_ON,
+    RIDGE_LIMB_ABOVE_TOP_M, SIDE_VIEW_COS, STRIP_GAIN,
 };
 use super::{PartFit, PlanePt};
 use crate::{EstimateError, Refusal, RobustConfig};
@@ -91,7 +93,7 @@ pub(crate) fn fit(
         lower,
         near_cut,
         view,
-        h_ref: band.hi as f64 + 0.04,
+        h_ref: band.hi as f64 + BODY_REF_ABOVE_BAND_M,
         cam,
     };
     let line = chuck_line(&ctx, pts, g0, top_m, |d| {
@@ -104,7 +106,8 @@ pub(crate) fn fit(
         grip: Vector3::new(g.x, g.y, 0.5 * (band.lo + band.hi) as f64),
         axis: Vector3::new(dir.x * c, dir.y * c, s),
         contrast: band.contrast() as f64,
-        axis_evidence: (0.5 * line.strip_frac + 0.5 * (fit.sections as f64 / 6.0).min(1.0))
+        axis_evidence: (0.5 * line.strip_frac
+            + 0.5 * (fit.sections as f64 / FULL_EVIDENCE_SECTIONS).min(1.0))
             * (0.5 + 0.5 * line.sign_margin)
             * (0.5 + 0.5 * line.agreement),
         sign_margin: line.sign_margin,
@@ -202,11 +205,11 @@ fn chuck_line(
     // the axis that lean is all in depth, the one coordinate the direction is read from
     // there, while the sections' line is taken by consensus: less still.
     let ridge_floor = if view.dot(&fit.dir).abs() < SIDE_VIEW_COS {
-        0.04
-    } else if cam.height_m < top_m + 0.05 {
-        0.02
+        RIDGE_FLOOR_SIDE_ON
+    } else if cam.height_m < top_m + RIDGE_LIMB_ABOVE_TOP_M {
+        RIDGE_FLOOR_LIMB
     } else {
-        0.01
+        RIDGE_FLOOR
     };
     let (mut fused, agreement) = fuse(&fit, ridge.as_ref(), ridge_floor);
     // A long ridge far from the sections, though not tight enough to overrule them on its
@@ -257,10 +260,10 @@ fn chuck_sign(
     // sets); far wider, it is a drill seen from the side whose length runs across it.
     let along = span_m(body, g, dir, spans);
     let across = |spans: &mut Vec<f32>| span_m(body, g, Vector2::new(-dir.y, dir.x), spans);
-    let runs_across = if view.dot(&dir).abs() < 0.7 {
-        along < 0.12 && across(spans) > along + 0.04
+    let runs_across = if view.dot(&dir).abs() < END_ON_VIEW_COS {
+        along < MIN_BODY_ALONG_M && across(spans) > along + ACROSS_EXCESS_M
     } else {
-        along < 0.06 && across(spans) > MAX_END_ON_WIDTH_M
+        along < MAX_END_FACE_ALONG_M && across(spans) > MAX_END_ON_WIDTH_M
     };
     if runs_across {
         return Err(EstimateError::OrientationUndetermined {

@@ -72,6 +72,33 @@ pub(crate) const MIN_PART_CONTRAST: f64 = 1.3;
 
 // Standing fit (standing.rs)
 
+/// The body's sections are referred to this height above the grip band's top.
+pub(crate) const BODY_REF_ABOVE_BAND_M: f64 = 0.04;
+
+/// The sections' share of the axis evidence is full at this many round sections.
+pub(crate) const FULL_EVIDENCE_SECTIONS: f64 = 6.0;
+
+/// The top ridge's slope error floor (tan): a camera below the body's top (within
+/// `RIDGE_LIMB_ABOVE_TOP_M` above it) sees the crest only as a limb that leans with the
+/// body's radius, trust it less (`RIDGE_FLOOR_LIMB`); seen square to the axis that lean
+/// is all in depth, while the sections' line is taken by consensus: less still
+/// (`RIDGE_FLOOR_SIDE_ON`).
+pub(crate) const RIDGE_FLOOR: f64 = 0.01;
+pub(crate) const RIDGE_FLOOR_LIMB: f64 = 0.02;
+pub(crate) const RIDGE_FLOOR_SIDE_ON: f64 = 0.04;
+pub(crate) const RIDGE_LIMB_ABOVE_TOP_M: f64 = 0.05;
+
+/// The body runs across the chuck line (refused) when, seen off the axis (|cos| of the
+/// view to it below `END_ON_VIEW_COS`), it spans less than `MIN_BODY_ALONG_M` along the
+/// line and more than that plus `ACROSS_EXCESS_M` across: off the axis the body shows its
+/// length, 16 cm or more on every drill we have. Seen along the axis, it shows its end face:
+/// less than `MAX_END_FACE_ALONG_M` along and wider than [`MAX_END_ON_WIDTH_M`] is a drill
+/// seen from the side whose length runs across the line.
+pub(crate) const END_ON_VIEW_COS: f64 = 0.7;
+pub(crate) const MIN_BODY_ALONG_M: f64 = 0.12;
+pub(crate) const ACROSS_EXCESS_M: f64 = 0.04;
+pub(crate) const MAX_END_FACE_ALONG_M: f64 = 0.06;
+
 /// Highest battery top (grip band foot) accepted, as a fraction of the drill's height:
 /// 0.18-0.35 on the meshes, up to 0.45 on the randomised procedural drills.
 pub(crate) const MAX_GRIP_FOOT_FRAC: f64 = 0.48;
