@@ -20,7 +20,10 @@ use nalgebra::Vector2;
 
 use super::PlanePt;
 use super::sections::{Centre, Kasa, robust_line};
-use super::tuning::{MAX_CORRECTION_RAD, MAX_SLOPE_ERROR, SIDE_VIEW_COS};
+use super::tuning::{
+    BOTH_SIDES_MARGIN_SCALE_M, BOTH_SIDES_PCT, FAR_LONGER_M, MAX_CORRECTION_RAD, MAX_SLOPE_ERROR,
+    NEAR_TIP_EXTRA_M, SIDE_VIEW_COS, SIGN_ALONG_VIEW_COS, SIGN_MARGIN_SCALE_M, SIGN_SIDE_M,
+};
 use super::tuning::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
 use crate::Refusal;
 
@@ -111,14 +114,14 @@ pub(crate) fn resolve_sign(
             continue;
         }
         n += 1;
-        n_pos += (t > 0.02) as usize;
-        n_neg += (t < -0.02) as usize;
+        n_pos += (t > SIGN_SIDE_M) as usize;
+        n_neg += (t < -SIGN_SIDE_M) as usize;
         hist.add(t);
     }
     let (hi, lo) = hist.edges().unwrap_or((0.0, 0.0));
     let (e_pos, e_neg) = (hi.max(0.0), (-lo).max(0.0));
     let along_view = d.dot(&view);
-    let (positive, margin) = if along_view.abs() > 0.5 {
+    let (positive, margin) = if along_view.abs() > SIGN_ALONG_VIEW_COS {
         // +d leads away from the camera when it has a positive component along the view.
         let near_is_pos = along_view < 0.0;
         let (near, far) = if near_is_pos {
@@ -130,14 +133,17 @@ pub(crate) fn resolve_sign(
         // than the near one, it is the chuck. Otherwise the near end decides alone, with a
         // threshold raised by the histogram's rounding (up to a bin) and the depth noise
         // on an end face seen head-on.
-        let near_tip_m = tip_reach_m + 0.015;
-        if far >= near + 0.02 {
-            (!near_is_pos, (far - near - 0.01) / 0.03)
+        let near_tip_m = tip_reach_m + NEAR_TIP_EXTRA_M;
+        if far >= near + FAR_LONGER_M {
+            (
+                !near_is_pos,
+                (far - near - 0.5 * FAR_LONGER_M) / SIGN_MARGIN_SCALE_M,
+            )
         } else if near_cut {
             if near >= near_tip_m {
-                (near_is_pos, (near - near_tip_m) / 0.03)
+                (near_is_pos, (near - near_tip_m) / SIGN_MARGIN_SCALE_M)
             } else if far >= near_tip_m {
-                (!near_is_pos, (far - near_tip_m) / 0.03)
+                (!near_is_pos, (far - near_tip_m) / SIGN_MARGIN_SCALE_M)
             } else {
                 return Err(Refusal::NearEndCut);
             }
@@ -149,15 +155,24 @@ pub(crate) fn resolve_sign(
             if chuck_near && far >= near_tip_m {
                 return Err(Refusal::BothEndsChuckLong);
             }
-            (near_is_pos == chuck_near, (near - near_tip_m).abs() / 0.03)
+            (
+                near_is_pos == chuck_near,
+                (near - near_tip_m).abs() / SIGN_MARGIN_SCALE_M,
+            )
         }
-    } else if n_pos * 100 >= 15 * n && n_neg * 100 >= 15 * n {
-        (e_pos >= e_neg, (e_pos - e_neg).abs() / 0.05)
+    } else if n_pos * 100 >= BOTH_SIDES_PCT * n && n_neg * 100 >= BOTH_SIDES_PCT * n {
+        (
+            e_pos >= e_neg,
+            (e_pos - e_neg).abs() / BOTH_SIDES_MARGIN_SCALE_M,
+        )
     } else {
         let on_pos = n_pos >= n_neg;
         let e = if on_pos { e_pos } else { e_neg };
         let chuck_seen = e >= tip_reach_m;
-        (on_pos == chuck_seen, (e - tip_reach_m).abs() / 0.03)
+        (
+            on_pos == chuck_seen,
+            (e - tip_reach_m).abs() / SIGN_MARGIN_SCALE_M,
+        )
     };
     Ok((if positive { d } else { -d }, margin.min(1.0)))
 }

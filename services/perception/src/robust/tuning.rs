@@ -146,6 +146,26 @@ pub(crate) const MAX_END_ON_WIDTH_M: f64 = 0.185;
 
 // Chuck axis and sign (axis.rs)
 
+/// `resolve_sign`: body points more than this along the line from the grip are on one
+/// side or the other.
+pub(crate) const SIGN_SIDE_M: f64 = 0.02;
+/// Looking within acos(this) of the line, the near and far ends' reaches decide the sign;
+/// otherwise the ends' reaches against `tip_reach_m`, or each other.
+pub(crate) const SIGN_ALONG_VIEW_COS: f64 = 0.5;
+/// The near end's reach must pass `tip_reach_m` by this to be the chuck: the reach
+/// histogram rounds by up to a bin, and an end face seen head-on carries depth noise.
+pub(crate) const NEAR_TIP_EXTRA_M: f64 = 0.015;
+/// The far reach (a lower bound: occlusion only shortens it) this much longer than the
+/// near one is the chuck's.
+pub(crate) const FAR_LONGER_M: f64 = 0.02;
+/// A sign's margin is 1 at this much reach beyond its threshold.
+pub(crate) const SIGN_MARGIN_SCALE_M: f64 = 0.03;
+/// Seen from the side with at least this percentage of the strip's points on each side of
+/// the grip, the longer reach is the chuck's, with margin 1 at `BOTH_SIDES_MARGIN_SCALE_M`
+/// of difference.
+pub(crate) const BOTH_SIDES_PCT: usize = 15;
+pub(crate) const BOTH_SIDES_MARGIN_SCALE_M: f64 = 0.05;
+
 pub(crate) const MAX_CORRECTION_RAD: f64 = 0.2;
 
 /// Seen within this of square to the axis (|cos| of the view to it, 17°), the sections
