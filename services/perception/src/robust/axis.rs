@@ -21,8 +21,11 @@ use nalgebra::Vector2;
 use super::PlanePt;
 use super::sections::{Centre, Kasa, robust_line};
 use super::tuning::{
-    BOTH_SIDES_MARGIN_SCALE_M, BOTH_SIDES_PCT, FAR_LONGER_M, MAX_CORRECTION_RAD, MAX_SLOPE_ERROR,
-    NEAR_TIP_EXTRA_M, SIDE_VIEW_COS, SIGN_ALONG_VIEW_COS, SIGN_MARGIN_SCALE_M, SIGN_SIDE_M,
+    AXIAL_VIEW_COS, BOTH_SIDES_MARGIN_SCALE_M, BOTH_SIDES_PCT, CHUCK_SEEN_SECTIONS,
+    CHUCK_SEEN_SPAN_M, FAR_LONGER_M, GRIP_ANCHOR_WEIGHT, MANY_SECTIONS, MAX_CORRECTION_RAD,
+    MAX_SLOPE_ERROR, MIN_SECTION_POINTS, NEAR_TIP_EXTRA_M, ROUND_RADIUS_AGREE, ROUND_RMS_M,
+    ROUND_RMS_PER_RADIUS, SECTION_HALF_WIDTH_M, SECTION_RADIUS_M, SIDE_VIEW_COS,
+    SIGN_ALONG_VIEW_COS, SIGN_MARGIN_SCALE_M, SIGN_SIDE_M,
 };
 use super::tuning::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
 use crate::Refusal;
@@ -232,8 +235,8 @@ pub(crate) fn refine(
         // them), the motor housing's only roughly round; but a line through the chuck
         // alone is short and noisy. All sections count, the chuck's double, and the grip
         // anchor (as good as the grip estimate) only while the chuck is not well seen.
-        let chuck_seen = n_chuck >= 4 && chuck_span >= 0.03;
-        let anchor = if chuck_seen { 0.0 } else { 2.0 };
+        let chuck_seen = n_chuck >= CHUCK_SEEN_SECTIONS && chuck_span >= CHUCK_SEEN_SPAN_M;
+        let anchor = if chuck_seen { 0.0 } else { GRIP_ANCHOR_WEIGHT };
         let side_on = view.dot(&d).abs() < SIDE_VIEW_COS;
         let line = robust_line(centres, anchor, camera.depth_sigma_m, side_on);
         let mut chuck = [(0.0, 0.0); BINS];
@@ -247,7 +250,7 @@ pub(crate) fn refine(
             let delta = line.beta.atan();
             // Seen from the side the search is loose and many sections correct it; a large
             // correction from a few sections is a side handle's: keep the direction.
-            if delta.abs() > MAX_CORRECTION_RAD && sections < 5 {
+            if delta.abs() > MAX_CORRECTION_RAD && sections < MANY_SECTIONS {
                 break;
             }
             refined = true;
@@ -280,7 +283,7 @@ fn section_centres(
         let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
         let (t, e) = (q.dot(&d), d.x * q.y - d.y * q.x);
         let b = (t - T0) / BIN_M;
-        (e.abs() <= 0.06 && (0.0..BINS as f64).contains(&b)).then_some((
+        (e.abs() <= SECTION_HALF_WIDTH_M && (0.0..BINS as f64).contains(&b)).then_some((
             b as usize,
             e,
             p.z as f64 - h_ref,
@@ -302,7 +305,7 @@ fn section_centres(
     let mut toward = [Vector2::zeros(); BINS];
     let mut across = [(f64::INFINITY, f64::NEG_INFINITY); BINS];
     for (i, f) in fits.iter().enumerate() {
-        if f.n >= 8.0 {
+        if f.n >= MIN_SECTION_POINTS {
             let (me, mh) = (f.sx / f.n, f.sy / f.n);
             toward[i] = Vector2::new(e_cam - me, h_cam - mh)
                 .try_normalize(1e-9)
@@ -322,8 +325,8 @@ fn section_centres(
             Vector2::new(f.sx / f.n, f.sy / f.n) - toward[i] * (std::f64::consts::FRAC_PI_4 * r);
         (c.x, c.y, r)
     };
-    let axial = view.dot(&d).abs() > 0.9;
-    let last_bin = (0..BINS).rev().find(|&i| fits[i].n >= 8.0);
+    let axial = view.dot(&d).abs() > AXIAL_VIEW_COS;
+    let last_bin = (0..BINS).rev().find(|&i| fits[i].n >= MIN_SECTION_POINTS);
     let chuck_from = last_bin.map_or(f64::INFINITY, |lb| {
         T0 + (lb as f64 + 1.0) * BIN_M - chuck_length_m
     });
@@ -331,7 +334,7 @@ fn section_centres(
     let mut nc = 0;
     let mut sections = 0;
     for (i, f) in fits.iter().enumerate() {
-        if f.n < 8.0 {
+        if f.n < MIN_SECTION_POINTS {
             continue;
         }
         let t = T0 + (i as f64 + 0.5) * BIN_M;
@@ -339,9 +342,9 @@ fn section_centres(
         let (cx, cy, r) = half_disc(i);
         let noise = 2.0 * camera.depth_sigma_m;
         let round = f.solve().is_some_and(|(_, _, rk, rms)| {
-            (0.008..0.07).contains(&r)
-                && rms < 0.002 + 0.08 * rk + noise
-                && (rk - r).abs() < 0.3 * r + 0.002 + noise
+            SECTION_RADIUS_M.contains(&r)
+                && rms < ROUND_RMS_M + ROUND_RMS_PER_RADIUS * rk + noise
+                && (rk - r).abs() < ROUND_RADIUS_AGREE * r + ROUND_RMS_M + noise
         });
         centres[nc] = match round {
             true => {

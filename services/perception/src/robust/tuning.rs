@@ -176,7 +176,31 @@ pub(crate) const SIDE_VIEW_COS: f64 = 0.3;
 /// Standard error of the section line's slope (tan of the angle) above which it is noise.
 pub(crate) const MAX_SLOPE_ERROR: f64 = 0.07;
 
-// Cross-sections (sections.rs)
+// Cross-sections (sections.rs, `axis::section_centres`)
+
+/// Body points within this of the candidate line, laterally, make its cross-sections.
+pub(crate) const SECTION_HALF_WIDTH_M: f64 = 0.06;
+/// A section needs this many points to be fitted.
+pub(crate) const MIN_SECTION_POINTS: f64 = 8.0;
+/// Looking within acos(this) of the line, a section that is not round is an end face seen
+/// head-on, and its middle stands in for the centre.
+pub(crate) const AXIAL_VIEW_COS: f64 = 0.9;
+/// A round section: its half-disc radius in this range (a drill's chuck to its motor
+/// housing), the algebraic circle's rms residual below `ROUND_RMS_M` plus
+/// `ROUND_RMS_PER_RADIUS` of its radius plus twice the depth noise, and the two radii
+/// within `ROUND_RADIUS_AGREE` of each other (plus the same allowances).
+pub(crate) const SECTION_RADIUS_M: std::ops::Range<f64> = 0.008..0.07;
+pub(crate) const ROUND_RMS_M: f64 = 0.002;
+pub(crate) const ROUND_RMS_PER_RADIUS: f64 = 0.08;
+pub(crate) const ROUND_RADIUS_AGREE: f64 = 0.3;
+/// The chuck is well seen with this many round sections over this length; until then the
+/// grip anchors the line with weight `GRIP_ANCHOR_WEIGHT`.
+pub(crate) const CHUCK_SEEN_SECTIONS: usize = 4;
+pub(crate) const CHUCK_SEEN_SPAN_M: f64 = 0.03;
+pub(crate) const GRIP_ANCHOR_WEIGHT: f64 = 2.0;
+/// A correction larger than `MAX_CORRECTION_RAD` is taken only from this many round
+/// sections or more (fewer: a side handle's).
+pub(crate) const MANY_SECTIONS: usize = 5;
 
 /// Cross-sections across a candidate chuck line are 1 cm bins along it, from 16 cm behind
 /// the grip to 32 cm ahead. Shared by the sections' circles ([`super::axis::refine`]) and
