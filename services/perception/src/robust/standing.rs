@@ -19,10 +19,12 @@ use super::ridge::{RidgeFit, fuse};
 use super::standing_grip::{GripShape, grip_centre, grip_centre_cut};
 use super::symmetry::FreeSpace;
 use super::tuning::{
-    ACROSS_EXCESS_M, ALT_COS, ALT_MARGIN, BODY_REF_ABOVE_BAND_M, END_ON_VIEW_COS, FAR_COS,
-    FULL_EVIDENCE_SECTIONS, MAX_END_FACE_ALONG_M, MAX_END_ON_WIDTH_M, MAX_GRIP_FOOT_FRAC,
-    MAX_MIRROR_WEIGHT, MIN_BODY_ALONG_M, MIN_PART_CONTRAST, MIRROR_TAU_M, NEAR_CUT_MARGIN_M,
-    NEAR_CUT_POINTS, NO_PLANE_HITS, RIDGE_FLOOR, RIDGE_FLOOR_LIMB, RIDGE_FLOOR_SIDE_ON,
+    ACROSS_EXCESS_M, ALT_COS, ALT_MARGIN, ALT_STRIP_SHARE, BODY_REF_ABOVE_BAND_M, END_ON_VIEW_COS,
+    FAR_COS, FULL_EVIDENCE_SECTIONS, MAX_END_FACE_ALONG_M, MAX_END_ON_WIDTH_M, MAX_GRIP_FOOT_FRAC,
+    MAX_MIRROR_WEIGHT, MIN_ALT_HITS, MIN_BODY_ALONG_M, MIN_PART_CONTRAST, MIRROR_FROM_VIEW_COS,
+    MIRROR_RAMP_VIEW_COS, MIRROR_SUPPORT_FROM_HITS, MIRROR_SUPPORT_RAMP_HITS, MIRROR_TAU_M,
+    NEAR_CUT_MARGIN_M, NEAR_CUT_POINTS, NO_PLANE_HITS, OBLIQUE_PROBE_SECTIONS,
+    OBLIQUE_PROBE_VIEW_COS, RIDGE_FLOOR, RIDGE_FLOOR_LIMB, RIDGE_FLOOR_SIDE_ON,
     RIDGE_LIMB_ABOVE_TOP_M, SIDE_VIEW_COS, STRIP_GAIN,
 };
 use super::{PartFit, PlanePt};
@@ -383,7 +385,9 @@ impl AxisContext<'_> {
         fused: Vector2<f64>,
         ridge: Option<&RidgeFit>,
     ) -> Vector2<f64> {
-        let obliqueness = ((self.view.dot(&fused).abs() - 0.3) / 0.3).clamp(0.0, 1.0);
+        let obliqueness = ((self.view.dot(&fused).abs() - MIRROR_FROM_VIEW_COS)
+            / MIRROR_RAMP_VIEW_COS)
+            .clamp(0.0, 1.0);
         let ridge_backs = ridge.is_some_and(|r| r.is_tight() && r.dir.dot(&fused).abs() > ALT_COS);
         let try_alt = fused.dot(&d1).abs() < ALT_COS && !ridge_backs;
         let mirror = (obliqueness > 0.0 || try_alt)
@@ -391,9 +395,9 @@ impl AxisContext<'_> {
         if try_alt {
             let alt = fit_plane(self.fs, pts, g, d1, MIRROR_TAU_M, NEAR);
             let to_beat = mirror.map_or(0.0, |m| m.score.max(0.0)) + ALT_MARGIN;
-            if alt.hits >= 100
+            if alt.hits >= MIN_ALT_HITS
                 && alt.score > to_beat
-                && self.strip(g, alt.dir) >= 0.8 * self.strip(g, fused)
+                && self.strip(g, alt.dir) >= ALT_STRIP_SHARE * self.strip(g, fused)
             {
                 // Tens of degrees apart, the two are alternatives, not estimates to average.
                 return aligned(alt.dir, fused);
@@ -404,9 +408,9 @@ impl AxisContext<'_> {
             // with, along which the body still runs, is then the drill's.
             if alt.hits < NO_PLANE_HITS && mirror.is_none_or(|m| m.hits < NO_PLANE_HITS) {
                 let wide = fit_plane(self.fs, pts, g, d1, MIRROR_TAU_M, WIDE);
-                if wide.hits >= 100
+                if wide.hits >= MIN_ALT_HITS
                     && wide.score > ALT_MARGIN
-                    && self.strip(g, wide.dir) >= 0.8 * self.strip(g, fused)
+                    && self.strip(g, wide.dir) >= ALT_STRIP_SHARE * self.strip(g, fused)
                 {
                     return aligned(wide.dir, fused);
                 }
@@ -414,7 +418,9 @@ impl AxisContext<'_> {
         }
         match mirror.filter(|m| m.score > 0.0) {
             Some(m) => {
-                let support = ((m.hits as f64 - 40.0) / 60.0).clamp(0.0, 1.0);
+                let support = ((m.hits as f64 - MIRROR_SUPPORT_FROM_HITS)
+                    / MIRROR_SUPPORT_RAMP_HITS)
+                    .clamp(0.0, 1.0);
                 slerp(fused, m.dir, MAX_MIRROR_WEIGHT * obliqueness * support)
             }
             None => fused,
@@ -467,8 +473,9 @@ impl AxisContext<'_> {
             // The coarse search can be 20-30° off: an "axial" view whose sections clearly
             // say otherwise (many of them, far from end-on) was an oblique one.
             let probe = refine_at(g0, d1);
-            axial =
-                !(probe.refined && probe.sections >= 15 && self.view.dot(&probe.dir).abs() < 0.82);
+            axial = !(probe.refined
+                && probe.sections >= OBLIQUE_PROBE_SECTIONS
+                && self.view.dot(&probe.dir).abs() < OBLIQUE_PROBE_VIEW_COS);
         }
         if axial {
             let d = self.fine(g0, d1, 10.0, 1.0, d1);

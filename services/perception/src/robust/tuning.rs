@@ -111,6 +111,27 @@ pub(crate) const MAX_GRIP_FOOT_FRAC: f64 = 0.48;
 /// 2°; at 0.6 DFKI's sections tell (2.22°), at 0.85 Gazebo's mirror (2.17°).
 pub(crate) const MAX_MIRROR_WEIGHT: f64 = 0.75;
 
+/// The fine mirror plane takes over from the sections as the view along the axis (|cos|)
+/// goes from `MIRROR_FROM_VIEW_COS` to that plus `MIRROR_RAMP_VIEW_COS`, and as the
+/// reflections that agree go from `MIRROR_SUPPORT_FROM_HITS` to that plus
+/// `MIRROR_SUPPORT_RAMP_HITS`.
+pub(crate) const MIRROR_FROM_VIEW_COS: f64 = 0.3;
+pub(crate) const MIRROR_RAMP_VIEW_COS: f64 = 0.3;
+pub(crate) const MIRROR_SUPPORT_FROM_HITS: f64 = 40.0;
+pub(crate) const MIRROR_SUPPORT_RAMP_HITS: f64 = 60.0;
+
+/// An alternative line (the coarse one, or the wide search's) replaces the sections' when
+/// at least this many reflections agree with it and the body fills at least this share
+/// of its strip compared with the sections' line.
+pub(crate) const MIN_ALT_HITS: usize = 100;
+pub(crate) const ALT_STRIP_SHARE: f64 = 0.8;
+
+/// An "axial" view whose probe refinement found at least this many round sections with
+/// the line further than acos(`OBLIQUE_PROBE_VIEW_COS`) from the view was an oblique one
+/// (the coarse search can be 20-30° off).
+pub(crate) const OBLIQUE_PROBE_SECTIONS: usize = 15;
+pub(crate) const OBLIQUE_PROBE_VIEW_COS: f64 = 0.82;
+
 /// How near the observed surface a reflection must land to agree: depth is quantised to
 /// a millimetre and a reflection lands up to a pixel off its partner. Not widened for
 /// depth noise: on the random set (structured light) a window of 3 mm + 1-2 sigma did no
