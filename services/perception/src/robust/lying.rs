@@ -16,7 +16,10 @@ use super::lying_sign::chuck_sign;
 use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band_in};
 use super::stats::median;
 use super::tuning::MIN_PART_CONTRAST;
-use super::tuning::SPARSE_CORE_DIV;
+use super::tuning::{
+    LIKE_LENGTHS, LYING_GRIP_HEIGHT_M, SIDE_HANDLE_RISE_M, SPARSE_CORE_DIV,
+    VISIBLE_HALF_BIAS_AT_45_M, VISIBLE_HALF_BIAS_MAX_M,
+};
 use super::{PartFit, PlanePt, centroid_xy};
 use crate::{EstimateError, Refusal};
 
@@ -118,7 +121,7 @@ fn collect_body(
 /// drills: 5 mm at 45°, 16 mm at 17° and below).
 fn visible_half_bias_m(camera_above_m: f64, range_m: f64) -> f64 {
     let tan_elevation = (camera_above_m / range_m.max(1e-3)).max(1e-3);
-    (0.005 / tan_elevation).min(0.016)
+    (VISIBLE_HALF_BIAS_AT_45_M / tan_elevation).min(VISIBLE_HALF_BIAS_MAX_M)
 }
 
 /// Grip centre (plane coordinates) from the final profile along the grip axis, before the
@@ -166,7 +169,7 @@ fn grip_centre(
     let height = if k > 0 {
         0.5 * median(&mut tops[..k]) as f64
     } else {
-        0.035
+        LYING_GRIP_HEIGHT_M
     };
     let u_c = 0.5 * (band.lo + band.hi) as f64;
     let g = centre + d * t_c + m * u_c;
@@ -200,7 +203,7 @@ fn profile_along(
         core,
     )?;
     let ratio = band.above_width / band.below_width;
-    if !(0.87..1.15).contains(&ratio) {
+    if !LIKE_LENGTHS.contains(&ratio) {
         return Ok((band, ratio > 1.0));
     }
     // As long as each other: a side handle sticks up from the body of a drill lying on
@@ -213,7 +216,7 @@ fn profile_along(
     };
     let slices = &profile.slices[..profile.len];
     let (below, above) = (top(&slices[..band.first]), top(&slices[band.last + 1..]));
-    if (above - below).abs() < 0.02 {
+    if (above - below).abs() < SIDE_HANDLE_RISE_M {
         return Err(EstimateError::PartsNotSeparable {
             rule: Refusal::LyingBodyLikeBattery,
         });

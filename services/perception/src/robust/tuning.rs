@@ -251,6 +251,23 @@ pub(crate) const MAX_HALF_WIDTH_M: f32 = 0.05;
 
 // Lying fit (lying.rs)
 
+/// Only the grip's near half is seen, the more so the lower the view: the visible points'
+/// centre lies toward the camera from the true one by this over the tangent of the
+/// elevation, at most `VISIBLE_HALF_BIAS_MAX_M` (fitted on the simulated drills: 5 mm at
+/// 45°, 16 mm at 17° and below).
+pub(crate) const VISIBLE_HALF_BIAS_AT_45_M: f64 = 0.005;
+pub(crate) const VISIBLE_HALF_BIAS_MAX_M: f64 = 0.016;
+
+/// The lying grip's height when no battery slice shows its top: half of a 7 cm thick
+/// battery (the grip axis lies at half the battery's thickness).
+pub(crate) const LYING_GRIP_HEIGHT_M: f64 = 0.035;
+
+/// The parts on either side of the lying grip band are "as long as each other" when the
+/// ratio of their widths along the chuck lies here; then only a side handle standing up
+/// from the body, at least `SIDE_HANDLE_RISE_M` higher than the battery, tells them apart.
+pub(crate) const LIKE_LENGTHS: std::ops::Range<f32> = 0.87..1.15;
+pub(crate) const SIDE_HANDLE_RISE_M: f32 = 0.02;
+
 /// A grip core slice may hold as few as 1 / this of the typical slice's points, where no
 /// band is found otherwise.
 pub(crate) const SPARSE_CORE_DIV: u32 = 8;
