@@ -22,17 +22,21 @@ use super::stats::median;
 /// are pulled by a side handle or a block, the ridge by a top that is mostly hidden).
 /// Also returns 0..1, how well they agree (1 when no ridge was found: nothing to say).
 pub(crate) fn fuse(fit: &AxisFit, ridge: Option<&RidgeFit>, floor: f64) -> (Vector2<f64>, f64) {
-    let Some(r) = ridge.filter(|r| r.inliers >= 8) else {
+    let Some(r) = ridge.filter(|r| r.inliers >= MIN_RIDGE_INLIERS) else {
         return (fit.dir, 1.0);
     };
     let delta = (fit.dir.x * r.dir.y - fit.dir.y * r.dir.x).atan2(fit.dir.dot(&r.dir));
     // Expected slope errors (tan): the ridge's own standard error plus a model floor;
     // the sections' from their scatter over the paper set, the mirror test's coarser.
     let w_ridge = 1.0 / (r.slope_se.powi(2) + floor * floor);
-    let fit_err = if fit.sections == 0 { 0.04 } else { 0.02 };
+    let fit_err = if fit.sections == 0 {
+        MIRROR_SLOPE_ERROR
+    } else {
+        SECTIONS_SLOPE_ERROR
+    };
     let w_fit = 1.0 / (fit_err * fit_err);
-    let agreement = (-(delta.to_degrees() / 4.0).powi(2)).exp();
-    if delta.abs() > 8f64.to_radians() {
+    let agreement = (-(delta.to_degrees() / AGREEMENT_SCALE_DEG).powi(2)).exp();
+    if delta.abs() > MAX_FUSE_DEG.to_radians() {
         return (if r.is_tight() { r.dir } else { fit.dir }, agreement);
     }
     let d = super::rotate(fit.dir, delta * w_ridge / (w_ridge + w_fit));
@@ -56,16 +60,22 @@ impl RidgeFit {
     /// Long and tight enough to overrule the sections: a top that is mostly hidden does
     /// not make one.
     pub fn is_tight(&self) -> bool {
-        self.is_long() && self.slope_se <= 0.02
+        self.is_long() && self.slope_se <= TIGHT_RIDGE_SLOPE_SE
     }
 
     /// Long enough to be the drill's top line rather than a piece of it.
     pub fn is_long(&self) -> bool {
-        self.inliers >= 12 && self.span_m >= 0.1 && self.slope_se <= 0.05
+        self.inliers >= LONG_RIDGE_INLIERS
+            && self.span_m >= LONG_RIDGE_SPAN_M
+            && self.slope_se <= LONG_RIDGE_SLOPE_SE
     }
 }
 
-use super::tuning::HALF_WIDTH_M;
+use super::tuning::{
+    AGREEMENT_SCALE_DEG, CREST_BAND_M, HALF_WIDTH_M, LONG_RIDGE_INLIERS, LONG_RIDGE_SLOPE_SE,
+    LONG_RIDGE_SPAN_M, MAX_FUSE_DEG, MIN_RIDGE_INLIERS, MIRROR_SLOPE_ERROR, RIDGE_GATE_M,
+    SECTIONS_SLOPE_ERROR, THEIL_SEN_MIN_DT_M, TIGHT_RIDGE_SLOPE_SE,
+};
 use super::tuning::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
 
 /// Refines the direction `d` through grip `g` from the top points of 1 cm sections of
@@ -121,7 +131,7 @@ fn ridge_once(
     // The top of each section: a parabola through the points near its highest one has its
     // vertex on the crest however much of either flank is hidden; a flat top (a block)
     // has none, and the middle of its visible extent stands in.
-    let band = (0.004 + 2.0 * sigma_m) as f32;
+    let band = (CREST_BAND_M + 2.0 * sigma_m) as f32;
     let mut tops = [TopSums::default(); BINS];
     for p in pts {
         if let Some((b, e)) = section(p)
@@ -149,7 +159,7 @@ fn ridge_once(
     for i in 0..n {
         for j in i + 1..n {
             let dt = c[j].0 - c[i].0;
-            if dt >= 0.02 {
+            if dt >= THEIL_SEN_MIN_DT_M {
                 slopes[k] = (c[j].1 - c[i].1) / dt;
                 k += 1;
             }
@@ -165,7 +175,7 @@ fn ridge_once(
     }
     let a0 = median(&mut res[..n]);
     // Least squares on the sections near the Theil-Sen line.
-    let gate = 0.003 + 2.0 * sigma_m;
+    let gate = RIDGE_GATE_M + 2.0 * sigma_m;
     let (mut sw, mut st, mut se, mut stt, mut ste) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
     let (mut t_min, mut t_max) = (f64::INFINITY, f64::NEG_INFINITY);
     for p in c.iter().filter(|p| (p.1 - a0 - b0 * p.0).abs() <= gate) {

@@ -237,6 +237,31 @@ pub(crate) const CONSENSUS_REACH: f64 = 0.05;
 
 // Top ridge (ridge.rs)
 
+/// `fuse`: a ridge of fewer agreeing sections than this says nothing.
+pub(crate) const MIN_RIDGE_INLIERS: usize = 8;
+/// Expected slope errors (tan) of the direction the ridge is fused with: the sections'
+/// from their scatter over the paper set, the mirror test's coarser.
+pub(crate) const SECTIONS_SLOPE_ERROR: f64 = 0.02;
+pub(crate) const MIRROR_SLOPE_ERROR: f64 = 0.04;
+/// The agreement term falls off as a Gaussian of the angle to the ridge with this scale;
+/// beyond `MAX_FUSE_DEG` the two are alternatives, not estimates to average.
+pub(crate) const AGREEMENT_SCALE_DEG: f64 = 4.0;
+pub(crate) const MAX_FUSE_DEG: f64 = 8.0;
+/// A long ridge: this many agreeing sections over this length, with a slope error below
+/// `LONG_RIDGE_SLOPE_SE`; a tight one, below `TIGHT_RIDGE_SLOPE_SE`, overrules the sections.
+pub(crate) const LONG_RIDGE_INLIERS: usize = 12;
+pub(crate) const LONG_RIDGE_SPAN_M: f64 = 0.1;
+pub(crate) const LONG_RIDGE_SLOPE_SE: f64 = 0.05;
+pub(crate) const TIGHT_RIDGE_SLOPE_SE: f64 = 0.02;
+/// A section's crest is fitted on its points within this (plus twice the depth noise) of
+/// its highest one.
+pub(crate) const CREST_BAND_M: f64 = 0.004;
+/// Theil-Sen slopes only over pairs of sections at least this far apart.
+pub(crate) const THEIL_SEN_MIN_DT_M: f64 = 0.02;
+/// Least squares only on crests within this (plus twice the depth noise) of the Theil-Sen
+/// line.
+pub(crate) const RIDGE_GATE_M: f64 = 0.003;
+
 pub(crate) const HALF_WIDTH_M: f64 = 0.06;
 
 // Mirror plane (mirror.rs)
