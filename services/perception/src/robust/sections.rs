@@ -1,7 +1,11 @@
 //! Cross-sections of the body across a candidate chuck direction: an algebraic circle
 //! per section, and the robust line through the section centres.
 
-use super::tuning::CONSENSUS_REACH;
+use super::tuning::{
+    CONSENSUS_COARSE_STEP, CONSENSUS_FINE_STEP, CONSENSUS_MAX_SLOPE, CONSENSUS_MIN_TOL_M,
+    CONSENSUS_REACH, MIN_SECTIONS_SPAN_M, RESIDUAL_FLOOR_M, RESIDUAL_FLOOR_PER_SIGMA,
+    SECTION_NOISE_FLOOR_M, TUKEY_C,
+};
 
 /// The centre of one cross-section across a candidate chuck line.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -135,7 +139,7 @@ pub(crate) fn robust_line(
             }
         }
         let span = (tc.1 - tc.0).max(0.0).max((th.1 - th.0).max(0.0));
-        if span < 0.02 && anchor == 0.0 {
+        if span < MIN_SECTIONS_SPAN_M && anchor == 0.0 {
             return None;
         }
         let sol = m.lu().solve(&v)?;
@@ -148,10 +152,10 @@ pub(crate) fn robust_line(
         Some(p)
     };
     // Residual scale: sub-millimetre for clean sections, more with depth noise.
-    let mut scale = 4.685 * (0.0015 + sigma_m);
+    let mut scale = TUKEY_C * (SECTION_NOISE_FLOOR_M + sigma_m);
     let mut p = irls(fit(&base_weight)?, scale)?;
     if consensus && anchor == 0.0 {
-        let tol_m = sigma_m.max(0.001);
+        let tol_m = sigma_m.max(CONSENSUS_MIN_TOL_M);
         // Polished with a scale tight enough to keep the shifted run out.
         if let Some(q) = consensus_line(centres, tol_m).and_then(|q| irls(q, 2.0 * tol_m))
             && (q[2] - p[2]).abs() < CONSENSUS_REACH
@@ -177,7 +181,7 @@ pub(crate) fn robust_line(
     let dof = (n - 3.0).max(1.0);
     let s_res = (sr2 / sw.max(1e-12) * n / dof)
         .sqrt()
-        .max(0.3 * sigma_m + 0.0003);
+        .max(RESIDUAL_FLOOR_PER_SIGMA * sigma_m + RESIDUAL_FLOOR_M);
     let se_beta = s_res / (var_t / sw.max(1e-12) * n).max(1e-12).sqrt();
     Some(SectionLine {
         alpha_chuck_m: p[0],
@@ -263,8 +267,8 @@ fn consensus_line(centres: &[Centre], tol_m: f64) -> Option<[f64; 3]> {
         }
         best.2
     };
-    let coarse = scan(-0.1, 0.01, 20);
-    scan(coarse - 0.01, 0.002, 10);
+    let coarse = scan(-CONSENSUS_MAX_SLOPE, CONSENSUS_COARSE_STEP, 20);
+    scan(coarse - CONSENSUS_COARSE_STEP, CONSENSUS_FINE_STEP, 10);
     (best.0 > 0.0).then_some([best.1[0], best.1[1], best.2])
 }
 

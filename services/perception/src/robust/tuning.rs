@@ -235,6 +235,25 @@ pub(crate) const SECTION_T0_M: f64 = -0.16;
 /// How far (in slope, about 3°) the consensus line may lie from the least-squares one.
 pub(crate) const CONSENSUS_REACH: f64 = 0.05;
 
+/// Tukey's biweight constant (95 % efficiency under Gaussian residuals), times the
+/// residual scale: sub-millimetre for clean sections (`SECTION_NOISE_FLOOR_M`), more with
+/// depth noise.
+pub(crate) const TUKEY_C: f64 = 4.685;
+pub(crate) const SECTION_NOISE_FLOOR_M: f64 = 0.0015;
+/// Sections spanning less than this along the line, with no grip anchor, give no line.
+pub(crate) const MIN_SECTIONS_SPAN_M: f64 = 0.02;
+/// The slope's standard error uses a residual of at least this share of the depth noise
+/// plus `RESIDUAL_FLOOR_M`, so that a few sections that happen to align do not look exact.
+pub(crate) const RESIDUAL_FLOOR_PER_SIGMA: f64 = 0.3;
+pub(crate) const RESIDUAL_FLOOR_M: f64 = 0.0003;
+/// The consensus line: sections within max(depth noise, this) agree; slopes scanned over
+/// ±`CONSENSUS_MAX_SLOPE` in steps of `CONSENSUS_COARSE_STEP`, then of `CONSENSUS_FINE_STEP`
+/// around the best.
+pub(crate) const CONSENSUS_MIN_TOL_M: f64 = 0.001;
+pub(crate) const CONSENSUS_MAX_SLOPE: f64 = 0.1;
+pub(crate) const CONSENSUS_COARSE_STEP: f64 = 0.01;
+pub(crate) const CONSENSUS_FINE_STEP: f64 = 0.002;
+
 // Top ridge (ridge.rs)
 
 /// `fuse`: a ridge of fewer agreeing sections than this says nothing.
