@@ -222,37 +222,27 @@ max_pose_age_ms = nan
     }
     assert!(shm_leftovers(&instance).is_empty());
 
-    let out = run_with_config(&instance, tmp.path(), "[camra]\nfps = 30.0\n");
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("unknown section(s) [camra]"), "{err}");
-
+    let refused = |toml: &str, what: &str| {
+        let out = run_with_config(&instance, tmp.path(), toml);
+        assert!(!out.status.success(), "accepted:\n{toml}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(what), "{what:?} not in:\n{err}");
+    };
+    refused("[camra]\nfps = 30.0\n", "unknown section(s) [camra]");
     // The synthetic camera's own section is checked too, through camera-ingest.
-    let out = run_with_config(&instance, tmp.path(), "[sim_camera]\nframes = 0\n");
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("sim-camera: [sim_camera] frames = 0"), "{err}");
-    let out = run_with_config(&instance, tmp.path(), "[detector]\nscore_threshold = 2.0\n");
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("score_threshold = 2"), "{err}");
-
-    let out = run_with_config(
-        &instance,
-        tmp.path(),
+    refused(
+        "[sim_camera]\nframes = 0\n",
+        "sim-camera: [sim_camera] frames = 0",
+    );
+    refused("[detector]\nscore_threshold = 2.0\n", "score_threshold = 2");
+    refused(
         "[estimator.perception.robust]\nplane_tol_m = nan\nmerge_gap = 0.1\n",
+        "merge_gap",
     );
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("merge_gap"), "{err}");
-    let out = run_with_config(
-        &instance,
-        tmp.path(),
+    refused(
         "[estimator.perception.robust]\nplane_tol_m = nan\n",
+        "perception.robust.plane_tol_m = NaN",
     );
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("perception.robust.plane_tol_m = NaN"), "{err}");
 
     // The command line gets the same checks: `--fps=-5` failed inside camera-ingest.
     for fps in ["-5", "nan", "0"] {

@@ -144,6 +144,20 @@ struct FaultStart {
     forwarded: u64,
 }
 
+impl FaultStart {
+    /// The report of `fault` so far: what was forwarded since the start, and the RSS.
+    fn report(&self, p: &Pipeline, fault: String) -> FaultReport {
+        FaultReport {
+            fault,
+            forwarded: p.forwarded - self.forwarded,
+            stale_or_invalid_forwarded: p.violations - self.violations,
+            rss_before_kb: self.rss_kb,
+            rss_after_kb: p.rss_kb(),
+            ..Default::default()
+        }
+    }
+}
+
 /// One `graspline run` with its poses file.
 struct Pipeline {
     child: Child,
@@ -429,26 +443,16 @@ fn kill_stage(
     fps: f64,
     recovery: Duration,
 ) -> anyhow::Result<FaultReport> {
-    let FaultStart {
-        pid,
-        rss_kb: before,
-        violations: v0,
-        forwarded: f0,
-    } = p.fault_start(stage)?;
-    signal(pid, libc::SIGKILL);
+    let start = p.fault_start(stage)?;
+    signal(start.pid, libc::SIGKILL);
     let (gap, lines_in_gap) = p.wait_forwarded(1, recovery);
     // Let the restarted stage settle before the next fault.
     p.run_for(Duration::from_secs(2));
     Ok(FaultReport {
-        fault: format!("kill_9_{stage}"),
         gap_to_next_good_pose_s: gap.map(|g| g.as_secs_f64()),
         poses_lost: lost(gap, fps, lines_in_gap, recovery),
-        forwarded: p.forwarded - f0,
-        stale_or_invalid_forwarded: p.violations - v0,
-        rss_before_kb: before,
-        rss_after_kb: p.rss_kb(),
         note: format!("restarted as pid {:?}", p.stage_pid(stage)),
-        ..Default::default()
+        ..start.report(p, format!("kill_9_{stage}"))
     })
 }
 
@@ -458,12 +462,8 @@ fn stop_and_continue(
     fps: f64,
     recovery: Duration,
 ) -> anyhow::Result<FaultReport> {
-    let FaultStart {
-        pid,
-        rss_kb: before,
-        violations: v0,
-        forwarded: f0,
-    } = p.fault_start(stage)?;
+    let start = p.fault_start(stage)?;
+    let pid = start.pid;
     signal(pid, libc::SIGSTOP);
     let stopped = p.run_for(Duration::from_secs(2));
     signal(pid, libc::SIGCONT);
@@ -471,7 +471,6 @@ fn stop_and_continue(
     p.run_for(Duration::from_secs(1));
     let same = p.stage_pid(stage) == Some(pid);
     Ok(FaultReport {
-        fault: format!("sigstop_2s_{stage}"),
         gap_to_next_good_pose_s: gap.map(|g| (g + Duration::from_secs(2)).as_secs_f64()),
         poses_lost: lost(
             gap.map(|g| g + Duration::from_secs(2)),
@@ -479,10 +478,6 @@ fn stop_and_continue(
             stopped + after_cont,
             recovery,
         ),
-        forwarded: p.forwarded - f0,
-        stale_or_invalid_forwarded: p.violations - v0,
-        rss_before_kb: before,
-        rss_after_kb: p.rss_kb(),
         note: format!(
             "{} after SIGCONT; first pose {} after it",
             if same {
@@ -492,7 +487,7 @@ fn stop_and_continue(
             },
             gap.map_or("never".into(), |g| format!("{:.2} s", g.as_secs_f64()))
         ),
-        ..Default::default()
+        ..start.report(p, format!("sigstop_2s_{stage}"))
     })
 }
 
