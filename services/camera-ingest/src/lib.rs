@@ -277,15 +277,12 @@ impl Ingest {
         // The planes are checked before the frame takes an id, so a refused frame is not
         // counted downstream as one that was skipped.
         let l = FrameLayout::for_size(k.width, k.height);
-        let payload_bytes = match &input.planes {
-            Planes::Separate { rgb, depth } => rgb.len() + depth.len() * 2,
-            Planes::Payload(p) => p.len(),
-        };
-        let planes_fit = match &input.planes {
-            Planes::Separate { rgb, depth } => {
-                rgb.len() == l.rgb_len_bytes && depth.len() * 2 == l.depth_len_bytes
-            }
-            Planes::Payload(p) => p.len() == l.total_bytes,
+        let (payload_bytes, planes_fit) = match &input.planes {
+            Planes::Separate { rgb, depth } => (
+                rgb.len() + depth.len() * 2,
+                rgb.len() == l.rgb_len_bytes && depth.len() * 2 == l.depth_len_bytes,
+            ),
+            Planes::Payload(p) => (p.len(), p.len() == l.total_bytes),
         };
         if !planes_fit {
             return Err(StepError::Frame(FrameError::Planes { payload_bytes }));

@@ -161,7 +161,7 @@ pub fn run(node: &Node, stage: &mut DetectorNode) -> Result<(), TransportError> 
             },
         };
         let received_ns = clock::monotonic_ns();
-        let h = *sample.user_header();
+        let h = sample.user_header();
         let span = tracing::info_span!("frame", id = h.frame_id);
         let _entered = span.enter();
         stage.stats.frames_received += 1;
@@ -173,7 +173,7 @@ pub fn run(node: &Node, stage: &mut DetectorNode) -> Result<(), TransportError> 
             ..StageStamps::default()
         };
         let mut out = Detections::new(h.frame_id, stage.source(), stamps);
-        if let Err(e) = stage.step(&h, sample.payload(), &mut out) {
+        if let Err(e) = stage.step(h, sample.payload(), &mut out) {
             stage.stats.errors += 1;
             if stage.stats.errors.is_power_of_two() {
                 tracing::warn!(count = stage.stats.errors, "frame not detected: {e}");
