@@ -53,16 +53,93 @@ pub enum EstimateError {
     /// The chuck direction could not be determined.
     #[error("chuck direction undetermined: {rule}")]
     OrientationUndetermined { rule: Refusal },
-    /// The first refusal, then those of the fallbacks tried after it (in order).
+    /// The first refusal, then those of the fallbacks tried after it (in order). Kept
+    /// inline, without allocating: a refused frame is as common as a posed one.
     #[error("{first}{}", fallback_text(fallbacks))]
     FallbacksRefused {
-        first: Box<EstimateError>,
-        fallbacks: Vec<EstimateError>,
+        first: FitRefusal,
+        fallbacks: [Option<FitRefusal>; MAX_FALLBACKS],
     },
 }
 
-fn fallback_text(fallbacks: &[EstimateError]) -> String {
-    fallbacks.iter().map(|e| format!("; then {e}")).collect()
+/// Most fallbacks one chain keeps: standing -> lying -> joined pieces -> hidden grip.
+pub const MAX_FALLBACKS: usize = 3;
+
+/// A refusal by one of the posture fits, as a fallback chain keeps it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FitRefusal {
+    TooFewPoints {
+        found: usize,
+        needed: usize,
+        rule: Refusal,
+    },
+    PartsNotSeparable {
+        rule: Refusal,
+    },
+    OrientationUndetermined {
+        rule: Refusal,
+    },
+}
+
+impl FitRefusal {
+    /// The fit refusals `e` holds: itself, or its chain.
+    fn all_of(e: &EstimateError) -> impl Iterator<Item = FitRefusal> + '_ {
+        let (first, rest): (Option<FitRefusal>, &[Option<FitRefusal>]) = match e {
+            EstimateError::TooFewPoints {
+                found,
+                needed,
+                rule,
+            } => (
+                Some(Self::TooFewPoints {
+                    found: *found,
+                    needed: *needed,
+                    rule: *rule,
+                }),
+                &[],
+            ),
+            EstimateError::PartsNotSeparable { rule } => {
+                (Some(Self::PartsNotSeparable { rule: *rule }), &[])
+            }
+            EstimateError::OrientationUndetermined { rule } => {
+                (Some(Self::OrientationUndetermined { rule: *rule }), &[])
+            }
+            EstimateError::FallbacksRefused { first, fallbacks } => (Some(*first), fallbacks),
+            _ => (None, &[]),
+        };
+        first.into_iter().chain(rest.iter().flatten().copied())
+    }
+
+    fn error(self) -> EstimateError {
+        match self {
+            Self::TooFewPoints {
+                found,
+                needed,
+                rule,
+            } => EstimateError::TooFewPoints {
+                found,
+                needed,
+                rule,
+            },
+            Self::PartsNotSeparable { rule } => EstimateError::PartsNotSeparable { rule },
+            Self::OrientationUndetermined { rule } => {
+                EstimateError::OrientationUndetermined { rule }
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for FitRefusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.error().fmt(f)
+    }
+}
+
+fn fallback_text(fallbacks: &[Option<FitRefusal>]) -> String {
+    fallbacks
+        .iter()
+        .flatten()
+        .map(|e| format!("; then {e}"))
+        .collect()
 }
 
 impl EstimateError {
@@ -79,7 +156,7 @@ impl EstimateError {
             Self::NoObjectAbovePlane => "no_object_above_plane",
             Self::PartsNotSeparable { .. } => "parts_not_separable",
             Self::OrientationUndetermined { .. } => "orientation_undetermined",
-            Self::FallbacksRefused { first, .. } => first.reason(),
+            Self::FallbacksRefused { first, .. } => first.error().reason(),
         }
     }
 
@@ -96,37 +173,36 @@ impl EstimateError {
             Self::TooFewPoints { rule, .. }
             | Self::PartsNotSeparable { rule }
             | Self::OrientationUndetermined { rule } => *rule,
-            Self::FallbacksRefused { first, .. } => first.rule(),
+            Self::FallbacksRefused { first, .. } => first.error().rule(),
         }
     }
 
     /// Every rule that refused, the first one first, then each fallback's.
     pub fn rules(&self) -> Vec<Refusal> {
         match self {
-            Self::FallbacksRefused { first, fallbacks } => std::iter::once(first.as_ref())
-                .chain(fallbacks)
-                .flat_map(|e| e.rules())
-                .collect(),
+            Self::FallbacksRefused { .. } => {
+                FitRefusal::all_of(self).map(|f| f.error().rule()).collect()
+            }
             e => vec![e.rule()],
         }
     }
 
-    /// This refusal, followed by that of a fallback tried after it: the first one stays
-    /// the reported reason, the fallback's is kept beside it.
+    /// This refusal, followed by those of a fallback tried after it (itself a chain, or
+    /// one refusal): the first one stays the reported reason, the fallbacks' are kept
+    /// beside it, up to [`MAX_FALLBACKS`]. Only the posture fits chain: any other error is
+    /// returned as it is.
     pub fn then(self, fallback: EstimateError) -> Self {
-        match self {
-            Self::FallbacksRefused {
-                first,
-                mut fallbacks,
-            } => {
-                fallbacks.push(fallback);
-                Self::FallbacksRefused { first, fallbacks }
-            }
-            first => Self::FallbacksRefused {
-                first: Box::new(first),
-                fallbacks: vec![fallback],
-            },
+        let Some(first) = FitRefusal::all_of(&self).next() else {
+            return self;
+        };
+        let mut fallbacks = [None; MAX_FALLBACKS];
+        let kept = FitRefusal::all_of(&self)
+            .skip(1)
+            .chain(FitRefusal::all_of(&fallback));
+        for (slot, f) in fallbacks.iter_mut().zip(kept) {
+            *slot = Some(f);
         }
+        Self::FallbacksRefused { first, fallbacks }
     }
 }
 

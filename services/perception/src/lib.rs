@@ -34,7 +34,7 @@ use serde::{Deserialize, Serialize};
 use shared_types::CameraIntrinsics;
 
 pub use config::{EstimatorConfig, Method, PaperConfig, RobustConfig};
-pub use error::EstimateError;
+pub use error::{EstimateError, FitRefusal, MAX_FALLBACKS};
 pub use refusal::{Refusal, Stage};
 
 /// A registered depth image: `depth[v * width + u]` in raw units of

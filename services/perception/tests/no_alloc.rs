@@ -53,4 +53,32 @@ fn estimate_does_not_allocate_in_steady_state() {
         let n = ALLOCS.load(Ordering::Relaxed) - before;
         assert_eq!(n, 0, "{method}: {n} allocations in estimate");
     }
+    a_chain_of_refusals_does_not_allocate();
+}
+
+/// A frame refused by every fit keeps the whole chain of refusals, and building it must not
+/// allocate either: refused frames come as fast as posed ones. (Called from the one test,
+/// so that no other test thread allocates while it counts.)
+fn a_chain_of_refusals_does_not_allocate() {
+    use graspline_perception::{EstimateError, Refusal};
+    let before = ALLOCS.load(Ordering::Relaxed);
+    let lying = EstimateError::PartsNotSeparable {
+        rule: Refusal::LyingNoGripBand,
+    }
+    .then(EstimateError::PartsNotSeparable {
+        rule: Refusal::JoinedPiecesMisplaced,
+    })
+    .then(EstimateError::OrientationUndetermined {
+        rule: Refusal::HiddenGripNoChuckEnd,
+    });
+    let e = EstimateError::TooFewPoints {
+        found: 3,
+        needed: 20,
+        rule: Refusal::TooFewBodyPoints,
+    }
+    .then(lying);
+    let n = ALLOCS.load(Ordering::Relaxed) - before;
+    assert_eq!(n, 0, "{n} allocations building a chain of four refusals");
+    assert_eq!(e.reason(), "too_few_points");
+    assert_eq!(e.rules().len(), 4);
 }
