@@ -52,6 +52,12 @@ fn float() -> impl Strategy<Value = f64> {
     ]
 }
 
+/// `[fx, fy, cx, cy, depth_scale_m]` that `CameraIntrinsics::validate` accepts for the size.
+fn plausible(width: u32, height: u32) -> [f64; 5] {
+    let (w, h) = (f64::from(width.max(1)), f64::from(height.max(1)));
+    [w, w, (w - 1.0) / 2.0, (h - 1.0) / 2.0, 0.001]
+}
+
 /// A header close to the canonical one for its size, with every field sometimes off.
 fn header() -> impl Strategy<Value = RgbdFrame> {
     (dim(MAX_WIDTH), dim(MAX_HEIGHT))
@@ -68,7 +74,12 @@ fn header() -> impl Strategy<Value = RgbdFrame> {
                     u32_field(PixelFormat::RGB8.0),
                     u32_field(PixelFormat::DEPTH16.0),
                 ),
-                [float(), float(), float(), float(), float()],
+                // Random floats almost never make a camera that validates: half the time, one
+                // that does, so the accepting path is fuzzed too.
+                prop_oneof![
+                    1 => [float(), float(), float(), float(), float()],
+                    1 => Just(plausible(width, height)),
+                ],
                 prop_oneof![
                     Just(
                         [

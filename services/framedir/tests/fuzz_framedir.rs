@@ -297,6 +297,7 @@ fn camera_file() -> impl Strategy<Value = CameraFile> {
     let dim = || prop_oneof![16 => 1u32..=8, 1 => Just(0u32), 1 => Just(9u32)];
     prop_oneof![
         1 => Just(CameraFile::Missing),
+        20 => (dim(), dim()).prop_map(|(w, h)| CameraFile::Intrinsics(common::plausible(w, h))),
         20 => (dim(), dim(), [float(), float(), float(), float(), float()]).prop_map(
             |(width, height, [fx, fy, cx, cy, depth_scale_m])| {
                 CameraFile::Intrinsics(CameraIntrinsics {
@@ -595,18 +596,8 @@ proptest! {
         height in prop::sample::select(vec![1u32 << 14, 1 << 16, 1 << 20, (1 << 31) - 1]),
         seed in any::<u64>(),
     ) {
-        let f = f64::from(width);
-        let k = CameraIntrinsics {
-            width,
-            height,
-            fx: f,
-            fy: f,
-            cx: (f - 1.0) / 2.0,
-            cy: (f64::from(height) - 1.0) / 2.0,
-            depth_scale_m: 0.001,
-        };
         let c = Case {
-            camera: CameraFile::Intrinsics(k),
+            camera: CameraFile::Intrinsics(common::plausible(width, height)),
             rgb: ImageFile::Png { color: 0, width: 2, height: 2, seed, edits: vec![PngEdit::IhdrSize(width, height)] },
             depth: ImageFile::Png { color: 1, width: 2, height: 2, seed, edits: vec![PngEdit::IhdrSize(width, height)] },
             gt: None,

@@ -1,6 +1,24 @@
 //! Shared by the fuzz harnesses of this crate: the case count and generators of JSON-ish text.
 
+use graspline_framedir::CameraIntrinsics;
 use proptest::prelude::*;
+
+/// Intrinsics that `CameraIntrinsics::validate` accepts for the size (90° field of view,
+/// centred, millimetre depth): without them the readers' accepting paths are never reached,
+/// random floats almost never pass. (Only the frame-directory harness reads cameras.)
+#[allow(dead_code)]
+pub fn plausible(width: u32, height: u32) -> CameraIntrinsics {
+    let (w, h) = (f64::from(width.max(1)), f64::from(height.max(1)));
+    CameraIntrinsics {
+        width,
+        height,
+        fx: w,
+        fy: w,
+        cx: (w - 1.0) / 2.0,
+        cy: (h - 1.0) / 2.0,
+        depth_scale_m: 0.001,
+    }
+}
 
 /// `PROPTEST_CASES` when set (`scripts/fuzz.sh` sets 1,000,000), else `default` so that
 /// `cargo test` stays fast.
