@@ -6,6 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs="${1:-600}"
+(( secs >= 60 )) || { echo "soak.sh: at least 60 s" >&2; exit 2; }
 fps=30
 frames=$(( secs * fps ))
 bin=target/release
@@ -20,7 +21,6 @@ rss() { # stage field -> kB (RssAnon: the process's own memory; RssShmem: shared
     pid=$(pgrep -P "$sup" -x "$1" | head -1)
     [[ -n "$pid" ]] && awk -v f="$2:" '$1 == f {print $2}' "/proc/$pid/status" || echo 0
 }
-(( secs >= 60 )) || { echo "soak.sh: at least 60 s" >&2; exit 2; }
 sleep 30
 declare -A anon shm
 stages=(camera-ingest detector grasp-estimator arm-controller)
