@@ -82,7 +82,6 @@ mod tests {
             sign_margin: all,
             path,
             beyond_min_range_m: 0.5,
-            raw: all,
         }
     }
 

@@ -105,6 +105,16 @@ pub enum FitPath {
     LyingHiddenGrip,
 }
 
+impl FitPath {
+    /// The posture the fit was made for.
+    pub fn posture(self) -> Posture {
+        match self {
+            Self::Standing => Posture::Standing,
+            Self::Lying | Self::LyingJoined | Self::LyingHiddenGrip => Posture::Lying,
+        }
+    }
+}
+
 /// The robust method's evidence for a pose, each term in 0..1.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Evidence {
@@ -122,8 +132,6 @@ pub struct Evidence {
     /// The grip centre's range beyond the camera's minimum range (`min_range_m`), metres:
     /// near it, an end of the drill may be cut off.
     pub beyond_min_range_m: f64,
-    /// Geometric mean of floor, points, parts and axis.
-    pub raw: f64,
 }
 
 impl GraspEstimate {

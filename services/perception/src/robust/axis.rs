@@ -19,13 +19,13 @@
 use nalgebra::Vector2;
 
 use super::PlanePt;
-use super::sections::{Centre, Kasa, robust_line};
+use super::sections::{Centre, Kasa, robust_line, section_bin};
 use super::tuning::{
     AXIAL_VIEW_COS, BOTH_SIDES_MARGIN_SCALE_M, BOTH_SIDES_PCT, CHUCK_SEEN_SECTIONS,
     CHUCK_SEEN_SPAN_M, FAR_LONGER_M, GRIP_ANCHOR_WEIGHT, MANY_SECTIONS, MAX_CORRECTION_RAD,
     MAX_SLOPE_ERROR, MIN_SECTION_POINTS, NEAR_TIP_EXTRA_M, ROUND_RADIUS_AGREE, ROUND_RMS_M,
-    ROUND_RMS_PER_RADIUS, SECTION_HALF_WIDTH_M, SECTION_RADIUS_M, SIDE_VIEW_COS,
-    SIGN_ALONG_VIEW_COS, SIGN_MARGIN_SCALE_M, SIGN_SIDE_M,
+    ROUND_RMS_PER_RADIUS, SECTION_RADIUS_M, SIDE_VIEW_COS, SIGN_ALONG_VIEW_COS,
+    SIGN_MARGIN_SCALE_M, SIGN_SIDE_M,
 };
 use super::tuning::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
 use crate::Refusal;
@@ -279,16 +279,7 @@ fn section_centres(
 ) -> ([Centre; BINS], usize, usize) {
     let mut fits = [Kasa::default(); BINS];
     let mut e_sum = [0.0f64; BINS];
-    let section = |p: &PlanePt| {
-        let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
-        let (t, e) = (q.dot(&d), d.x * q.y - d.y * q.x);
-        let b = (t - T0) / BIN_M;
-        (e.abs() <= SECTION_HALF_WIDTH_M && (0.0..BINS as f64).contains(&b)).then_some((
-            b as usize,
-            e,
-            p.z as f64 - h_ref,
-        ))
-    };
+    let section = |p: &PlanePt| section_bin(p, g, d).map(|(b, e)| (b, e, p.z as f64 - h_ref));
     for p in pts {
         if let Some((b, e, h)) = section(p) {
             fits[b].add(e, h);
@@ -341,7 +332,8 @@ fn section_centres(
         // The algebraic circle only vouches that the section is round.
         let (cx, cy, r) = half_disc(i);
         let noise = 2.0 * camera.depth_sigma_m;
-        let round = f.solve().is_some_and(|(_, _, rk, rms)| {
+        let circle = f.solve();
+        let round = circle.is_some_and(|(_, _, rk, rms)| {
             SECTION_RADIUS_M.contains(&r)
                 && rms < ROUND_RMS_M + ROUND_RMS_PER_RADIUS * rk + noise
                 && (rk - r).abs() < ROUND_RADIUS_AGREE * r + ROUND_RMS_M + noise
@@ -353,7 +345,7 @@ fn section_centres(
                 // shows, which shifts the half-disc centre; the algebraic circle is
                 // exact on a round section whatever arc shows.
                 let in_chuck = t >= chuck_from;
-                let kasa = f.solve().filter(|_| in_chuck);
+                let kasa = circle.filter(|_| in_chuck);
                 let (cx, cy) = kasa.map_or((cx, cy), |(kx, ky, _, _)| (kx, ky));
                 Centre {
                     t_m: t,

@@ -159,15 +159,15 @@ pub(crate) fn estimate(
     let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
     let parts = fit_parts(cfg, buf, depth, &support, samples.stride, cue)?;
     let grasp = grasp_in_camera(&support.basis, &parts.fit)?;
-    let mut evidence = evidence(cfg, &support, buf.objects.len(), &parts.fit);
-    evidence.beyond_min_range_m = grasp.position.coords.norm() - cfg.min_range_m;
+    let range_m = grasp.position.coords.norm();
+    let evidence = evidence(cfg, &support, buf.objects.len(), &parts.fit, range_m);
     Ok(GraspEstimate {
         camera_from_grasp: grasp.camera_from_grasp,
         position_m: grasp.position,
         chuck_axis: grasp.chuck,
         floor_normal: grasp.up,
         floor_offset_m: support.plane.offset_m,
-        posture: parts.posture,
+        posture: parts.fit.path.posture(),
         confidence: crate::confidence::calibrated(&evidence),
         points_used: parts.points_used,
         evidence: Some(evidence),
@@ -405,10 +405,9 @@ fn posture_cue(cfg: &RobustConfig, pts: &[PlanePt], heights: &mut Vec<f32>) -> P
     }
 }
 
-/// Stage 5's output: the part fit, the posture it was made for and the points it used.
+/// Stage 5's output: the part fit (its path says the posture) and the points it used.
 struct Parts {
     fit: PartFit,
-    posture: Posture,
     points_used: usize,
 }
 
@@ -458,11 +457,8 @@ fn fit_parts(
         chuck_length_m: cfg.chuck_length_m,
     };
     let lying = |join: &mut lying_join::LyingJoin, standing: &mut standing::StandingBuffers| {
-        lying_join::fit_lying(pts, join, standing, &cam).map(|(fit, points_used)| Parts {
-            fit,
-            posture: Posture::Lying,
-            points_used,
-        })
+        lying_join::fit_lying(pts, join, standing, &cam)
+            .map(|(fit, points_used)| Parts { fit, points_used })
     };
     match cue.posture {
         Posture::Lying => lying(&mut join, &mut buf.standing),
@@ -480,7 +476,6 @@ fn fit_parts(
                     check_footprint(pts, &fit.grip)?;
                     Ok(Parts {
                         fit,
-                        posture: Posture::Standing,
                         points_used: pts.len(),
                     })
                 }
@@ -527,7 +522,13 @@ fn grasp_in_camera(basis: &PlaneBasis, fit: &PartFit) -> Result<Grasp, EstimateE
 
 /// How much the stages agreed with their models: floor support, point count, part
 /// contrast and axis evidence, each in 0..1, and their geometric mean.
-fn evidence(cfg: &RobustConfig, support: &Support, drill_points: usize, fit: &PartFit) -> Evidence {
+fn evidence(
+    cfg: &RobustConfig,
+    support: &Support,
+    drill_points: usize,
+    fit: &PartFit,
+    range_m: f64,
+) -> Evidence {
     let floor = ((support.inlier_frac - FLOOR_FRAC_ZERO) / FLOOR_FRAC_SPAN).clamp(0.0, 1.0);
     let points = (drill_points as f64 / (POINTS_FULL_MULT * cfg.min_points as f64)).min(1.0);
     let parts = ((fit.contrast - MIN_PART_CONTRAST) / CONTRAST_SPAN).clamp(0.0, 1.0);
@@ -538,8 +539,7 @@ fn evidence(cfg: &RobustConfig, support: &Support, drill_points: usize, fit: &Pa
         axis: fit.axis_evidence,
         sign_margin: fit.sign_margin,
         path: fit.path,
-        beyond_min_range_m: f64::INFINITY,
-        raw: (floor * points * parts * fit.axis_evidence).powf(0.25),
+        beyond_min_range_m: range_m - cfg.min_range_m,
     }
 }
 
@@ -573,8 +573,7 @@ fn central_seed(pts: &[PlanePt], central: &[bool], scratch: &mut Vec<f32>) -> [f
                 .filter(|(_, c)| **c || !any)
                 .map(|(p, _)| p[axis]),
         );
-        let mid = scratch.len() / 2;
-        *scratch.select_nth_unstable_by(mid, f32::total_cmp).1
+        stats::median(scratch)
     };
     [coord(0), coord(1)]
 }
@@ -599,9 +598,7 @@ fn trimmed_range(v: &mut [f32]) -> Option<(f32, f32)> {
         return None;
     }
     let (lo_i, hi_i) = (n / 50, n - 1 - n / 50);
-    let lo = *v.select_nth_unstable_by(lo_i, f32::total_cmp).1;
-    let hi = *v.select_nth_unstable_by(hi_i, f32::total_cmp).1;
-    Some((lo, hi))
+    Some((stats::nth(v, lo_i), stats::nth(v, hi_i)))
 }
 
 /// Median depth of the box samples (uses `scratch`).

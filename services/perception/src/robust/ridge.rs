@@ -72,9 +72,9 @@ impl RidgeFit {
 }
 
 use super::tuning::{
-    AGREEMENT_SCALE_DEG, CREST_BAND_M, HALF_WIDTH_M, LONG_RIDGE_INLIERS, LONG_RIDGE_SLOPE_SE,
-    LONG_RIDGE_SPAN_M, MAX_FUSE_DEG, MIN_RIDGE_INLIERS, MIRROR_SLOPE_ERROR, RIDGE_GATE_M,
-    SECTIONS_SLOPE_ERROR, THEIL_SEN_MIN_DT_M, TIGHT_RIDGE_SLOPE_SE,
+    AGREEMENT_SCALE_DEG, CREST_BAND_M, LONG_RIDGE_INLIERS, LONG_RIDGE_SLOPE_SE, LONG_RIDGE_SPAN_M,
+    MAX_FUSE_DEG, MIN_RIDGE_INLIERS, MIRROR_SLOPE_ERROR, RIDGE_GATE_M, SECTIONS_SLOPE_ERROR,
+    THEIL_SEN_MIN_DT_M, TIGHT_RIDGE_SLOPE_SE,
 };
 use super::tuning::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
 
@@ -110,12 +110,7 @@ fn ridge_once(
     d: Vector2<f64>,
     sigma_m: f64,
 ) -> Option<(f64, usize, f64, f64)> {
-    let section = |p: &PlanePt| {
-        let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
-        let (t, e) = (q.dot(&d), d.x * q.y - d.y * q.x);
-        let b = (t - T0) / BIN_M;
-        (e.abs() <= HALF_WIDTH_M && (0.0..BINS as f64).contains(&b)).then_some((b as usize, e))
-    };
+    let section = |p: &PlanePt| super::sections::section_bin(p, g, d);
     // Second-highest point per section, so that one noisy sample does not set the top.
     let mut top = [(f32::NEG_INFINITY, f32::NEG_INFINITY); BINS];
     for p in pts {

@@ -7,6 +7,22 @@ use super::tuning::{
     SECTION_NOISE_FLOOR_M, TUKEY_C,
 };
 
+/// The 1 cm cross-section of the line through `g` along `d` that `p` falls in, with its
+/// lateral offset from the line; `None` outside the section grid or its strip. Shared by
+/// the sections' circles and the top ridge.
+pub(crate) fn section_bin(
+    p: &super::PlanePt,
+    g: nalgebra::Vector2<f64>,
+    d: nalgebra::Vector2<f64>,
+) -> Option<(usize, f64)> {
+    use super::tuning::{SECTION_BIN_M, SECTION_BINS, SECTION_HALF_WIDTH_M, SECTION_T0_M};
+    let q = nalgebra::Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
+    let (t, e) = (q.dot(&d), d.x * q.y - d.y * q.x);
+    let b = (t - SECTION_T0_M) / SECTION_BIN_M;
+    (e.abs() <= SECTION_HALF_WIDTH_M && (0.0..SECTION_BINS as f64).contains(&b))
+        .then_some((b as usize, e))
+}
+
 /// The centre of one cross-section across a candidate chuck line.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub(crate) struct Centre {

@@ -83,10 +83,11 @@ fn robust_mean(c: &[(Vector2<f64>, f64)], gate_m: f64) -> Option<Vector2<f64>> {
         xs[i] = v.x;
         ys[i] = v.y;
     }
-    let mid = c.len() / 2;
-    let mx = *xs[..c.len()].select_nth_unstable_by(mid, f64::total_cmp).1;
-    let my = *ys[..c.len()].select_nth_unstable_by(mid, f64::total_cmp).1;
-    let med = Vector2::new(mx, my);
+    let n = c.len();
+    let med = Vector2::new(
+        super::stats::median(&mut xs[..n]),
+        super::stats::median(&mut ys[..n]),
+    );
     let (sum, w) = c
         .iter()
         .filter(|(v, _)| (v - med).norm() <= gate_m)

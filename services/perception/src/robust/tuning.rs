@@ -199,7 +199,8 @@ pub(crate) const MAX_SLOPE_ERROR: f64 = 0.07;
 
 // Cross-sections (sections.rs, `axis::section_centres`)
 
-/// Body points within this of the candidate line, laterally, make its cross-sections.
+/// Body points within this of the candidate line, laterally, make its cross-sections (for
+/// the circles and for the top ridge).
 pub(crate) const SECTION_HALF_WIDTH_M: f64 = 0.06;
 /// A section needs this many points to be fitted.
 pub(crate) const MIN_SECTION_POINTS: f64 = 8.0;
@@ -280,8 +281,6 @@ pub(crate) const THEIL_SEN_MIN_DT_M: f64 = 0.02;
 /// Least squares only on crests within this (plus twice the depth noise) of the Theil-Sen
 /// line.
 pub(crate) const RIDGE_GATE_M: f64 = 0.003;
-
-pub(crate) const HALF_WIDTH_M: f64 = 0.06;
 
 // Mirror plane (mirror.rs)
 
