@@ -14,8 +14,10 @@ pub const GOOD_ORIENTATION_DEG: f64 = 10.0;
 /// What a pose must never be at or above the arm's confidence threshold.
 pub const GROSS_POSITION_M: f64 = 0.05;
 pub const GROSS_ORIENTATION_DEG: f64 = 20.0;
-/// The arm controller's default `min_confidence`.
-pub const ARM_THRESHOLD: f64 = 0.5;
+/// The arm controller's default `min_confidence`: the threshold the table is read at.
+fn arm_threshold() -> f64 {
+    graspline_arm_controller::SafetyConfig::default().min_confidence
+}
 
 const BINS: usize = 10;
 
@@ -48,6 +50,12 @@ fn good(pos_m: f64, ori_deg: f64) -> bool {
     pos_m <= GOOD_POSITION_M && ori_deg <= GOOD_ORIENTATION_DEG
 }
 
+/// Share of `sel` (confidence, position error, orientation error) that is good.
+fn share_good(sel: &[&(f64, f64, f64)]) -> Option<f64> {
+    (!sel.is_empty())
+        .then(|| sel.iter().filter(|(_, p, o)| good(*p, *o)).count() as f64 / sel.len() as f64)
+}
+
 pub fn table(patterns: &[Pattern]) -> Reliability {
     let posed: Vec<(f64, f64, f64)> = patterns.iter().filter_map(errors).collect();
     let bins = (0..BINS)
@@ -63,22 +71,18 @@ pub fn table(patterns: &[Pattern]) -> Reliability {
                 from,
                 to,
                 count: n,
-                share_good: (n > 0)
-                    .then(|| sel.iter().filter(|(_, p, o)| good(*p, *o)).count() as f64 / n as f64),
+                share_good: share_good(&sel),
                 mean_confidence: (n > 0)
                     .then(|| sel.iter().map(|(c, _, _)| c).sum::<f64>() / n as f64),
             }
         })
         .collect();
-    let at: Vec<_> = posed
-        .iter()
-        .filter(|(c, _, _)| *c >= ARM_THRESHOLD)
-        .collect();
+    let threshold = arm_threshold();
+    let at: Vec<_> = posed.iter().filter(|(c, _, _)| *c >= threshold).collect();
     Reliability {
         bins,
         at_threshold: at.len(),
-        at_threshold_share_good: (!at.is_empty())
-            .then(|| at.iter().filter(|(_, p, o)| good(*p, *o)).count() as f64 / at.len() as f64),
+        at_threshold_share_good: share_good(&at),
         at_threshold_gross: at
             .iter()
             .filter(|(_, p, o)| *p > GROSS_POSITION_M || *o > GROSS_ORIENTATION_DEG)
@@ -100,7 +104,8 @@ pub fn print(r: &Reliability) {
         );
     }
     println!(
-        "at confidence >= {ARM_THRESHOLD}: {} poses, {:.3} within 2 cm / 10 deg, {} more than 5 cm or 20 deg off",
+        "at confidence >= {}: {} poses, {:.3} within 2 cm / 10 deg, {} more than 5 cm or 20 deg off",
+        arm_threshold(),
         r.at_threshold,
         r.at_threshold_share_good.unwrap_or(f64::NAN),
         r.at_threshold_gross
@@ -138,7 +143,7 @@ pub fn draw(r: &Reliability, path: &Path) -> anyhow::Result<()> {
             image::Rgb([120, 120, 120]),
         );
         img.put_pixel(
-            x_px(ARM_THRESHOLD),
+            x_px(arm_threshold()),
             y_px(v).min(H - 1),
             image::Rgb([200, 60, 60]),
         );
