@@ -152,16 +152,6 @@ impl SafetyGate {
         Ok(Self { cfg })
     }
 
-    pub fn config(&self) -> &SafetyConfig {
-        &self.cfg
-    }
-
-    /// Age of the pose's frame at `received_ns`, in ms, when both stamps agree on a clock.
-    pub fn age_ms(p: &GraspPose, received_ns: u64) -> Option<f64> {
-        let c = p.stamps.capture_ns;
-        (c != 0 && c <= received_ns).then(|| (received_ns - c) as f64 / 1e6)
-    }
-
     /// Whether `p`, arrived at `received_ns` (`CLOCK_MONOTONIC`), may go to the arm.
     pub fn check(&self, p: &GraspPose, received_ns: u64) -> Result<(), Refusal> {
         if p.status != PoseStatus::OK {
@@ -171,10 +161,10 @@ impl SafetyGate {
         if capture == 0 {
             return Err(Refusal::NoCaptureTime);
         }
-        if capture > received_ns {
+        let Some(age_ns) = graspline_transport::clock::elapsed_ns(capture, received_ns) else {
             return Err(Refusal::CaptureInFuture);
-        }
-        if (received_ns - capture) as f64 / 1e6 > self.cfg.max_pose_age_ms {
+        };
+        if age_ns as f64 / 1e6 > self.cfg.max_pose_age_ms {
             return Err(Refusal::Stale);
         }
         let poses = [&p.camera_from_grasp, &p.base_from_grasp];

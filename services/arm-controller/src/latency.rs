@@ -6,7 +6,7 @@ use hdrhistogram::Histogram;
 use shared_types::messages::StageStamps;
 
 use graspline_node::Percentiles;
-use graspline_transport::clock::us_between;
+use graspline_transport::clock::elapsed_ns;
 
 /// The stages, in pipeline order: name and the two stamps that bound it (the last one's
 /// end is the arrival at the arm controller).
@@ -23,7 +23,7 @@ pub const STAGES: [&str; 8] = [
 
 /// What a stage's duration was for one pose, microseconds (`None`: a stamp is missing).
 fn durations(s: &StageStamps, received_ns: u64) -> [Option<u64>; 8] {
-    let d = |a: u64, b: u64| (a != 0 && b != 0 && b >= a).then(|| us_between(a, b));
+    let d = |a: u64, b: u64| elapsed_ns(a, b).map(|n| n / 1000);
     [
         d(s.capture_ns, s.ingest_sent_ns),
         d(s.ingest_sent_ns, s.detector_received_ns),

@@ -261,7 +261,7 @@ impl Controller {
                     .record((e_ori.abs() * 1e3).round().max(1.0) as u64);
             }
         }
-        let e2e_us = SafetyGate::age_ms(p, received_ns).map(|ms| (ms * 1000.0) as u64);
+        let e2e_us = clock::elapsed_ns(p.stamps.capture_ns, received_ns).map(|n| n / 1000);
         if let Some(f) = &mut self.poses_out {
             let line = PoseLine {
                 frame_id: p.frame_id,

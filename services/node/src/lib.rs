@@ -265,11 +265,6 @@ impl Watchdog {
         }
     }
 
-    /// How often the stage's loop must wake to ping.
-    pub fn period(&self) -> Option<std::time::Duration> {
-        self.period
-    }
-
     /// Wakes the stage's WaitSet at least once a period, so it pings while idle. Keep the
     /// guard for as long as the loop runs.
     pub fn attach<'ws>(

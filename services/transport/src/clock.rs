@@ -12,10 +12,13 @@ pub fn monotonic_ns() -> u64 {
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
+/// `later - earlier` in nanoseconds; `None` when either stamp is missing (0) or `later` is
+/// before `earlier` (the stamps are not on one clock).
+pub fn elapsed_ns(earlier_ns: u64, later_ns: u64) -> Option<u64> {
+    (earlier_ns != 0 && later_ns != 0 && later_ns >= earlier_ns).then(|| later_ns - earlier_ns)
+}
+
 /// `later - earlier` in microseconds, 0 when either stamp is missing or out of order.
 pub fn us_between(earlier_ns: u64, later_ns: u64) -> u64 {
-    if earlier_ns == 0 || later_ns == 0 {
-        return 0;
-    }
-    later_ns.saturating_sub(earlier_ns) / 1000
+    elapsed_ns(earlier_ns, later_ns).map_or(0, |n| n / 1000)
 }
