@@ -230,15 +230,11 @@ impl Ingest {
         count: usize,
         timeout: Duration,
     ) -> Waited {
-        use graspline_transport::iceoryx2::node::NodeWaitFailure;
         let t0 = Instant::now();
         let mut settle = None;
         loop {
             watchdog.tick();
-            if matches!(
-                node.inner().wait(Duration::from_millis(20)),
-                Err(NodeWaitFailure::TerminationRequest)
-            ) {
+            if node.termination_requested(Duration::from_millis(20)) {
                 return Waited::Stop;
             }
             match settle {

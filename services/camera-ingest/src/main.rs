@@ -72,8 +72,7 @@ fn check_source(source: &SourceSpec, common: &CommonArgs) -> anyhow::Result<()> 
             let out = c.output()?;
             if !out.status.success() {
                 let err = String::from_utf8_lossy(&out.stderr);
-                let last = err.lines().last().unwrap_or("").trim();
-                let msg = last.split_once("graspline_node: ").map_or(last, |(_, m)| m);
+                let msg = graspline_node::log_message(err.lines().last().unwrap_or(""));
                 anyhow::bail!("sim-camera: {msg}");
             }
         }

@@ -212,6 +212,14 @@ pub fn init_tracing_with_default(level: &str) {
         .try_init();
 }
 
+/// The message of one line a stage logged through [`run_main`] (its error), without the
+/// timestamp, level and target before it: what a supervisor shows of a stage's refusal.
+pub fn log_message(line: &str) -> &str {
+    line.split_once("graspline_node: ")
+        .map_or(line, |(_, m)| m)
+        .trim()
+}
+
 /// Writes `value` as pretty JSON to `path` (atomically: a reader never sees half a file).
 pub fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result<()> {
     let tmp = path.with_extension("json.tmp");

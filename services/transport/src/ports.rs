@@ -167,6 +167,15 @@ impl Node {
         &self.node
     }
 
+    /// Sleeps up to `wait` (0: only looks); whether SIGINT or SIGTERM asked this process
+    /// to stop. Other interruptions (SIGCONT, a debugger attaching) are not a stop.
+    pub fn termination_requested(&self, wait: std::time::Duration) -> bool {
+        matches!(
+            self.node.wait(wait),
+            Err(iceoryx2::node::NodeWaitFailure::TerminationRequest)
+        )
+    }
+
     pub fn config(&self) -> &TransportConfig {
         &self.cfg
     }

@@ -528,9 +528,7 @@ fn second_publisher(p: &mut Pipeline, fps: f64) -> anyhow::Result<FaultReport> {
                 String::from_utf8_lossy(&out.stderr)
                     .lines()
                     .last()
-                    .map(|l| l.split_once("graspline_node: ").map_or(l, |(_, m)| m))
-                    .unwrap_or("")
-                    .trim()
+                    .map_or("", graspline_node::log_message)
             )
         } else {
             "ACCEPTED: a second camera joined the instance".into()

@@ -223,7 +223,7 @@ impl Supervisor {
         let mut drain_until: Option<Instant> = None;
         let mut orphans_checked = Instant::now();
         loop {
-            if termination_requested(&self.node, Duration::from_millis(100)) {
+            if self.node.termination_requested(Duration::from_millis(100)) {
                 return Ok(Outcome::Interrupted);
             }
             poll(self);
@@ -246,7 +246,7 @@ impl Supervisor {
                     continue;
                 };
                 let name = r.spec.name;
-                if termination_requested(&self.node, Duration::ZERO) {
+                if self.node.termination_requested(Duration::ZERO) {
                     // Ctrl-C reached the stages too (one process group): not a crash.
                     return Ok(Outcome::Interrupted);
                 }
@@ -348,14 +348,6 @@ pub fn children_of(parent: u32) -> Vec<u32> {
 
 /// Sleeps up to `wait`; whether SIGINT / SIGTERM arrived. An interrupted sleep (SIGCONT,
 /// a debugger) is not a stop.
-fn termination_requested(node: &Node, wait: Duration) -> bool {
-    use graspline_transport::iceoryx2::node::NodeWaitFailure;
-    matches!(
-        node.inner().wait(wait),
-        Err(NodeWaitFailure::TerminationRequest)
-    )
-}
-
 /// SIGTERM, wait up to `grace`, then SIGKILL.
 pub fn stop_child(child: &mut Child, grace: Duration) -> Option<ExitStatus> {
     if let Ok(Some(s)) = child.try_wait() {
@@ -555,11 +547,7 @@ pub fn check_configs(specs: &[StageSpec]) -> anyhow::Result<()> {
             // Each line is a log event: keep its message, not its timestamp and target.
             let why: Vec<&str> = text
                 .lines()
-                .map(|l| {
-                    l.split_once("graspline_node: ")
-                        .map_or(l, |(_, m)| m)
-                        .trim()
-                })
+                .map(graspline_node::log_message)
                 .filter(|l| !l.is_empty())
                 .collect();
             problems.push(format!("{}: {}", spec.name, why.join(" / ")));
