@@ -63,11 +63,15 @@ impl<T> HeldFrames<T> {
         self.frames.iter().any(|(f, _)| *f == id)
     }
 
-    /// Holds frame `id`. An id at or below the newest held means camera-ingest restarted:
-    /// what is held is from before and is released.
+    /// Holds frame `id`. An id of a new epoch (or at or below the newest held) means
+    /// camera-ingest restarted: what is held is from before and is released.
     pub fn push(&mut self, id: u64, frame: T) -> Released {
         let mut r = Released::default();
-        if self.frames.back().is_some_and(|(last, _)| *last >= id) {
+        if self
+            .frames
+            .back()
+            .is_some_and(|(last, _)| graspline_transport::is_restart(*last, id))
+        {
             r.unmatched += self.frames.len() as u64;
             self.frames.clear();
             self.claim = Claim::Unknown;
@@ -239,6 +243,10 @@ mod tests {
         // A restart of camera-ingest (ids at or below the newest) clears what was held.
         h.push(30, "k");
         assert_eq!(h.push(5, "l").unmatched, 2);
+        assert_eq!(h.len(), 1);
+        // So does a restart that began a new epoch (its ids are higher: see FrameIds).
+        let next_epoch = 1 << graspline_transport::FRAME_SEQ_BITS;
+        assert_eq!(h.push(next_epoch, "m").unmatched, 1);
         assert_eq!(h.len(), 1);
     }
 }

@@ -37,7 +37,7 @@ pub use ports::{
     FRAME_BUFFER, FrameLoan, FramePublisher, FrameSample, FrameSubscriber, MsgPublisher, MsgSample,
     MsgSubscriber, Node, Tick, drain, stop_requested, wait_tick, waitset,
 };
-pub use seq::{FRAME_SEQ_BITS, FrameIds, SeqTracker, frame_epoch, frame_seq};
+pub use seq::{FRAME_SEQ_BITS, FrameIds, SeqTracker, frame_epoch, frame_seq, is_restart};
 
 pub use iceoryx2;
 pub use iceoryx2::port::listener::Listener;

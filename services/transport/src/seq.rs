@@ -11,6 +11,12 @@ pub fn frame_seq(id: u64) -> u64 {
     id & ((1 << FRAME_SEQ_BITS) - 1)
 }
 
+/// Whether `id` after `last` means the source restarted (or began a new epoch): an id at
+/// or below the last one, or of another epoch.
+pub fn is_restart(last: u64, id: u64) -> bool {
+    id <= last || frame_epoch(id) != frame_epoch(last)
+}
+
 /// Assigns frame ids that grow across camera-ingest restarts: `epoch << 30 | seq`, the
 /// epoch being `CLOCK_MONOTONIC` in 10 ms units when the generator was made (or when `seq`
 /// ran out, after 2^30 frames). A restarted ingest starts above every id its predecessor
@@ -62,7 +68,7 @@ impl SeqTracker {
     pub fn observe(&mut self, id: u64) -> u64 {
         self.seen += 1;
         let gap = match self.last {
-            Some(last) if id > last && frame_epoch(id) == frame_epoch(last) => id - last - 1,
+            Some(last) if !is_restart(last, id) => id - last - 1,
             Some(_) => {
                 self.restarts += 1;
                 0
