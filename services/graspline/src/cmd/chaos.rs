@@ -138,7 +138,6 @@ impl PoseTail {
 
 /// The state a fault is measured from.
 struct FaultStart {
-    pid: u32,
     rss_kb: u64,
     violations: u64,
     forwarded: u64,
@@ -250,18 +249,20 @@ impl Pipeline {
         lines
     }
 
-    /// What a fault on `stage` is measured against: its pid, and the RSS and counters now.
-    fn fault_start(&mut self, stage: &str) -> anyhow::Result<FaultStart> {
+    /// What a fault is measured against: the RSS and counters now.
+    fn fault_start(&mut self) -> FaultStart {
         self.poll();
-        let pid = self
-            .stage_pid(stage)
-            .with_context(|| format!("no {stage} process"))?;
-        Ok(FaultStart {
-            pid,
+        FaultStart {
             rss_kb: self.rss_kb(),
             violations: self.violations,
             forwarded: self.forwarded,
-        })
+        }
+    }
+
+    /// The pid of `stage`, which a fault is about to hit.
+    fn target(&self, stage: &str) -> anyhow::Result<u32> {
+        self.stage_pid(stage)
+            .with_context(|| format!("no {stage} process"))
     }
 
     fn stage_pid(&self, name: &str) -> Option<u32> {
@@ -443,8 +444,9 @@ fn kill_stage(
     fps: f64,
     recovery: Duration,
 ) -> anyhow::Result<FaultReport> {
-    let start = p.fault_start(stage)?;
-    signal(start.pid, libc::SIGKILL);
+    let pid = p.target(stage)?;
+    let start = p.fault_start();
+    signal(pid, libc::SIGKILL);
     let (gap, lines_in_gap) = p.wait_forwarded(1, recovery);
     // Let the restarted stage settle before the next fault.
     p.run_for(Duration::from_secs(2));
@@ -462,8 +464,8 @@ fn stop_and_continue(
     fps: f64,
     recovery: Duration,
 ) -> anyhow::Result<FaultReport> {
-    let start = p.fault_start(stage)?;
-    let pid = start.pid;
+    let pid = p.target(stage)?;
+    let start = p.fault_start();
     signal(pid, libc::SIGSTOP);
     let stopped = p.run_for(Duration::from_secs(2));
     signal(pid, libc::SIGCONT);
@@ -492,9 +494,7 @@ fn stop_and_continue(
 }
 
 fn second_publisher(p: &mut Pipeline, fps: f64) -> anyhow::Result<FaultReport> {
-    p.poll();
-    let before = p.rss_kb();
-    let (v0, f0) = (p.violations, p.forwarded);
+    let start = p.fault_start();
     let exe = super::run::bin_dir(None)?.join("camera-ingest");
     let t0 = Instant::now();
     let out = Command::new(exe)
@@ -513,15 +513,13 @@ fn second_publisher(p: &mut Pipeline, fps: f64) -> anyhow::Result<FaultReport> {
     let refused = !out.status.success();
     let lines = p.run_for(Duration::from_secs(1));
     let expected = ((t0.elapsed().as_secs_f64()) * fps) as u64;
+    let base = start.report(p, "second_publisher".into());
     Ok(FaultReport {
-        fault: "second_publisher".into(),
         // The stream is not interrupted: there is no gap to measure, only poses lost.
         gap_to_next_good_pose_s: None,
         poses_lost: expected.saturating_sub(lines),
-        forwarded: p.forwarded - f0,
-        stale_or_invalid_forwarded: p.violations - v0 + u64::from(!refused),
-        rss_before_kb: before,
-        rss_after_kb: p.rss_kb(),
+        // An accepted second camera is a violation in itself.
+        stale_or_invalid_forwarded: base.stale_or_invalid_forwarded + u64::from(!refused),
         note: if refused {
             format!(
                 "refused: {}",
@@ -533,7 +531,7 @@ fn second_publisher(p: &mut Pipeline, fps: f64) -> anyhow::Result<FaultReport> {
         } else {
             "ACCEPTED: a second camera joined the instance".into()
         },
-        ..Default::default()
+        ..base
     })
 }
 
