@@ -21,17 +21,6 @@ use image::{ExtendedColorType, ImageEncoder};
 use proptest::prelude::*;
 
 const CAMERA_KEYS: &[&[&str]] = &[&["width", "height", "fx", "fy", "cx", "cy", "depth_scale_m"]];
-const GT_KEYS: &[&[&str]] = &[
-    &["floor_normal", "floor_offset_m"],
-    &[
-        "drill",
-        "bbox_xyxy",
-        "grasp_position_m",
-        "chuck_axis",
-        "visible_fraction",
-    ],
-    &["distance_m"],
-];
 
 const COLORS: [ExtendedColorType; 8] = [
     ExtendedColorType::Rgb8,
@@ -393,7 +382,7 @@ fn case() -> impl Strategy<Value = Case> {
             prop_oneof![
                 2 => Just(None),
                 2 => valid_gt().prop_map(Some),
-                1 => common::file_bytes(GT_KEYS).prop_map(Some),
+                1 => common::file_bytes(common::GT_KEYS).prop_map(Some),
             ],
             any::<bool>(),
         )

@@ -14,18 +14,7 @@ use graspline_framedir::{DrillTruth, GroundTruth};
 use proptest::prelude::*;
 use serde_json::{Map, Value};
 
-const GT_KEYS: &[&[&str]] = &[
-    &["floor_normal", "floor_offset_m"],
-    &DRILL_KEYS,
-    &["distance_m", "yaw_deg"],
-];
-const DRILL_KEYS: [&str; 5] = [
-    "drill",
-    "bbox_xyxy",
-    "grasp_position_m",
-    "chuck_axis",
-    "visible_fraction",
-];
+use common::{DRILL_KEYS, GT_KEYS};
 
 fn numbers<const N: usize>(v: &Value) -> Option<[f64; N]> {
     let a = v.as_array()?;

@@ -3,6 +3,22 @@
 use graspline_framedir::CameraIntrinsics;
 use proptest::prelude::*;
 
+/// The keys of a `gt/*.json` file, in the groups the generators draw them in (the scene's
+/// parameters are free-form: two stand in for them).
+pub const GT_KEYS: &[&[&str]] = &[
+    &["floor_normal", "floor_offset_m"],
+    &DRILL_KEYS,
+    &["distance_m", "yaw_deg"],
+];
+/// The keys of its `drill` object.
+pub const DRILL_KEYS: [&str; 5] = [
+    "drill",
+    "bbox_xyxy",
+    "grasp_position_m",
+    "chuck_axis",
+    "visible_fraction",
+];
+
 /// Intrinsics that `CameraIntrinsics::validate` accepts for the size (90° field of view,
 /// centred, millimetre depth): without them the readers' accepting paths are never reached,
 /// random floats almost never pass. (Only the frame-directory harness reads cameras.)
