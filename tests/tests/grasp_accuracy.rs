@@ -61,6 +61,7 @@ fn paper_protocol_every_drill() {
         for s in &scenes {
             let f = sim.render(s);
             let t = f.truth.drill.as_ref().expect("drill in view");
+            let truth = t.grasp.expect("simulated truth has a grasp");
             let [x0, y0, x1, y1] = t.bbox_xyxy.map(|v| v as f32);
             let depth = DepthImage {
                 depth: &f.image.depth,
@@ -70,10 +71,10 @@ fn paper_protocol_every_drill() {
             let g = est
                 .estimate(&depth, PixelBox { x0, y0, x1, y1 })
                 .unwrap_or_else(|e| panic!("{what}: {e}"));
-            let pos = metrics::position_error_m(&g.position_m, &Point3::from(t.grasp_position_m));
+            let pos = metrics::position_error_m(&g.position_m, &Point3::from(truth.position_m));
             let ori = metrics::orientation_error_deg(
                 &g.chuck_axis,
-                &Vector3::from(t.chuck_axis),
+                &Vector3::from(truth.chuck_axis),
                 &Vector3::from(f.truth.floor_normal),
             );
             assert!(pos <= pos_max, "{what}: position error {:.1} mm", pos * 1e3);

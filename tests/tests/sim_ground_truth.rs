@@ -150,7 +150,7 @@ fn projected_grip_centre_lies_inside_the_box() {
             .drill
             .as_ref()
             .unwrap_or_else(|| panic!("scene {i} has its drill in view"));
-        let [u, v] = project(&f, d.grasp_position_m);
+        let [u, v] = project(&f, d.grasp.expect("simulated truth has a grasp").position_m);
         let [x0, y0, x1, y1] = d.bbox_xyxy;
         assert!(
             x0 <= u && u <= x1 && y0 <= v && v <= y1,
@@ -165,7 +165,9 @@ fn projected_grip_centre_lies_inside_the_box() {
         let n = Vector3::from(f.truth.floor_normal);
         assert!((n.norm() - 1.0).abs() < 1e-9);
         // The grip is above the floor by less than the drill is tall.
-        let height = n.dot(&Vector3::from(d.grasp_position_m)) + f.truth.floor_offset_m;
+        let height = n.dot(&Vector3::from(
+            d.grasp.expect("simulated truth has a grasp").position_m,
+        )) + f.truth.floor_offset_m;
         assert!(
             (0.01..0.25).contains(&height),
             "scene {i}: grip {height:.3} m above the floor"
@@ -184,7 +186,7 @@ fn paper_scenario_follows_its_yaw_and_distance_conventions() {
         let yaw = f.truth.params["yaw_deg"].as_f64().unwrap().to_radians();
         let distance = f.truth.params["distance_m"].as_f64().unwrap();
         // Level camera: forward is +z, right is +x; the grip is straight ahead on the axis line.
-        let g = d.grasp_position_m;
+        let g = d.grasp.expect("simulated truth has a grasp").position_m;
         assert!(
             (g[2] - distance).abs() < 1e-9 && g[0].abs() < 1e-9,
             "grip at {g:?}"
@@ -194,7 +196,7 @@ fn paper_scenario_follows_its_yaw_and_distance_conventions() {
             (Vector3::from(f.truth.floor_normal) - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-12
         );
         // yaw 0 = chuck to the right (+x), yaw 90 = away from the camera (+z).
-        let a = Vector3::from(d.chuck_axis);
+        let a = Vector3::from(d.grasp.expect("simulated truth has a grasp").chuck_axis);
         let horizontal = Vector3::new(a.x, 0.0, a.z).normalize();
         let expected = Vector3::new(yaw.cos(), 0.0, yaw.sin());
         assert!(
@@ -227,7 +229,10 @@ fn lying_drill_rests_on_the_floor_with_its_chuck_level() {
     let d = f.truth.drill.unwrap();
     let n = Vector3::from(f.truth.floor_normal);
     assert!(
-        Vector3::from(d.chuck_axis).dot(&n).abs() < 1e-6,
+        Vector3::from(d.grasp.expect("simulated truth has a grasp").chuck_axis)
+            .dot(&n)
+            .abs()
+            < 1e-6,
         "chuck parallel to the floor"
     );
     let lowest = scene

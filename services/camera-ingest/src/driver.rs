@@ -13,7 +13,7 @@
 //! | `GRASPLINE_CONFIG` | the pipeline's TOML file, when there is one |
 //!
 //! The driver opens (or creates) the publish-subscribe service `GRASPLINE_DRIVER_SERVICE`
-//! with payload `[u8]` (type name `u8`), user header `graspline.RgbdFrame.v1`
+//! with payload `[u8]` (type name `u8`), user header `graspline.RgbdFrame.v2`
 //! ([`RgbdFrame`], `#[repr(C)]`), payload alignment 64, history 0, subscriber buffer 1,
 //! 1 subscriber, 1 borrowed sample, exactly 1 publisher (the driver), safe overflow, and the attribute
 //! `graspline.layout = 2`; and the event service of the same name. For each frame it loans

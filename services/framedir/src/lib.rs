@@ -55,8 +55,11 @@
 //! | `chuck_axis`       | `[x, y, z]`   | unit vector along the drill from body to chuck tip       |
 //! | `visible_fraction` | number        | fraction of the drill that is visible, 0..1              |
 //!
-//! The floor keys are always present. The five drill keys are present together or, in a scene
-//! without a drill, not at all. Any other top-level key is a parameter of the scenario that
+//! The floor keys are always present. The drill keys are present together or, in a scene
+//! without a drill, not at all; of them, `grasp_position_m` and `chuck_axis` may both be left
+//! out for a frame labelled with a box only (a recorded frame whose grasp is not known, scored
+//! on posed / refused rather than on pose error). For a recorded frame the floor is the plane
+//! fitted to table pixels, and the frame's parameters say how it was labelled. Any other top-level key is a parameter of the scenario that
 //! produced the frame (e.g. `"distance_m"`, `"yaw_deg"`, `"camera_height_m"`, `"pitch_deg"`),
 //! with any JSON value; readers keep them as they are. Files are pretty-printed UTF-8.
 //!
@@ -109,5 +112,5 @@ pub use error::FrameDirError;
 pub use reader::FrameDir;
 pub use rgbd::RgbdImage;
 pub use shared_types::CameraIntrinsics;
-pub use truth::{DrillTruth, GroundTruth};
+pub use truth::{DrillTruth, GraspTruth, GroundTruth};
 pub use writer::FrameDirWriter;

@@ -38,25 +38,48 @@ impl GroundTruth {
         if let Some(d) = &self.drill {
             t.has_drill = 1;
             t.bbox_xyxy_px = d.bbox_xyxy.map(|v| v as f32);
-            t.grasp_position_m = d.grasp_position_m;
-            t.chuck_axis = d.chuck_axis;
+            if let Some(g) = &d.grasp {
+                t.has_grasp = 1;
+                t.grasp_position_m = g.position_m;
+                t.chuck_axis = g.chuck_axis;
+            }
         }
         t
     }
 }
 
 /// The drill in view.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DrillTruth {
     #[serde(rename = "drill")]
     pub name: String,
     /// `[x0, y0, x1, y1]` in pixels, of the visible part of the drill.
     pub bbox_xyxy: [f64; 4],
-    pub grasp_position_m: [f64; 3],
-    /// Unit vector from the body towards the chuck tip.
-    pub chuck_axis: [f64; 3],
+    /// `None` for a frame labelled with a box only (a real frame whose grasp is not known):
+    /// it is scored on posed / refused, not on pose error.
+    #[serde(flatten)]
+    pub grasp: Option<GraspTruth>,
     /// 0..1.
     pub visible_fraction: f64,
+}
+
+/// Where the drill should be grasped, in the camera optical frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GraspTruth {
+    #[serde(rename = "grasp_position_m")]
+    pub position_m: [f64; 3],
+    /// Unit vector from the body towards the chuck tip.
+    pub chuck_axis: [f64; 3],
+}
+
+/// The keys of [`DrillTruth`] other than its grasp, as read.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DrillKeys {
+    #[serde(rename = "drill")]
+    name: String,
+    bbox_xyxy: [f64; 4],
+    visible_fraction: f64,
 }
 
 pub(crate) const FLOOR_KEYS: [&str; 2] = ["floor_normal", "floor_offset_m"];
@@ -86,15 +109,21 @@ impl GroundTruth {
             ("floor_offset_m", std::slice::from_ref(&self.floor_offset_m)),
         ];
         let drill = self.drill.iter().flat_map(|d| {
+            let grasp = d.grasp.iter().flat_map(|g| {
+                [
+                    ("grasp_position_m", &g.position_m[..]),
+                    ("chuck_axis", &g.chuck_axis[..]),
+                ]
+            });
             [
                 ("bbox_xyxy", &d.bbox_xyxy[..]),
-                ("grasp_position_m", &d.grasp_position_m[..]),
-                ("chuck_axis", &d.chuck_axis[..]),
                 (
                     "visible_fraction",
                     std::slice::from_ref(&d.visible_fraction),
                 ),
             ]
+            .into_iter()
+            .chain(grasp)
         });
         floor.into_iter().chain(drill).find_map(|(key, numbers)| {
             let bad = numbers.iter().find(|x| !x.is_finite())?;
@@ -111,13 +140,35 @@ impl<'de> Deserialize<'de> for GroundTruth {
         let floor_normal = take(&mut params, "floor_normal")?;
         let floor_offset_m = take(&mut params, "floor_offset_m")?;
         let drill = if DRILL_KEYS.iter().any(|key| params.contains_key(*key)) {
-            let fields: Map<String, Value> = DRILL_KEYS
+            let mut fields: Map<String, Value> = DRILL_KEYS
                 .iter()
                 .filter_map(|key| Some((key.to_string(), params.remove(*key)?)))
                 .collect();
-            let drill = DrillTruth::deserialize(Value::Object(fields))
-                .map_err(|e| de::Error::custom(format_args!("drill ground truth: {e}")))?;
-            Some(drill)
+            let bad = |e: &dyn std::fmt::Display| {
+                de::Error::custom(format_args!("drill ground truth: {e}"))
+            };
+            // The grasp is both keys or neither: one alone is a labelling mistake.
+            let grasp = match (
+                fields.remove("grasp_position_m"),
+                fields.remove("chuck_axis"),
+            ) {
+                (None, None) => None,
+                (Some(position_m), Some(chuck_axis)) => Some(GraspTruth {
+                    position_m: serde_json::from_value(position_m)
+                        .map_err(|e| bad(&format_args!("field `grasp_position_m`: {e}")))?,
+                    chuck_axis: serde_json::from_value(chuck_axis)
+                        .map_err(|e| bad(&format_args!("field `chuck_axis`: {e}")))?,
+                }),
+                (Some(_), None) => return Err(bad(&"`grasp_position_m` without `chuck_axis`")),
+                (None, Some(_)) => return Err(bad(&"`chuck_axis` without `grasp_position_m`")),
+            };
+            let keys = DrillKeys::deserialize(Value::Object(fields)).map_err(|e| bad(&e))?;
+            Some(DrillTruth {
+                name: keys.name,
+                bbox_xyxy: keys.bbox_xyxy,
+                grasp,
+                visible_fraction: keys.visible_fraction,
+            })
         } else {
             None
         };
@@ -152,12 +203,14 @@ mod tests {
             drill: Some(DrillTruth {
                 name: "cordless_a".into(),
                 bbox_xyxy: [210.0, 180.5, 402.25, 330.0],
-                grasp_position_m: [0.1 + 0.2, -1e-17, 0.93],
-                chuck_axis: [
-                    std::f64::consts::FRAC_1_SQRT_2,
-                    0.0,
-                    -std::f64::consts::FRAC_1_SQRT_2,
-                ],
+                grasp: Some(GraspTruth {
+                    position_m: [0.1 + 0.2, -1e-17, 0.93],
+                    chuck_axis: [
+                        std::f64::consts::FRAC_1_SQRT_2,
+                        0.0,
+                        -std::f64::consts::FRAC_1_SQRT_2,
+                    ],
+                }),
                 visible_fraction: 0.97,
             }),
             params: params.as_object().unwrap().clone(),
@@ -172,6 +225,9 @@ mod tests {
     fn round_trips_with_and_without_drill() {
         let gt = with_drill();
         assert_eq!(round_trip(&gt), gt);
+        let mut box_only = gt.clone();
+        box_only.drill.as_mut().unwrap().grasp = None;
+        assert_eq!(round_trip(&box_only), box_only);
         let floor_only = GroundTruth { drill: None, ..gt };
         assert_eq!(round_trip(&floor_only), floor_only);
         let bare = GroundTruth {
@@ -217,6 +273,17 @@ mod tests {
         malformed["visible_fraction"] = json!("high");
         assert!(serde_json::from_value::<GroundTruth>(malformed).is_err());
 
+        for key in ["grasp_position_m", "chuck_axis"] {
+            let mut half = serde_json::to_value(with_drill()).unwrap();
+            half.as_object_mut().unwrap().remove(key);
+            let err = serde_json::from_value::<GroundTruth>(half).unwrap_err();
+            assert!(err.to_string().contains("without"), "{err}");
+        }
+        let mut short = serde_json::to_value(with_drill()).unwrap();
+        short["chuck_axis"] = json!([1.0, 0.0]);
+        let err = serde_json::from_value::<GroundTruth>(short).unwrap_err();
+        assert!(err.to_string().contains("chuck_axis"), "{err}");
+
         let gt: GroundTruth = serde_json::from_value(base).unwrap();
         assert_eq!(gt.drill, None);
         assert_eq!(gt.params.keys().collect::<Vec<_>>(), ["yaw_deg"]);
@@ -239,7 +306,13 @@ mod tests {
         clash.params.insert("chuck_axis".into(), json!(1));
         assert!(clash.unwritable_reason().unwrap().contains("chuck_axis"));
         let mut nan = with_drill();
-        nan.drill.as_mut().unwrap().chuck_axis[1] = f64::NAN;
+        nan.drill
+            .as_mut()
+            .unwrap()
+            .grasp
+            .as_mut()
+            .unwrap()
+            .chuck_axis[1] = f64::NAN;
         assert_eq!(nan.unwritable_reason().unwrap(), "chuck_axis is NaN");
     }
 }

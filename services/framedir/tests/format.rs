@@ -4,7 +4,8 @@ use std::fs;
 use std::path::Path;
 
 use graspline_framedir::{
-    CameraIntrinsics, DrillTruth, FrameDir, FrameDirError, FrameDirWriter, GroundTruth, RgbdImage,
+    CameraIntrinsics, DrillTruth, FrameDir, FrameDirError, FrameDirWriter, GraspTruth, GroundTruth,
+    RgbdImage,
 };
 use serde_json::{Value, json};
 
@@ -49,8 +50,10 @@ fn truth() -> GroundTruth {
         drill: Some(DrillTruth {
             name: "cordless_a".into(),
             bbox_xyxy: [3.0, 4.5, 30.0, 20.25],
-            grasp_position_m: [0.012_345_678_9, 0.1 + 0.2, 1.1],
-            chuck_axis: [0.6, 0.0, -0.8],
+            grasp: Some(GraspTruth {
+                position_m: [0.012_345_678_9, 0.1 + 0.2, 1.1],
+                chuck_axis: [0.6, 0.0, -0.8],
+            }),
             visible_fraction: 0.875,
         }),
         params: params.as_object().unwrap().clone(),

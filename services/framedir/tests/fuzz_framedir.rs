@@ -15,7 +15,9 @@ use std::cell::RefCell;
 use std::fs;
 use std::path::Path;
 
-use graspline_framedir::{CameraIntrinsics, DrillTruth, FrameDir, FrameDirError, GroundTruth};
+use graspline_framedir::{
+    CameraIntrinsics, DrillTruth, FrameDir, FrameDirError, GraspTruth, GroundTruth,
+};
 use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, ImageEncoder};
 use proptest::prelude::*;
@@ -339,7 +341,7 @@ fn valid_gt() -> impl Strategy<Value = Vec<u8>> {
         prop::option::of((
             "[a-z_]{0,8}",
             [f(), f(), f(), f()],
-            [f(), f(), f()],
+            prop::option::of([f(), f(), f()]),
             0.0f64..1.0,
         )),
     )
@@ -351,8 +353,10 @@ fn valid_gt() -> impl Strategy<Value = Vec<u8>> {
                     DrillTruth {
                         name,
                         bbox_xyxy,
-                        grasp_position_m,
-                        chuck_axis: [0.0, 0.0, 1.0],
+                        grasp: grasp_position_m.map(|position_m| GraspTruth {
+                            position_m,
+                            chuck_axis: [0.0, 0.0, 1.0],
+                        }),
                         visible_fraction,
                     }
                 }),

@@ -3,14 +3,15 @@
 //! lengths, missing or duplicated keys, numbers out of range, `NaN`, deep nesting).
 //!
 //! The decoder is checked against an independent reading of the format (see the crate docs):
-//! the floor keys are required, the five drill keys come together or not at all, every other
+//! the floor keys are required, the drill keys come together or not at all (except the two
+//! grasp keys, which may both be left out: a box-only label), every other
 //! key is kept as a parameter; what it accepts writes and reads back unchanged.
 //!
 //! Cases per property: `PROPTEST_CASES` (`scripts/fuzz.sh` runs 1,000,000), else 5,000.
 
 mod common;
 
-use graspline_framedir::{DrillTruth, GroundTruth};
+use graspline_framedir::{DrillTruth, GraspTruth, GroundTruth};
 use proptest::prelude::*;
 use serde_json::{Map, Value};
 
@@ -39,16 +40,23 @@ fn model(bytes: &[u8]) -> Option<GroundTruth> {
     let drill = if present.iter().all(Option::is_none) {
         None
     } else {
-        let [Some(name), Some(bbox), Some(grasp), Some(axis), Some(vis)] =
+        let [Some(name), Some(bbox), grasp, axis, Some(vis)] =
             <[Option<Value>; 5]>::try_from(present).ok()?
         else {
             return None;
         };
+        let grasp = match (grasp, axis) {
+            (None, None) => None,
+            (Some(grasp), Some(axis)) => Some(GraspTruth {
+                position_m: numbers::<3>(&grasp)?,
+                chuck_axis: numbers::<3>(&axis)?,
+            }),
+            _ => return None,
+        };
         Some(DrillTruth {
             name: name.as_str()?.to_owned(),
             bbox_xyxy: numbers::<4>(&bbox)?,
-            grasp_position_m: numbers::<3>(&grasp)?,
-            chuck_axis: numbers::<3>(&axis)?,
+            grasp,
             visible_fraction: vis.as_f64()?,
         })
     };
@@ -92,6 +100,11 @@ fn check(bytes: &[u8]) -> Result<(), TestCaseError> {
         let t = gt.to_message(simulated);
         prop_assert_eq!(t.valid, 1);
         prop_assert_eq!(t.has_drill, u32::from(gt.drill.is_some()));
+        let grasp = gt.drill.as_ref().and_then(|d| d.grasp);
+        prop_assert_eq!(t.has_grasp, u32::from(grasp.is_some()));
+        if let Some(g) = grasp {
+            prop_assert_eq!(t.grasp_position_m, g.position_m);
+        }
         prop_assert_eq!(t.floor_normal, gt.floor_normal);
     }
     Ok(())
@@ -112,8 +125,7 @@ fn plausible() -> impl Strategy<Value = Vec<u8>> {
         prop::option::of((
             "[a-z_]{0,8}",
             [f(), f(), f(), f()],
-            [f(), f(), f()],
-            [f(), f(), f()],
+            prop::option::of(([f(), f(), f()], [f(), f(), f()])),
             f(),
         )),
         prop::collection::btree_map("[a-z_]{1,6}", -10i32..10, 0..3),
@@ -122,11 +134,13 @@ fn plausible() -> impl Strategy<Value = Vec<u8>> {
             let mut m = Map::new();
             m.insert("floor_normal".into(), normal.to_vec().into());
             m.insert("floor_offset_m".into(), offset.into());
-            if let Some((name, bbox, grasp, axis, vis)) = drill {
+            if let Some((name, bbox, grasp, vis)) = drill {
                 m.insert("drill".into(), name.into());
                 m.insert("bbox_xyxy".into(), bbox.to_vec().into());
-                m.insert("grasp_position_m".into(), grasp.to_vec().into());
-                m.insert("chuck_axis".into(), axis.to_vec().into());
+                if let Some((grasp, axis)) = grasp {
+                    m.insert("grasp_position_m".into(), grasp.to_vec().into());
+                    m.insert("chuck_axis".into(), axis.to_vec().into());
+                }
                 m.insert("visible_fraction".into(), vis.into());
             }
             for (k, v) in params {

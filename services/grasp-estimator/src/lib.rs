@@ -270,7 +270,7 @@ impl Estimator {
                 pose.confidence = est.confidence as f32;
                 pose.detection_score = best.score;
                 let t = &frame.truth;
-                if t.valid != 0 && t.has_drill != 0 {
+                if t.valid != 0 && t.has_drill != 0 && t.has_grasp != 0 {
                     let p = est.camera_from_grasp.translation.vector;
                     pose.truth_position_error_m = metrics::position_error_m(
                         &Point3::from(p),

@@ -91,11 +91,14 @@ fn run(
     st.ms.push(t0.elapsed().as_secs_f64() * 1e3);
     match r {
         Ok(g) => {
-            let p =
-                1e3 * metrics::position_error_m(&g.position_m, &Point3::from(d.grasp_position_m));
+            let p = 1e3
+                * metrics::position_error_m(
+                    &g.position_m,
+                    &Point3::from(d.grasp.expect("simulated truth has a grasp").position_m),
+                );
             let o = metrics::orientation_error_deg(
                 &g.chuck_axis,
-                &Vector3::from(d.chuck_axis),
+                &Vector3::from(d.grasp.expect("simulated truth has a grasp").chuck_axis),
                 &Vector3::from(t.floor_normal),
             );
             st.pos_mm.push(p);
@@ -249,8 +252,12 @@ fn serde_json_params(t: &GroundTruth) -> String {
         let n = Vector3::from(t.floor_normal);
         let flat = |v: Vector3<f64>| v - n * n.dot(&v);
         let (a, b) = (
-            flat(Vector3::from(d.grasp_position_m)),
-            flat(Vector3::from(d.chuck_axis)),
+            flat(Vector3::from(
+                d.grasp.expect("simulated truth has a grasp").position_m,
+            )),
+            flat(Vector3::from(
+                d.grasp.expect("simulated truth has a grasp").chuck_axis,
+            )),
         );
         a.angle(&b).to_degrees()
     });

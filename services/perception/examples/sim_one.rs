@@ -66,24 +66,34 @@ fn main() {
     );
     println!(
         "TRUTH ang {:.1}",
-        d.chuck_axis[2].atan2(d.chuck_axis[0]).to_degrees()
+        d.grasp.expect("simulated truth has a grasp").chuck_axis[2]
+            .atan2(d.grasp.expect("simulated truth has a grasp").chuck_axis[0])
+            .to_degrees()
     );
     println!(
         "truth grip {:.4?} axis {:.3?} n {:.3?}",
-        d.grasp_position_m, d.chuck_axis, f.truth.floor_normal
+        d.grasp.expect("simulated truth has a grasp").position_m,
+        d.grasp.expect("simulated truth has a grasp").chuck_axis,
+        f.truth.floor_normal
     );
     match r {
         Ok(g) => println!(
             "est   grip {:.4?} axis {:.3?} pos {:.1} mm ori {:.2} deg 3d {:.2} {:?} conf {:.2}",
             g.position_m.coords.as_slice(),
             g.chuck_axis.as_slice(),
-            1e3 * metrics::position_error_m(&g.position_m, &Point3::from(d.grasp_position_m)),
+            1e3 * metrics::position_error_m(
+                &g.position_m,
+                &Point3::from(d.grasp.expect("simulated truth has a grasp").position_m)
+            ),
             metrics::orientation_error_deg(
                 &g.chuck_axis,
-                &Vector3::from(d.chuck_axis),
+                &Vector3::from(d.grasp.expect("simulated truth has a grasp").chuck_axis),
                 &Vector3::from(f.truth.floor_normal)
             ),
-            metrics::orientation_error_3d_deg(&g.chuck_axis, &Vector3::from(d.chuck_axis)),
+            metrics::orientation_error_3d_deg(
+                &g.chuck_axis,
+                &Vector3::from(d.grasp.expect("simulated truth has a grasp").chuck_axis)
+            ),
             g.posture,
             g.confidence
         ),
@@ -95,7 +105,7 @@ fn main() {
     let up = if up.y > 0.0 { -up } else { up };
     let lateral = (Vector3::x() - up * up.x).normalize();
     let forward = up.cross(&lateral);
-    let t = Vector3::from(d.chuck_axis);
+    let t = Vector3::from(d.grasp.expect("simulated truth has a grasp").chuck_axis);
     println!(
         "truth plane angle {:.1} deg",
         t.dot(&forward).atan2(t.dot(&lateral)).to_degrees()

@@ -123,7 +123,7 @@ fn once_far_wrong_now_right_or_refused() {
             Ok(g) => {
                 let ori = metrics::orientation_error_deg(
                     &g.chuck_axis,
-                    &Vector3::from(truth.chuck_axis),
+                    &Vector3::from(truth.grasp.expect("simulated truth has a grasp").chuck_axis),
                     &Vector3::from(f.truth.floor_normal),
                 );
                 assert!(ori < c.ori_deg, "{what}: {ori:.1} deg off");

@@ -81,8 +81,11 @@ pub fn annotate(f: &SimFrame) -> Vec<u8> {
         }
     }
     let k = &f.intrinsics;
-    let g = Vector3::from(d.grasp_position_m);
-    let tip = g + Vector3::from(d.chuck_axis) * 0.08;
+    let Some(grasp) = &d.grasp else {
+        return img;
+    };
+    let g = Vector3::from(grasp.position_m);
+    let tip = g + Vector3::from(grasp.chuck_axis) * 0.08;
     if let (Some(a), Some(b)) = (k.project(g.into()), k.project(tip.into())) {
         let steps = ((b[0] - a[0]).abs().max((b[1] - a[1]).abs()) as i64).max(1);
         for s in 0..=steps {

@@ -6,7 +6,7 @@
 
 use std::sync::Arc;
 
-use graspline_framedir::{DrillTruth, GroundTruth, RgbdImage};
+use graspline_framedir::{DrillTruth, GraspTruth, GroundTruth, RgbdImage};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
@@ -341,8 +341,10 @@ impl Simulator {
             Some(DrillTruth {
                 name: d.model.name.clone(),
                 bbox_xyxy: bbox,
-                grasp_position_m: grip.coords.into(),
-                chuck_axis: axis.normalize().into(),
+                grasp: Some(GraspTruth {
+                    position_m: grip.coords.into(),
+                    chuck_axis: axis.normalize().into(),
+                }),
                 visible_fraction: if coverage == 0 {
                     0.0
                 } else {

@@ -51,7 +51,7 @@ impl fmt::Debug for PixelFormat {
 /// grasp estimator's error report).
 #[repr(C)]
 #[derive(Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("graspline.FrameTruth.v1")]
+#[type_name("graspline.FrameTruth.v2")]
 pub struct FrameTruth {
     pub layout_version: u32,
     /// 1 when this frame came with ground truth.
@@ -70,6 +70,10 @@ pub struct FrameTruth {
     /// Unit floor normal, pointing up; the floor is `n·p + floor_offset_m = 0`.
     pub floor_normal: [f64; 3],
     pub floor_offset_m: f64,
+    /// 1 when `grasp_position_m` and `chuck_axis` are known; a recorded frame may be
+    /// labelled with its drill's box only.
+    pub has_grasp: u32,
+    pub _reserved: u32,
 }
 
 impl FrameTruth {
@@ -84,6 +88,8 @@ impl FrameTruth {
         chuck_axis: [0.0; 3],
         floor_normal: [0.0; 3],
         floor_offset_m: 0.0,
+        has_grasp: 0,
+        _reserved: 0,
     };
 }
 
@@ -96,6 +102,7 @@ impl fmt::Debug for FrameTruth {
             .field("frame_id", &self.frame_id)
             .field("has_drill", &(self.has_drill != 0))
             .field("simulated", &(self.simulated != 0))
+            .field("has_grasp", &(self.has_grasp != 0))
             .field("bbox_xyxy_px", &self.bbox_xyxy_px)
             .field("grasp_position_m", &self.grasp_position_m)
             .field("chuck_axis", &self.chuck_axis)
@@ -185,7 +192,7 @@ impl std::error::Error for FrameError {}
 /// recompute them).
 #[repr(C)]
 #[derive(Clone, Copy, ZeroCopySend)]
-#[type_name("graspline.RgbdFrame.v1")]
+#[type_name("graspline.RgbdFrame.v2")]
 pub struct RgbdFrame {
     pub layout_version: u32,
     pub rgb_format: PixelFormat,
@@ -394,8 +401,8 @@ mod tests {
     #[test]
     fn layout_is_pinned() {
         // The driver protocol (deploy/README.md) documents these sizes and offsets.
-        assert_eq!(std::mem::size_of::<FrameTruth>(), 120);
-        assert_eq!(std::mem::size_of::<RgbdFrame>(), 248);
+        assert_eq!(std::mem::size_of::<FrameTruth>(), 128);
+        assert_eq!(std::mem::size_of::<RgbdFrame>(), 256);
         assert_eq!(std::mem::offset_of!(RgbdFrame, capture_time_ns), 32);
         assert_eq!(std::mem::offset_of!(RgbdFrame, intrinsics), 48);
         assert_eq!(std::mem::offset_of!(RgbdFrame, rgb_offset_bytes), 96);

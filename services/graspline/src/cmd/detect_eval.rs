@@ -22,6 +22,9 @@ use score::{MATCH_IOU, Pattern, Summary, score_frame, summarize};
 /// the drill removed, and stay clear of the detector's training seeds (1001-3001, 7).
 const EMPTY_SEED_OFFSET: u64 = 9000;
 
+/// Every box the model scores at least this is written to the report.
+const REPORT_MIN_SCORE: f32 = 0.05;
+
 /// `--empty` when not given, for the random scenario.
 const DEFAULT_EMPTY_RANDOM: usize = 200;
 
@@ -81,11 +84,16 @@ pub struct DetectorArgs {
 
 impl DetectorArgs {
     pub fn load(&self) -> anyhow::Result<OrtDetector> {
+        self.load_with_threshold(self.threshold)
+    }
+
+    /// The detector returning every box scored at or above `threshold`.
+    pub fn load_with_threshold(&self, threshold: f32) -> anyhow::Result<OrtDetector> {
         let mut cfg = DetectorConfig::new(
             self.model.clone().unwrap_or_else(default_model_path),
             self.adapter.into(),
         );
-        cfg.score_threshold = self.threshold;
+        cfg.score_threshold = threshold;
         cfg.intra_op_threads = self.threads;
         let path = cfg.model_path.clone();
         OrtDetector::new(cfg).with_context(|| format!("loading the detector {}", path.display()))
@@ -108,7 +116,11 @@ struct Report<'a> {
 }
 
 pub fn run(args: &DetectEvalArgs) -> anyhow::Result<()> {
-    let mut det = args.detector.load()?;
+    // Boxes below the threshold are reported too (a near miss on a real frame says more than
+    // "missed"); they are scored at the threshold.
+    let mut det = args
+        .detector
+        .load_with_threshold(args.detector.threshold.min(REPORT_MIN_SCORE))?;
     let threshold = args.detector.threshold;
     let mut patterns = Vec::new();
     let scenario = match &args.frames {
@@ -211,7 +223,8 @@ fn evaluate(
     let t0 = Instant::now();
     let dets = det.detect(&RgbView::packed(&image.rgb, image.width, image.height))?;
     let detect_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let s = score_frame(truth.drill.as_ref().map(|d| d.bbox_xyxy), dets, threshold);
+    let truth_box = truth.drill.as_ref().map(|d| d.bbox_xyxy);
+    let s = score_frame(truth_box, dets, threshold);
     Ok(Pattern {
         drill: truth
             .drill
@@ -222,6 +235,7 @@ fn evaluate(
         iou: s.iou,
         score: s.score,
         false_positives: s.false_positives,
+        boxes: score::reported_boxes(truth_box, dets),
         detect_ms,
     })
 }

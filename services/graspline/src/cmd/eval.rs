@@ -79,6 +79,11 @@ pub struct Pattern {
     pub refusal_stage: Option<&'static str>,
     /// The box the estimator was given (detector's or ground truth), pixels.
     pub box_xyxy_px: Option<[f32; 4]>,
+    /// That box's IoU with the labelled box (1 for the labelled box itself): a detector box
+    /// on the wrong object shows here, not as a pose error on a box-only frame.
+    pub box_iou: Option<f64>,
+    /// Whether the frame's truth has a grasp (a box-only frame is scored on posed / refused).
+    pub has_grasp_truth: bool,
     /// What the estimator returned, in the camera optical frame.
     pub estimate: Option<EstimateOut>,
 }
@@ -100,6 +105,8 @@ impl Pattern {
             refusals: Vec::new(),
             refusal_stage: None,
             box_xyxy_px: None,
+            box_iou: None,
+            has_grasp_truth: false,
             estimate: None,
         }
     }
@@ -129,6 +136,11 @@ struct Stats {
 struct Summary {
     count: usize,
     success_rate: f64,
+    /// Frames posed and refused (a frame with no box, or no drill, is neither).
+    posed: usize,
+    refused: usize,
+    /// Frames whose truth has a grasp: the pose errors below are over those.
+    with_grasp_truth: usize,
     /// Refused frames per first rule, per stage of it, and per rule anywhere in the chain
     /// of fallbacks.
     refusals: RefusalSummary,
@@ -242,6 +254,15 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         fmt(summary.orientation_error_deg.max, 2),
         fmt(summary.orientation_error_3d_deg.p95, 2),
     );
+    if summary.with_grasp_truth < summary.count {
+        println!(
+            "{} of {} frames have grasp truth (the errors above are over those); posed {}, refused {}",
+            summary.with_grasp_truth, summary.count, summary.posed, summary.refused
+        );
+    }
+    if args.frames.is_some() {
+        print_frames(&patterns);
+    }
     if !summary.refusals.by_code.is_empty() {
         let list: Vec<String> = summary
             .refusals
@@ -266,6 +287,42 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let json = serde_json::to_string_pretty(&report)?;
     std::fs::write(&args.json, json).with_context(|| format!("writing {}", args.json.display()))?;
     Ok(())
+}
+
+/// One line per frame of a recorded set (those are few, and each is looked at).
+fn print_frames(patterns: &[Pattern]) {
+    println!("frame  drill                 box IoU  outcome");
+    for (i, p) in patterns.iter().enumerate() {
+        let outcome = if p.estimated {
+            match (p.position_error_m, p.orientation_error_deg) {
+                (Some(pos), Some(ori)) => format!(
+                    "posed, confidence {}, {:.1} cm / {ori:.1} deg off",
+                    fmt(p.confidence, 2),
+                    pos * 100.0
+                ),
+                _ => format!("posed, confidence {}", fmt(p.confidence, 2)),
+            }
+        } else if !p.detected {
+            format!("no box: {}", p.failure.as_deref().unwrap_or("-"))
+        } else {
+            format!(
+                "refused: {}",
+                p.refusals
+                    .first()
+                    .copied()
+                    .or(p.failure.as_deref())
+                    .unwrap_or("-")
+            )
+        };
+        println!(
+            "{:>5}  {:<20}  {:>7}  {outcome}",
+            p.params
+                .get("index")
+                .map_or_else(|| i.to_string(), |v| v.to_string()),
+            p.drill,
+            fmt(p.box_iou, 2)
+        );
+    }
 }
 
 fn fmt(v: Option<f64>, digits: usize) -> String {
@@ -330,14 +387,17 @@ pub fn evaluate(
     };
     p.detected = true;
     p.box_xyxy_px = Some([x0, y0, x1, y1]);
+    p.box_iou = Some(f64::from(graspline_detection::iou(
+        &[x0, y0, x1, y1],
+        &d.bbox_xyxy.map(|v| v as f32),
+    )));
+    p.has_grasp_truth = d.grasp.is_some();
     let depth = DepthImage {
         depth: &image.depth,
         intrinsics: k,
     };
     match estimator.estimate(&depth, PixelBox { x0, y0, x1, y1 }) {
         Ok(est) => {
-            let floor_n = Vector3::from(truth.floor_normal);
-            let truth_axis = Vector3::from(d.chuck_axis);
             p.estimated = true;
             p.confidence = Some(est.confidence);
             p.estimate = Some(EstimateOut {
@@ -349,19 +409,22 @@ pub fn evaluate(
                 points_used: est.points_used,
                 evidence: est.evidence,
             });
-            p.position_error_m = Some(metrics::position_error_m(
-                &est.position_m,
-                &Point3::from(d.grasp_position_m),
-            ));
-            p.orientation_error_deg = Some(metrics::orientation_error_deg(
-                &est.chuck_axis,
-                &truth_axis,
-                &floor_n,
-            ));
-            p.orientation_error_3d_deg = Some(metrics::orientation_error_3d_deg(
-                &est.chuck_axis,
-                &truth_axis,
-            ));
+            if let Some(g) = &d.grasp {
+                let truth_axis = Vector3::from(g.chuck_axis);
+                p.position_error_m = Some(metrics::position_error_m(
+                    &est.position_m,
+                    &Point3::from(g.position_m),
+                ));
+                p.orientation_error_deg = Some(metrics::orientation_error_deg(
+                    &est.chuck_axis,
+                    &truth_axis,
+                    &Vector3::from(truth.floor_normal),
+                ));
+                p.orientation_error_3d_deg = Some(metrics::orientation_error_3d_deg(
+                    &est.chuck_axis,
+                    &truth_axis,
+                ));
+            }
         }
         Err(e) => {
             p.failure = Some(e.reason().to_string());
@@ -391,6 +454,12 @@ fn summarize(patterns: &[Pattern]) -> Summary {
         } else {
             ok as f64 / patterns.len() as f64
         },
+        posed: ok,
+        refused: patterns
+            .iter()
+            .filter(|p| p.detected && !p.estimated)
+            .count(),
+        with_grasp_truth: patterns.iter().filter(|p| p.has_grasp_truth).count(),
         refusals: RefusalSummary::of(patterns),
         reliability: super::reliability::table(patterns),
         position_error_m: stats(|p| p.position_error_m),

@@ -91,6 +91,10 @@ pub fn table(patterns: &[Pattern]) -> Reliability {
 }
 
 pub fn print(r: &Reliability) {
+    if r.at_threshold == 0 && r.bins.iter().all(|b| b.count == 0) {
+        println!("confidence: no pose with grasp truth to check it on");
+        return;
+    }
     println!("confidence  count  within 2 cm / 10 deg  mean confidence");
     for b in r.bins.iter().filter(|b| b.count > 0) {
         println!(

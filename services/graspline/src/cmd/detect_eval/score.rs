@@ -59,7 +59,30 @@ pub struct Pattern {
     pub iou: Option<f64>,
     pub score: Option<f64>,
     pub false_positives: usize,
+    /// Every box the model returned at or above the report's floor score, best first.
+    pub boxes: Vec<ReportedBox>,
     pub detect_ms: f64,
+}
+
+/// One box the model returned.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReportedBox {
+    pub xyxy_px: [f32; 4],
+    pub score: f64,
+    /// IoU with the drill's labelled box (`None` on a drill-free frame).
+    pub iou: Option<f64>,
+}
+
+/// The detections as the report lists them.
+pub fn reported_boxes(truth: Option<[f64; 4]>, dets: &[Detection]) -> Vec<ReportedBox> {
+    let gt = truth.map(|b| b.map(|v| v as f32));
+    dets.iter()
+        .map(|d| ReportedBox {
+            xyxy_px: d.bbox,
+            score: f64::from(d.score),
+            iou: gt.map(|g| f64::from(iou(&d.bbox, &g))),
+        })
+        .collect()
 }
 
 impl Pattern {
@@ -223,6 +246,21 @@ mod tests {
         assert_eq!(score_frame(None, &[], 0.8).false_positives, 0);
     }
 
+    #[test]
+    fn every_box_is_reported_with_its_overlap() {
+        let d = [
+            det([100.0, 100.0, 200.0, 200.0], 0.6),
+            det([400.0, 10.0, 450.0, 60.0], 0.1),
+        ];
+        let r = reported_boxes(Some(GT), &d);
+        assert_eq!(r.len(), 2);
+        assert_eq!((r[0].iou, r[1].iou), (Some(1.0), Some(0.0)));
+        assert!((r[0].score - 0.6).abs() < 1e-6);
+        assert_eq!(reported_boxes(None, &d)[1].iou, None);
+        // Below the threshold they are reported but do not count as a detection.
+        assert!(!score_frame(Some(GT), &d, 0.8).detected);
+    }
+
     fn pattern(drill: &str, detected: bool, iou: f64, score: f64, fp: usize) -> Pattern {
         Pattern {
             drill: drill.into(),
@@ -231,6 +269,7 @@ mod tests {
             iou: Some(iou),
             score: Some(score),
             false_positives: fp,
+            boxes: Vec::new(),
             detect_ms: 5.0,
         }
     }
