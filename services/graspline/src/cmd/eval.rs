@@ -55,6 +55,40 @@ pub struct EvalArgs {
     /// Draw the confidence reliability diagram (PNG) here.
     #[arg(long)]
     pub reliability_png: Option<PathBuf>,
+    /// Move each edge of every box by a random amount within +-this many pixels (the same
+    /// moves for the same frames on every run): how much the pose depends on the box.
+    #[arg(long, default_value_t = 0.0)]
+    pub box_jitter_px: f32,
+    /// Another set of box moves (repeat a small set of frames under several).
+    #[arg(long, default_value_t = 0)]
+    pub box_jitter_seed: u64,
+}
+
+/// Reproducible box-edge moves: frame `i`'s edges move by amounts drawn from `i` and the
+/// seed alone.
+#[derive(Debug, Clone, Copy)]
+pub struct BoxJitter {
+    pub px: f32,
+    pub seed: u64,
+}
+
+impl BoxJitter {
+    pub fn apply(&self, b: [f32; 4], frame: usize) -> [f32; 4] {
+        if self.px <= 0.0 {
+            return b;
+        }
+        // splitmix64: a well-mixed stream from a counter, with no RNG state to thread through.
+        let mut z = (frame as u64 ^ self.seed.rotate_left(32)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        std::array::from_fn(|i| {
+            z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut x = z;
+            x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            x ^= x >> 31;
+            let unit = (x >> 11) as f64 / (1u64 << 53) as f64; // [0, 1)
+            b[i] + self.px * (2.0 * unit as f32 - 1.0)
+        })
+    }
 }
 
 /// One evaluated frame, as written to the JSON report.
@@ -197,9 +231,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         method: args.method,
         ..EstimatorConfig::default()
     });
+    let jitter = BoxJitter {
+        px: args.box_jitter_px,
+        seed: args.box_jitter_seed,
+    };
     let (patterns, scenario) = match &args.frames {
         Some(dir) => (
-            eval_frame_dir(dir, &mut estimator, detector.as_mut())?,
+            eval_frame_dir(dir, &mut estimator, detector.as_mut(), jitter)?,
             format!("frames:{}", dir.display()),
         ),
         None => {
@@ -215,6 +253,8 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
                     &frame.image,
                     &frame.truth,
                     detector.as_mut(),
+                    jitter,
+                    i,
                 ));
                 if (i + 1) % 100 == 0 {
                     eprintln!("evaluated {}/{}", i + 1, source.len());
@@ -333,6 +373,7 @@ fn eval_frame_dir(
     dir: &Path,
     estimator: &mut GraspEstimator,
     mut detector: Option<&mut OrtDetector>,
+    jitter: BoxJitter,
 ) -> anyhow::Result<Vec<Pattern>> {
     let frames = LabelledFrames::open(dir, "eval")?;
     let k = frames.intrinsics();
@@ -345,19 +386,24 @@ fn eval_frame_dir(
             &image,
             &truth,
             detector.as_deref_mut(),
+            jitter,
+            i,
         ));
     }
     Ok(out)
 }
 
 /// Runs the estimator on one frame and scores it against its ground truth; the drill box comes
-/// from `detector` if given (its top-scored detection), else from the ground truth.
+/// from `detector` if given (its top-scored detection), else from the ground truth, and is
+/// then moved by `jitter` (frame number `frame`).
 pub fn evaluate(
     estimator: &mut GraspEstimator,
     k: &CameraIntrinsics,
     image: &RgbdImage,
     truth: &GroundTruth,
     detector: Option<&mut OrtDetector>,
+    jitter: BoxJitter,
+    frame: usize,
 ) -> Pattern {
     let mut p = Pattern::empty(
         &truth
@@ -386,6 +432,7 @@ pub fn evaluate(
         },
     };
     p.detected = true;
+    let [x0, y0, x1, y1] = jitter.apply([x0, y0, x1, y1], frame);
     p.box_xyxy_px = Some([x0, y0, x1, y1]);
     p.box_iou = Some(f64::from(graspline_detection::iou(
         &[x0, y0, x1, y1],
@@ -475,4 +522,29 @@ pub fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
     }
     let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
     Some(sorted[rank - 1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_jitter_is_bounded_reproducible_and_per_frame() {
+        let b = [100.0, 50.0, 200.0, 150.0];
+        assert_eq!(BoxJitter { px: 0.0, seed: 0 }.apply(b, 3), b);
+        let j = BoxJitter { px: 6.0, seed: 0 };
+        let mut moved = 0;
+        for frame in 0..200 {
+            let m = j.apply(b, frame);
+            assert_eq!(m, j.apply(b, frame));
+            for (a, o) in m.iter().zip(&b) {
+                assert!((a - o).abs() <= 6.0);
+                moved += usize::from((a - o).abs() > 3.0);
+            }
+        }
+        // Uniform on +-6 px: about half the moves are over 3 px.
+        assert!((300..500).contains(&moved), "{moved}");
+        assert_ne!(j.apply(b, 0), j.apply(b, 1));
+        assert_ne!(j.apply(b, 0), BoxJitter { px: 6.0, seed: 1 }.apply(b, 0));
+    }
 }

@@ -49,6 +49,10 @@ pub struct ScenarioArgs {
     /// 0.1 for train).
     #[arg(long)]
     pub lying: Option<f64>,
+    /// How far random/train cameras look down, `MIN,MAX` degrees (default 0,35; a robot's
+    /// head or arm camera over a table looks down up to 80).
+    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX")]
+    pub pitch_deg: Option<Vec<f64>>,
 }
 
 impl ScenarioArgs {
@@ -137,7 +141,18 @@ impl SceneSource {
             }
             ScenarioKind::Random | ScenarioKind::Train => {
                 let train = args.scenario == ScenarioKind::Train;
+                let defaults = RandomOptions::default();
+                let pitch_down_deg = match args.pitch_deg.as_deref() {
+                    None => defaults.pitch_down_deg,
+                    Some(&[lo, hi]) if (0.0..=89.0).contains(&lo) && (lo..=89.0).contains(&hi) => {
+                        (lo, hi)
+                    }
+                    Some(v) => anyhow::bail!(
+                        "--pitch-deg {v:?}: give MIN,MAX with 0 <= MIN <= MAX <= 89 degrees"
+                    ),
+                };
                 let opts = RandomOptions {
+                    pitch_down_deg,
                     seed: args.seed,
                     intrinsics: k,
                     drills: args.drill_specs()?,
@@ -147,7 +162,7 @@ impl SceneSource {
                     allow_occlusion: train,
                     allow_cut_by_border: train,
                     empty_probability: if train { 0.1 } else { 0.0 },
-                    ..RandomOptions::default()
+                    ..defaults
                 };
                 Self::Random {
                     scenes: Box::new(RandomScenes::new(opts)?),
