@@ -107,6 +107,11 @@ pub struct RobustConfig {
     pub plane_tol_per_m2: f64,
     /// The support normal must be within this angle of the camera's up (-y).
     pub max_plane_tilt_deg: f64,
+    /// ... or, for a camera looking down steeply at a table (a robot's head or arm camera),
+    /// within this one: searched only when the first search explains little of the floor
+    /// band, and taken only when it explains much more (a wider search alone picks slanted
+    /// surfaces of clutter in ordinary views).
+    pub steep_plane_tilt_deg: f64,
     /// Points lower than this above the plane are floor (plus the noise allowance below).
     pub min_height_m: f64,
     pub min_height_per_m2: f64,
@@ -181,6 +186,7 @@ impl Default for RobustConfig {
             plane_tol_m: 0.005,
             plane_tol_per_m2: 0.004,
             max_plane_tilt_deg: 50.0,
+            steep_plane_tilt_deg: 80.0,
             min_height_m: 0.008,
             min_height_per_m2: 0.003,
             max_height_m: 0.45,
@@ -265,6 +271,12 @@ impl EstimatorConfig {
             ("robust.plane_tol_m", r.plane_tol_m, 1e-4, 0.1),
             ("robust.plane_tol_per_m2", r.plane_tol_per_m2, 0.0, 0.1),
             ("robust.max_plane_tilt_deg", r.max_plane_tilt_deg, 1.0, 89.0),
+            (
+                "robust.steep_plane_tilt_deg",
+                r.steep_plane_tilt_deg,
+                1.0,
+                89.0,
+            ),
             ("robust.min_height_m", r.min_height_m, 0.0, 0.1),
             ("robust.min_height_per_m2", r.min_height_per_m2, 0.0, 0.1),
             ("robust.max_height_m", r.max_height_m, 0.05, 2.0),

@@ -5,7 +5,8 @@
 //!      │ sample_box ........ box samples, the middle 40 % flagged        NoValidDepth
 //!      ▼
 //!  support_plane ......... RANSAC over normals within max_plane_tilt_deg  NoSupportPlane
-//!      │                   of the camera's up, the lowest plane preferred
+//!      │                   of the camera's up, the lowest plane preferred;
+//!      │                   steep views: again within steep_plane_tilt_deg
 //!      ▼
 //!  drill_cloud ........... points above the plane, in plane coordinates   NoObjectAbovePlane,
 //!      │                   (PlanePt); the drill's component on a floor    TooFewDrillPoints,
@@ -62,7 +63,7 @@ use tuning::{
     CENTRAL_HALF_FRAC, CONTRAST_SPAN, FLOOR_FRAC_SPAN, FLOOR_FRAC_ZERO, FREE_SPACE_EXTRA_TOL_M,
     FREE_SPACE_TOL_GAIN, FRONT_GAP_M, HIDDEN_DIV, MAX_GRIP_OFFSET_M, MIN_OBJECT_DIV,
     MIN_OBJECT_POINTS, MIN_PART_CONTRAST, MIN_PLANE_INLIERS, MIN_SLICE_ROWS, POINTS_FULL_MULT,
-    RETRY_DIV,
+    RETRY_DIV, STEEP_INLIER_GAIN, STEEP_MAX_BELOW_DIV, STEEP_RETRY_BELOW_FRAC,
 };
 
 /// A point in support-plane coordinates: x lateral, y forward (away from the camera), z
@@ -256,22 +257,44 @@ fn support_plane(
         ..band
     };
     for_each_point(depth, &below, band_stride, |_, _, p| buf.plane_pts.push(p));
-    let params = PlaneParams {
+    let params = |tilt_deg: f64| PlaneParams {
         iterations: cfg.plane_iterations,
         tol_m: cfg.plane_tol_m,
         tol_per_m2: cfg.plane_tol_per_m2,
-        min_up_cos: cfg.max_plane_tilt_deg.to_radians().cos(),
+        min_up_cos: tilt_deg.to_radians().cos(),
     };
     let mut rng = Pcg32::seed_from_u64(cfg.seed);
-    let support = fit_support_plane(
-        &buf.plane_pts,
-        below_from..buf.plane_pts.len(),
-        &params,
-        &mut rng,
-        &mut buf.mask,
-    )
-    .filter(|f| f.inliers >= MIN_PLANE_INLIERS)
-    .ok_or(EstimateError::NoSupportPlane)?;
+    let hint = below_from..buf.plane_pts.len();
+    let mut fit = |tilt_deg: f64, rng: &mut Pcg32| {
+        fit_support_plane(
+            &buf.plane_pts,
+            hint.clone(),
+            &params(tilt_deg),
+            rng,
+            &mut buf.mask,
+        )
+        .filter(|f| f.inliers >= MIN_PLANE_INLIERS)
+    };
+    let mut support = fit(cfg.max_plane_tilt_deg, &mut rng);
+    let samples = buf.plane_pts.len().max(1) as f64;
+    let explains_little = support
+        .as_ref()
+        .is_none_or(|s| (s.inliers as f64) < STEEP_RETRY_BELOW_FRAC * samples);
+    if cfg.steep_plane_tilt_deg > cfg.max_plane_tilt_deg
+        && explains_little
+        && let Some(steep) = fit(cfg.steep_plane_tilt_deg, &mut rng)
+    {
+        let gain = support
+            .as_ref()
+            .map_or(f64::INFINITY, |s| steep.inliers as f64 / s.inliers as f64);
+        // A table under the drill has next to nothing below it; a slanted face of the drill
+        // or of clutter has the floor behind it.
+        let clear_below = steep.below * STEEP_MAX_BELOW_DIV < steep.inliers;
+        if gain >= STEEP_INLIER_GAIN && clear_below {
+            support = Some(steep);
+        }
+    }
+    let support = support.ok_or(EstimateError::NoSupportPlane)?;
     let plane = support.plane;
     let basis =
         PlaneBasis::new(&plane.normal, plane.offset_m).ok_or(EstimateError::NoSupportPlane)?;

@@ -25,6 +25,15 @@ pub(crate) const CENTRAL_HALF_FRAC: f32 = 0.2;
 /// A support plane needs this many inliers among the plane samples.
 pub(crate) const MIN_PLANE_INLIERS: usize = 30;
 
+/// The steep search (`steep_plane_tilt_deg`) runs when the first plane holds less than this
+/// share of the plane samples, and replaces it when it holds this many times its inliers: a
+/// table seen from above fills the band, a slanted face of clutter does not. Chosen on the
+/// development set (random seeds 0-9, and seeds 0-1 with the camera looking down 45-80 deg).
+pub(crate) const STEEP_RETRY_BELOW_FRAC: f64 = 0.5;
+pub(crate) const STEEP_INLIER_GAIN: f64 = 1.5;
+/// ... and when fewer than 1 / this of its inliers' number of samples lie clearly below it.
+pub(crate) const STEEP_MAX_BELOW_DIV: usize = 20;
+
 /// Fewer object points above the plane than this, or than 1 / `MIN_OBJECT_DIV` of the box
 /// samples, is nothing standing on it (a box over empty floor).
 pub(crate) const MIN_OBJECT_POINTS: usize = 30;
