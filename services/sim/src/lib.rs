@@ -20,5 +20,5 @@ pub mod scene;
 
 pub use camera::CameraPose;
 pub use noise::NoiseModel;
-pub use scene::{Posture, Scene, SimFrame, Simulator};
+pub use scene::{Posture, Scene, SimFrame, Simulator, Table};
 pub mod preview;

@@ -18,7 +18,7 @@ use crate::drill::{DrillLoadError, DrillModel, DrillSpec, find_mesh_drills};
 use crate::mesh::Mesh;
 use crate::noise::NoiseModel;
 use crate::primitives;
-use crate::scene::{Appearance, PlacedDrill, Posture, Scene, Wall};
+use crate::scene::{Appearance, PlacedDrill, Posture, Scene, Table, Wall};
 
 /// The paper's set-up: an ideal camera 0.22 m above the floor, optical axis level.
 pub const PAPER_CAMERA_HEIGHT_M: f64 = 0.22;
@@ -111,6 +111,9 @@ pub struct RandomOptions {
     pub allow_occlusion: bool,
     /// Whether part of the drill may fall outside the image.
     pub allow_cut_by_border: bool,
+    /// Chance that the drill and the distractors stand on a table, with the room's floor
+    /// below it visible past its edges (0 draws nothing, so older sets are unchanged).
+    pub table_probability: f64,
 }
 
 impl Default for RandomOptions {
@@ -130,6 +133,7 @@ impl Default for RandomOptions {
             empty_probability: 0.0,
             allow_occlusion: false,
             allow_cut_by_border: false,
+            table_probability: 0.0,
         }
     }
 }
@@ -235,6 +239,9 @@ impl RandomScenes {
                 let drill = scene.drill.as_ref().expect("just placed");
                 scene.distractors =
                     random_distractors(&mut rng, drill, o.max_distractors, o.allow_occlusion);
+                if o.table_probability > 0.0 && rng.random_bool(o.table_probability.min(1.0)) {
+                    scene.table = Some(random_table(&mut rng, drill, &scene.distractors));
+                }
                 if rng.random_bool(0.4) {
                     scene.walls.push(random_wall(&mut rng, distance_m));
                 }
@@ -250,6 +257,9 @@ impl RandomScenes {
                     "roll_deg": camera.roll_rad.to_degrees(),
                     "distractors": scene.distractors.len(),
                 }));
+                if let Some(t) = &scene.table {
+                    scene.params.insert("table_drop_m".into(), t.drop_m.into());
+                }
                 if empty {
                     scene.drill = None;
                     scene.params.insert("empty".into(), true.into());
@@ -295,6 +305,45 @@ fn random_appearance(rng: &mut impl Rng) -> Appearance {
         ambient: rng.random_range(0.2..0.5),
         diffuse: rng.random_range(0.45..0.9),
         tint: std::array::from_fn(|_| tint_base * rng.random_range(0.9f32..1.1)),
+    }
+}
+
+/// A table under the drill and the distractors: its top covers them with a margin of 2-45 cm
+/// on each side, so an edge is often in view and a loose box may reach past it.
+fn random_table(rng: &mut impl Rng, drill: &PlacedDrill, distractors: &[Mesh]) -> Table {
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    let points = drill.corners_world().into_iter().chain(
+        distractors
+            .iter()
+            .flat_map(|m| m.positions.iter().map(|p| p.cast::<f64>())),
+    );
+    for p in points {
+        for (i, v) in [p.x, p.y].into_iter().enumerate() {
+            lo[i] = lo[i].min(v);
+            hi[i] = hi[i].max(v);
+        }
+    }
+    let mut margin = || rng.random_range(0.02..0.45);
+    let top_min_xy_m = [lo[0] - margin(), lo[1] - margin()];
+    let top_max_xy_m = [hi[0] + margin(), hi[1] + margin()];
+    // Wood tones most of the time, any paint otherwise.
+    let rgb = if rng.random_bool(0.7) {
+        let base = rng.random_range(70.0..200.0);
+        [
+            base,
+            base * rng.random_range(0.55..0.75),
+            base * rng.random_range(0.3..0.5),
+        ]
+        .map(|c: f64| c as u8)
+    } else {
+        random_rgb(rng, 30, 230)
+    };
+    Table {
+        top_min_xy_m,
+        top_max_xy_m,
+        drop_m: rng.random_range(0.4..0.8),
+        rgb,
     }
 }
 

@@ -108,6 +108,31 @@ pub struct Wall {
     pub tile_m: f64,
 }
 
+/// A table the drill stands on. Its top is the world's z = 0, the support every other part
+/// of the scene is placed on; the room's floor lies `drop_m` below, and past the top's edges
+/// the camera sees down to it (a box reaching past the edge has depth jumping to the floor).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Table {
+    pub top_min_xy_m: [f64; 2],
+    pub top_max_xy_m: [f64; 2],
+    pub drop_m: f64,
+    pub rgb: [u8; 3],
+}
+
+impl Table {
+    /// A solid block from the floor to the top (what the camera sees of a table or a counter
+    /// near its top edge; legs would only add holes under it).
+    pub fn mesh(&self) -> Mesh {
+        let [x0, y0] = self.top_min_xy_m.map(|v| v as f32);
+        let [x1, y1] = self.top_max_xy_m.map(|v| v as f32);
+        crate::primitives::cuboid(
+            Point3::new(x0, y0, -self.drop_m as f32),
+            Point3::new(x1, y1, 0.0),
+            self.rgb,
+        )
+    }
+}
+
 /// Colours and light.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Appearance {
@@ -149,6 +174,8 @@ pub struct Scene {
     pub drill: Option<PlacedDrill>,
     /// Meshes already in the world frame.
     pub distractors: Vec<Mesh>,
+    /// `None`: the drill stands on the floor.
+    pub table: Option<Table>,
     pub noise: NoiseModel,
     /// Seeds the depth noise, so a scene renders identically every time.
     pub noise_seed: u64,
@@ -165,6 +192,7 @@ impl Scene {
             walls: Vec::new(),
             drill: None,
             distractors: Vec::new(),
+            table: None,
             noise: NoiseModel::Ideal,
             noise_seed: 0,
             params: serde_json::Map::new(),
@@ -247,7 +275,7 @@ impl Simulator {
         let mut planes = vec![plane(
             &camera_from_world,
             Vector3::z(),
-            0.0,
+            scene.table.map_or(0.0, |t| t.drop_m),
             PixelClass::Floor,
             a.floor_tile_m,
             a.floor_rgb,
@@ -271,9 +299,11 @@ impl Simulator {
             diffuse: a.diffuse,
             tint: a.tint,
         };
+        let table = scene.table.map(|t| t.mesh());
         let mut meshes: Vec<MeshInstance<'_>> = scene
             .distractors
             .iter()
+            .chain(&table)
             .map(|m| MeshInstance {
                 mesh: m,
                 camera_from_model: cfw32,

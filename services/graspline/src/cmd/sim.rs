@@ -53,6 +53,10 @@ pub struct ScenarioArgs {
     /// head or arm camera over a table looks down up to 80).
     #[arg(long, value_delimiter = ',', value_name = "MIN,MAX")]
     pub pitch_deg: Option<Vec<f64>>,
+    /// Fraction of random/train scenes whose drill stands on a table, the room's floor below
+    /// it seen past its edges (default 0).
+    #[arg(long, default_value_t = 0.0)]
+    pub table: f64,
 }
 
 impl ScenarioArgs {
@@ -151,8 +155,12 @@ impl SceneSource {
                         "--pitch-deg {v:?}: give MIN,MAX with 0 <= MIN <= MAX <= 89 degrees"
                     ),
                 };
+                if !(0.0..=1.0).contains(&args.table) {
+                    anyhow::bail!("--table {}: give a fraction in 0..1", args.table);
+                }
                 let opts = RandomOptions {
                     pitch_down_deg,
+                    table_probability: args.table,
                     seed: args.seed,
                     intrinsics: k,
                     drills: args.drill_specs()?,
