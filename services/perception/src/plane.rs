@@ -77,10 +77,16 @@ pub(crate) struct SupportFit {
 /// Finds the support plane among `points`; those in `floor_hint` are likely on it, and
 /// every other hypothesis is drawn from them alone, for when the floor is a small part of
 /// the rest (far away, with a low camera, most of the floor returns nothing).
+/// `foot` are points where the object meets its support (the bottom of the box's middle
+/// column): a plane they do not reach below is the one it stands on, however much lies
+/// under it (a table, with the room's floor beyond its edge), and a plane they do not come
+/// down to is below the support (that floor, seen beside and behind the object). Empty: no
+/// such tests.
 /// `mask` is scratch (one flag per point).
 pub(crate) fn fit_support_plane(
     points: &[Vector3<f32>],
     floor_hint: std::ops::Range<usize>,
+    foot: &[Vector3<f32>],
     params: &PlaneParams,
     rng: &mut Pcg32,
     mask: &mut Vec<bool>,
@@ -91,22 +97,100 @@ pub(crate) fn fit_support_plane(
     // A plane with a lot of data under it is a box top or a flank: look below it, twice
     // at most (floor under a box under a drill is as deep as scenes get).
     for _ in 0..2 {
-        let mut below = 0usize;
-        for (p, m) in points.iter().zip(mask.iter_mut()) {
-            *m = fit.plane.height(p) < -3.0 * params.tol(p);
-            below += *m as usize;
-        }
-        fit.below = below;
-        if below < 30 || below * 6 < fit.inliers {
+        fit.below = mark_below(points, &fit.plane, params, mask);
+        if fit.below < 30 || fit.below * 6 < fit.inliers {
             break;
         }
         match ransac(points, mask, floor_hint.clone(), params, rng) {
-            Some(lower) if lower.inliers >= 30 => fit = lower,
+            Some(lower) if lower.inliers >= 30 => {
+                // Unless the object stands on this plane, and the one below is a table's
+                // height down or out of its reach: a table, with the room's floor beyond
+                // its edge.
+                let on_table = !foot.is_empty()
+                    && !reaches_below(foot, &fit.plane, params)
+                    && (!touches(foot, &lower.plane, params)
+                        || rise_m(foot, &fit.plane, &lower.plane) >= MIN_TABLE_RISE_M);
+                if on_table {
+                    break;
+                }
+                fit = lower;
+            }
             _ => break,
+        }
+    }
+    fit.below = mark_below(points, &fit.plane, params, mask);
+    // The object floating high above the plane found: that is the floor beyond a table's
+    // edge, and the table top the object stands on lies above it.
+    if !foot.is_empty() && !touches(foot, &fit.plane, params) {
+        for (p, m) in points.iter().zip(mask.iter_mut()) {
+            *m = fit.plane.height(p) > 3.0 * params.tol(p);
+        }
+        if let Some(mut upper) = ransac(points, mask, floor_hint, params, rng)
+            && upper.inliers >= 30
+            && touches(foot, &upper.plane, params)
+            && !reaches_below(foot, &upper.plane, params)
+        {
+            upper.below = mark_below(points, &upper.plane, params, mask);
+            fit = upper;
         }
     }
     Some(fit)
 }
+
+/// Flags the points clearly below `plane` in `mask`; returns how many.
+fn mark_below(
+    points: &[Vector3<f32>],
+    plane: &Plane,
+    params: &PlaneParams,
+    mask: &mut [bool],
+) -> usize {
+    let mut below = 0usize;
+    for (p, m) in points.iter().zip(mask.iter_mut()) {
+        *m = plane.height(p) < -3.0 * params.tol(p);
+        below += *m as usize;
+    }
+    below
+}
+
+/// How far `upper` lies above `lower` where the object's foot is, metres.
+fn rise_m(foot: &[Vector3<f32>], upper: &Plane, lower: &Plane) -> f64 {
+    let sum: f64 = foot.iter().map(|p| lower.height(p) - upper.height(p)).sum();
+    sum / foot.len().max(1) as f64
+}
+
+fn enough(n: usize, foot: &[Vector3<f32>]) -> bool {
+    n >= FOOT_MIN.max(foot.len() / FOOT_DIV)
+}
+
+/// Whether the object's foot goes on below `plane` (it is not what the object stands on).
+fn reaches_below(foot: &[Vector3<f32>], plane: &Plane, params: &PlaneParams) -> bool {
+    let under = foot
+        .iter()
+        .filter(|p| plane.height(p) < -3.0 * params.tol(p))
+        .count();
+    enough(under, foot)
+}
+
+/// Whether the object's foot comes down to `plane` (its base, or the support around it).
+fn touches(foot: &[Vector3<f32>], plane: &Plane, params: &PlaneParams) -> bool {
+    let near = foot
+        .iter()
+        .filter(|p| plane.height(p).abs() < 3.0 * params.tol(p) + FOOT_TOUCH_M)
+        .count();
+    enough(near, foot)
+}
+
+/// The object's foot reaches below a plane when at least this many of its points, and 1 /
+/// `FOOT_DIV` of them, lie clearly under it (a drill beside a box top: its lower part; a
+/// drill on a table: none, or a few of the table's front face).
+const FOOT_MIN: usize = 10;
+const FOOT_DIV: usize = 20;
+/// It touches a plane when as many lie within this of it (beyond the inlier tolerance):
+/// its base, or the support seen beside it.
+const FOOT_TOUCH_M: f64 = 0.03;
+/// A table stands at least this high over the floor (a coffee table 0.3-0.45 m, a desk
+/// 0.7-0.75 m); a box top beside a drill, or the drill's own flank, is lower.
+const MIN_TABLE_RISE_M: f64 = 0.2;
 
 /// Fewest active hinted points worth drawing hypotheses from alone.
 const MIN_HINT: usize = 30;
@@ -232,9 +316,55 @@ mod tests {
             min_up_cos: 0.64,
         };
         let mut rng = Pcg32::seed_from_u64(1);
-        let fit = fit_support_plane(&pts, 0..0, &params, &mut rng, &mut Vec::new()).unwrap();
+        let fit = fit_support_plane(&pts, 0..0, &[], &params, &mut rng, &mut Vec::new()).unwrap();
         assert!((fit.plane.normal - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-6);
         assert!((fit.plane.offset_m - 0.5).abs() < 1e-6);
+    }
+
+    /// An object standing on the table top is on the table (though the floor beyond it has
+    /// more points); one standing on the floor beside it is on the floor.
+    #[test]
+    fn the_plane_the_object_stands_on_is_the_support() {
+        // The floor 0.8 m under the camera, a table top 0.4 m above it.
+        let mut pts = Vec::new();
+        for i in 0..40 {
+            for j in 0..40 {
+                let x = -0.4 + i as f32 * 0.02;
+                let z = 0.8 + j as f32 * 0.02;
+                pts.push(Vector3::new(x, 0.8, z));
+                if i < 30 && j < 30 {
+                    pts.push(Vector3::new(x * 0.5, 0.4, z));
+                }
+            }
+        }
+        let column = |bottom_y: f32| -> Vec<Vector3<f32>> {
+            (0..100)
+                .map(|k| Vector3::new(0.0, bottom_y - 0.2 * k as f32 / 100.0, 1.0))
+                .collect()
+        };
+        let params = PlaneParams {
+            iterations: 80,
+            tol_m: 0.005,
+            tol_per_m2: 0.0,
+            min_up_cos: 0.64,
+        };
+        for (bottom_y, support_y) in [(0.4, 0.4), (0.8, 0.8)] {
+            let mut rng = Pcg32::seed_from_u64(1);
+            let fit = fit_support_plane(
+                &pts,
+                0..0,
+                &column(bottom_y),
+                &params,
+                &mut rng,
+                &mut Vec::new(),
+            )
+            .unwrap();
+            assert!(
+                (fit.plane.offset_m - support_y).abs() < 1e-6,
+                "object down to y = {bottom_y}: {:?}",
+                fit.plane
+            );
+        }
     }
 
     /// Far away with a low camera, the floor is a tenth of the points among clutter: three
@@ -269,6 +399,7 @@ mod tests {
             let fit = fit_support_plane(
                 &pts,
                 hint_from..pts.len(),
+                &[],
                 &params,
                 &mut rng,
                 &mut Vec::new(),

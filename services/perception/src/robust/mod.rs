@@ -5,8 +5,10 @@
 //!      │ sample_box ........ box samples, the middle 40 % flagged        NoValidDepth
 //!      ▼
 //!  support_plane ......... RANSAC over normals within max_plane_tilt_deg  NoSupportPlane
-//!      │                   of the camera's up, the lowest plane preferred;
-//!      │                   steep views: again within steep_plane_tilt_deg
+//!      │                   of the camera's up, the lowest plane preferred
+//!      │                   unless the drill's foot stands on a higher one
+//!      │                   (a table); steep views: again within
+//!      │                   steep_plane_tilt_deg
 //!      ▼
 //!  drill_cloud ........... points above the plane, in plane coordinates   NoObjectAbovePlane,
 //!      │                   (PlanePt); the drill's component on a floor    TooFewDrillPoints,
@@ -60,10 +62,10 @@ use crate::{
 use profile::Profile;
 use segment::Segmenter;
 use tuning::{
-    CENTRAL_HALF_FRAC, CONTRAST_SPAN, FLOOR_FRAC_SPAN, FLOOR_FRAC_ZERO, FREE_SPACE_EXTRA_TOL_M,
-    FREE_SPACE_TOL_GAIN, FRONT_GAP_M, HIDDEN_DIV, MAX_GRIP_OFFSET_M, MIN_OBJECT_DIV,
-    MIN_OBJECT_POINTS, MIN_PART_CONTRAST, MIN_PLANE_INLIERS, MIN_SLICE_ROWS, POINTS_FULL_MULT,
-    RETRY_DIV, STEEP_INLIER_GAIN, STEEP_MAX_BELOW_DIV, STEEP_RETRY_BELOW_FRAC,
+    CENTRAL_HALF_FRAC, CONTRAST_SPAN, FLOOR_FRAC_SPAN, FLOOR_FRAC_ZERO, FOOT_FRAC,
+    FREE_SPACE_EXTRA_TOL_M, FREE_SPACE_TOL_GAIN, FRONT_GAP_M, HIDDEN_DIV, MAX_GRIP_OFFSET_M,
+    MIN_OBJECT_DIV, MIN_OBJECT_POINTS, MIN_PART_CONTRAST, MIN_PLANE_INLIERS, MIN_SLICE_ROWS,
+    POINTS_FULL_MULT, RETRY_DIV, STEEP_INLIER_GAIN, STEEP_MAX_BELOW_DIV, STEEP_RETRY_BELOW_FRAC,
 };
 
 /// A point in support-plane coordinates: x lateral, y forward (away from the camera), z
@@ -109,6 +111,9 @@ pub(crate) struct RobustBuffers {
     mask: Vec<bool>,
     box_pts: Vec<Vector3<f32>>,
     central: Vec<bool>,
+    /// Box samples in the middle of the box's width and its bottom: where the drill meets
+    /// its support.
+    foot_pts: Vec<Vector3<f32>>,
     objects: Vec<PlanePt>,
     objects_central: Vec<bool>,
     /// All the objects, before the drill's component is chosen.
@@ -129,6 +134,7 @@ impl RobustBuffers {
             mask: Vec::with_capacity(n + m),
             box_pts: Vec::with_capacity(n),
             central: Vec::with_capacity(n),
+            foot_pts: Vec::with_capacity(n),
             objects: Vec::with_capacity(n),
             objects_central: Vec::with_capacity(n),
             objects_all: Vec::with_capacity(n),
@@ -201,10 +207,15 @@ fn sample_box(
     );
     buf.box_pts.clear();
     buf.central.clear();
+    buf.foot_pts.clear();
+    let foot_from_v = rect.v1 as f32 - rect.height() as f32 * FOOT_FRAC;
     for_each_point(depth, rect, stride, |u, v, p| {
         buf.box_pts.push(p);
-        buf.central
-            .push((u as f32 - cu).abs() <= hu && (v as f32 - cv).abs() <= hv);
+        let in_column = (u as f32 - cu).abs() <= hu;
+        buf.central.push(in_column && (v as f32 - cv).abs() <= hv);
+        if in_column && v as f32 >= foot_from_v {
+            buf.foot_pts.push(p);
+        }
     });
     if buf.box_pts.is_empty() {
         return Err(EstimateError::NoValidDepth);
@@ -269,6 +280,7 @@ fn support_plane(
         fit_support_plane(
             &buf.plane_pts,
             hint.clone(),
+            &buf.foot_pts,
             &params(tilt_deg),
             rng,
             &mut buf.mask,

@@ -22,6 +22,10 @@
 /// the edges.
 pub(crate) const CENTRAL_HALF_FRAC: f32 = 0.2;
 
+/// The bottom quarter of the box, in its middle column, is where the drill meets its
+/// support (standing: the battery's base; lying: its near side on the floor).
+pub(crate) const FOOT_FRAC: f32 = 0.25;
+
 /// A support plane needs this many inliers among the plane samples.
 pub(crate) const MIN_PLANE_INLIERS: usize = 30;
 

@@ -1,24 +1,25 @@
+//! Support planes of real rooms, on random scenes with labelled boxes.
+//!
 //! A camera looking down steeply at the table (a robot's head or arm camera, 60-80 deg):
 //! the table's normal is then past the first support-plane search's cone, and the steep
 //! search must find it. With the first search alone most of these frames were refused or
 //! posed on a wrong plane: on these 20 frames 2 were right with the first search alone, 16
 //! with the steep one.
+//!
+//! A drill on a table, the room's floor beyond its edges: the support is the table top the
+//! drill stands on, not the lower floor.
 
 use graspline_perception::metrics;
 use graspline_perception::{DepthImage, EstimatorConfig, GraspEstimator, PixelBox};
 use graspline_sim::{Simulator, scenario};
 use nalgebra::{Point3, Vector3};
 
-#[test]
-fn a_table_seen_steeply_from_above_is_found() {
-    let scenes = scenario::RandomScenes::new(scenario::RandomOptions {
-        seed: 3,
-        pitch_down_deg: (60.0, 80.0),
-        ..Default::default()
-    })
-    .expect("random scenes (the mesh drills ship in data/drills)");
+/// How many of the first `n` scenes are posed within 2 cm / 10 deg.
+fn good_of(opts: scenario::RandomOptions, n: usize) -> usize {
+    let scenes = scenario::RandomScenes::new(opts)
+        .expect("random scenes (the mesh drills ship in data/drills)");
     let mut est = GraspEstimator::new(EstimatorConfig::default());
-    let (n, mut good) = (20, 0);
+    let mut good = 0;
     for i in 0..n {
         let scene = scenes.scene(i).expect("scene");
         let f = Simulator::new(scene.intrinsics).render(&scene);
@@ -39,8 +40,36 @@ fn a_table_seen_steeply_from_above_is_found() {
             good += usize::from(pos <= 0.02 && ori <= 10.0);
         }
     }
+    good
+}
+
+#[test]
+fn a_table_seen_steeply_from_above_is_found() {
+    let opts = scenario::RandomOptions {
+        seed: 3,
+        pitch_down_deg: (60.0, 80.0),
+        ..Default::default()
+    };
+    let good = good_of(opts, 20);
     assert!(
         good >= 14,
-        "{good} of {n} steep views posed within 2 cm / 10 deg"
+        "{good} of 20 steep views posed within 2 cm / 10 deg"
     );
 }
+
+#[test]
+fn a_drill_on_a_table_stands_on_the_table_not_the_floor_beyond() {
+    let opts = scenario::RandomOptions {
+        seed: 3,
+        table_probability: 1.0,
+        ..Default::default()
+    };
+    let good = good_of(opts, 40);
+    assert!(
+        good >= MIN_ON_TABLE,
+        "{good} of 40 drills on tables posed within 2 cm / 10 deg"
+    );
+}
+
+/// 39 with the foot tests of the support search, 31 without.
+const MIN_ON_TABLE: usize = 36;
