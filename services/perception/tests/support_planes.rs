@@ -73,3 +73,39 @@ fn a_drill_on_a_table_stands_on_the_table_not_the_floor_beyond() {
 
 /// 39 with the foot tests of the support search, 31 without.
 const MIN_ON_TABLE: usize = 36;
+
+/// A drill on a table at the wall, the camera 16 cm above the table: the fit once took what
+/// lies behind the drill and posed it 0.48 m off at confidence 0.95. It must be refused or
+/// right.
+#[test]
+fn a_pose_is_never_on_what_lies_behind_the_drill() {
+    let scenes = scenario::RandomScenes::new(scenario::RandomOptions {
+        seed: 0,
+        lying_probability: 0.2,
+        table_probability: 1.0,
+        ..Default::default()
+    })
+    .expect("random scenes");
+    let scene = scenes.scene(494).expect("scene");
+    let f = Simulator::new(scene.intrinsics).render(&scene);
+    let d = f.truth.drill.as_ref().expect("a drill in view");
+    let truth = d.grasp.expect("simulated truth has a grasp");
+    let [x0, y0, x1, y1] = d.bbox_xyxy.map(|v| v as f32);
+    let depth = DepthImage {
+        depth: &f.image.depth,
+        intrinsics: &scene.intrinsics,
+    };
+    match GraspEstimator::new(EstimatorConfig::default())
+        .estimate(&depth, PixelBox { x0, y0, x1, y1 })
+    {
+        Ok(g) => {
+            let pos = metrics::position_error_m(&g.position_m, &Point3::from(truth.position_m));
+            assert!(pos < 0.05, "posed {pos:.3} m off");
+        }
+        Err(e) => assert_eq!(
+            e.rule(),
+            graspline_perception::Refusal::GripBehindBox,
+            "{e}"
+        ),
+    }
+}

@@ -23,7 +23,8 @@
 //!      └────lying─────────▶ lying::fit ─▶ joined pieces (lying_join) ─▶  each refusal kept:
 //!                           hidden grip (lying_gap)                       FallbacksRefused
 //!      ▼
-//!  grasp_in_camera ....... grasp frame back in the camera frame           ChuckAxisVertical
+//!  grasp_in_camera ....... grasp frame back in the camera frame           ChuckAxisVertical,
+//!                          at the depth of the box's middle               GripBehindBox
 //!      ▼
 //!  evidence + confidence . floor, points, parts, axis, sign margin, fit
 //!                          path -> calibrated P(within 2 cm / 10 deg)
@@ -63,9 +64,10 @@ use profile::Profile;
 use segment::Segmenter;
 use tuning::{
     CENTRAL_HALF_FRAC, CONTRAST_SPAN, FLOOR_FRAC_SPAN, FLOOR_FRAC_ZERO, FOOT_FRAC,
-    FREE_SPACE_EXTRA_TOL_M, FREE_SPACE_TOL_GAIN, FRONT_GAP_M, HIDDEN_DIV, MAX_GRIP_OFFSET_M,
-    MIN_OBJECT_DIV, MIN_OBJECT_POINTS, MIN_PART_CONTRAST, MIN_PLANE_INLIERS, MIN_SLICE_ROWS,
-    POINTS_FULL_MULT, RETRY_DIV, STEEP_INLIER_GAIN, STEEP_MAX_BELOW_DIV, STEEP_RETRY_BELOW_FRAC,
+    FREE_SPACE_EXTRA_TOL_M, FREE_SPACE_TOL_GAIN, FRONT_GAP_M, HIDDEN_DIV, MAX_GRIP_BEHIND_BOX_M,
+    MAX_GRIP_OFFSET_M, MIN_OBJECT_DIV, MIN_OBJECT_POINTS, MIN_PART_CONTRAST, MIN_PLANE_INLIERS,
+    MIN_SLICE_ROWS, NEAR_QUANTILE_DIV, POINTS_FULL_MULT, RETRY_DIV, STEEP_INLIER_GAIN,
+    STEEP_MAX_BELOW_DIV, STEEP_RETRY_BELOW_FRAC,
 };
 
 /// A point in support-plane coordinates: x lateral, y forward (away from the camera), z
@@ -114,6 +116,8 @@ pub(crate) struct RobustBuffers {
     /// Box samples in the middle of the box's width and its bottom: where the drill meets
     /// its support.
     foot_pts: Vec<Vector3<f32>>,
+    /// Scratch for the depths of the box's middle.
+    central_z: Vec<f32>,
     objects: Vec<PlanePt>,
     objects_central: Vec<bool>,
     /// All the objects, before the drill's component is chosen.
@@ -135,6 +139,7 @@ impl RobustBuffers {
             box_pts: Vec::with_capacity(n),
             central: Vec::with_capacity(n),
             foot_pts: Vec::with_capacity(n),
+            central_z: Vec::with_capacity(n),
             objects: Vec::with_capacity(n),
             objects_central: Vec::with_capacity(n),
             objects_all: Vec::with_capacity(n),
@@ -166,6 +171,7 @@ pub(crate) fn estimate(
     let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
     let parts = fit_parts(cfg, buf, depth, &support, samples.stride, cue)?;
     let grasp = grasp_in_camera(&support.basis, &parts.fit)?;
+    grip_at_box_depth(buf, &grasp.position)?;
     let range_m = grasp.position.coords.norm();
     let evidence = evidence(cfg, &support, buf.objects.len(), &parts.fit, range_m);
     Ok(GraspEstimate {
@@ -536,6 +542,31 @@ struct Grasp {
     position: Point3<f64>,
     chuck: Unit<Vector3<f64>>,
     up: Unit<Vector3<f64>>,
+}
+
+/// The detector boxes the drill in front: a grip centre far behind the near part of what the
+/// middle of the box sees is on something behind the drill (a wall, the floor beyond a
+/// table's edge, seen through the drill's gaps) that the part fit took for it.
+fn grip_at_box_depth(buf: &mut RobustBuffers, grip: &Point3<f64>) -> Result<(), EstimateError> {
+    buf.central_z.clear();
+    buf.central_z.extend(
+        buf.box_pts
+            .iter()
+            .zip(&buf.central)
+            .filter(|(_, c)| **c)
+            .map(|(p, _)| p.z),
+    );
+    if buf.central_z.is_empty() {
+        return Ok(());
+    }
+    let i = buf.central_z.len() / NEAR_QUANTILE_DIV;
+    let near_z = stats::nth(&mut buf.central_z, i) as f64;
+    if grip.z > near_z + MAX_GRIP_BEHIND_BOX_M {
+        return Err(EstimateError::PartsNotSeparable {
+            rule: Refusal::GripBehindBox,
+        });
+    }
+    Ok(())
 }
 
 /// Stage 6: the grasp frame, back in the camera frame.

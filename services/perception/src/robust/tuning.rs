@@ -76,6 +76,14 @@ pub(crate) const RETRY_DIV: usize = 20;
 /// the grip, whose visible surface is at most a grip's depth (~5 cm) away.
 pub(crate) const MAX_GRIP_OFFSET_M: f32 = 0.04;
 
+/// The grip centre may lie this far behind the near quarter (1 / `NEAR_QUANTILE_DIV`) of
+/// the depths in the box's middle, which are the drill's (what lies behind shows through
+/// its gaps, beside the grip, and can be most of the middle): a drill seen end-on shows its
+/// chuck or its back ~10-15 cm in front of the grip; 0.7-1.1 m behind it (table scenes)
+/// the fit is on what lies behind the drill.
+pub(crate) const MAX_GRIP_BEHIND_BOX_M: f64 = 0.25;
+pub(crate) const NEAR_QUANTILE_DIV: usize = 4;
+
 // Part split (profile.rs)
 
 /// The least width contrast (the grip's neighbours over the grip) that makes a grip band,
