@@ -62,13 +62,19 @@ def png_gray16(data):
             header = struct.unpack(">IIBBBBB", body)
         elif kind == b"IDAT":
             idat.append(body)
+    if header is None:
+        raise ValueError("PNG without IHDR")
     w, h, depth, colour, _, _, interlace = header
     if (depth, colour, interlace) != (16, 0, 0):
         raise ValueError(f"depth PNG is bit depth {depth}, colour type {colour}, interlace {interlace}")
     raw, bpp, stride = zlib.decompress(b"".join(idat)), 2, 2 * w
+    if len(raw) != h * (stride + 1):
+        raise ValueError(f"PNG data is {len(raw)} bytes, {w}x{h} 16-bit gray needs {h * (stride + 1)}")
     out, prev = [], bytearray(stride)
     for y in range(h):
         f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1 : (y + 1) * (stride + 1)])
+        if f > 4:
+            raise ValueError(f"PNG row {y}: unknown filter {f}")
         for i in range(stride):
             a = line[i - bpp] if i >= bpp else 0
             b, c = prev[i], prev[i - bpp] if i >= bpp else 0
@@ -120,6 +126,8 @@ def fit_plane(points):
 
 def floor(depth, w, k, region):
     x0, y0, x1, y1 = region
+    if not (0 <= x0 < x1 <= w and 0 <= y0 < y1 <= k["height"]):
+        raise ValueError(f"floor patch {region} is not inside the {w}x{k['height']} image")
     pts = []
     for v in range(y0, y1):
         for u in range(x0, x1):
@@ -131,6 +139,8 @@ def floor(depth, w, k, region):
         raise ValueError(f"floor patch {region} has {len(pts)} valid pixels")
     n, d = fit_plane(pts)
     near = [p for p in pts if abs(sum(a * b for a, b in zip(n, p)) + d) < FLOOR_INLIER_M]
+    if len(near) < MIN_FLOOR_PIXELS:
+        raise ValueError(f"floor patch {region}: only {len(near)} pixels lie on one plane")
     n, d = fit_plane(near)
     residual = math.sqrt(sum((sum(a * b for a, b in zip(n, p)) + d) ** 2 for p in near) / len(near))
     return n, d, len(near), residual
@@ -162,6 +172,8 @@ def main():
             if got != fr[kind]["blob"]:
                 sys.exit(f"{src['repo']}:{fr[kind]['path']}: blob {got}, expected {fr[kind]['blob']}")
             files[kind] = data
+        if files["rgb"][:8] != b"\x89PNG\r\n\x1a\n" or files["rgb"][24:26] != b"\x08\x02":
+            sys.exit(f"{fr['rgb']['path']}: not an 8-bit RGB PNG")
         w, h, depth = png_gray16(files["depth"])
         if (w, h) != (k["width"], k["height"]):
             sys.exit(f"{fr['depth']['path']}: {w}x{h}, camera.json says {k['width']}x{k['height']}")

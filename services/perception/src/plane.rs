@@ -93,6 +93,9 @@ pub(crate) fn fit_support_plane(
 ) -> Option<SupportFit> {
     mask.clear();
     mask.resize(points.len(), true);
+    // Too few foot points to count on are no information (the tests below would always
+    // say "not touching, not below").
+    let foot = if foot.len() < FOOT_MIN { &[][..] } else { foot };
     let mut fit = ransac(points, mask, floor_hint.clone(), params, rng)?;
     // A plane with a lot of data under it is a box top or a flank: look below it, twice
     // at most (floor under a box under a drill is as deep as scenes get).

@@ -111,7 +111,7 @@ refusals! {
     HiddenGripNoChuckEnd => ("hidden_grip_no_chuck_end", ChuckSign, "lying drill, grip hidden: neither end of the body looks like the chuck"),
     ChuckAxisVertical => ("chuck_axis_vertical", GraspFrame, "chuck axis normal to the floor"),
     /// The grip centre is more than 25 cm behind the near quarter of the box's middle.
-    GripBehindBox => ("grip_behind_box", GraspFrame, "grip centre far behind what the box's middle sees"),
+    GripBehindBox => ("grip_behind_box", GripCentre, "grip centre far behind what the box's middle sees"),
     PaperTooFewPoints => ("paper_too_few_points", DrillCloud, "too few points above the pass-through cut"),
     PaperTooFewSlices => ("paper_too_few_slices", PartSplit, "fewer than three occupied slices"),
     PaperEmptyCluster => ("paper_empty_cluster", PartSplit, "k-means left a part without slices"),

@@ -57,7 +57,7 @@ pub struct FrameTruth {
     /// 1 when this frame came with ground truth.
     pub valid: u32,
     pub frame_id: u64,
-    /// 1 when a drill is in view (the fields below are then meaningful).
+    /// 1 when a drill is in view (its box is then meaningful, its grasp when `has_grasp`).
     pub has_drill: u32,
     /// 1 when a simulator produced it (exact); 0 for a recorded label (a frame directory's
     /// `gt/`). Oracle boxes are only taken from simulator truth.

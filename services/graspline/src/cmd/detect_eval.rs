@@ -125,6 +125,7 @@ pub fn run(args: &DetectEvalArgs) -> anyhow::Result<()> {
     let mut patterns = Vec::new();
     let scenario = match &args.frames {
         Some(dir) => {
+            args.scenes.refuse_random_only("a frame directory")?;
             if args.empty.is_some() {
                 bail!(
                     "--empty renders drill-free scenes; with --frames the directory's own frames are used"
@@ -193,6 +194,8 @@ fn empty_options(args: &ScenarioArgs, k: CameraIntrinsics) -> anyhow::Result<Ran
         mesh_drills_dir: Some(args.drills_dir()),
         noise: args.noise.unwrap_or(NoiseModel::StructuredLight),
         empty_probability: 1.0,
+        pitch_down_deg: args.pitch_down_deg()?,
+        table_probability: args.table,
         ..RandomOptions::default()
     })
 }
@@ -271,7 +274,7 @@ fn render_table(s: &Summary) -> String {
     }
     let _ = writeln!(
         t,
-        "recall {:.1} % ({}/{}), mean IoU {}, min score {}; false positives {:.3}/frame ({} on {} frames; {} of {} drill-free frames with a detection); detect median {} ms, p95 {} ms",
+        "recall {:.1} % ({}/{}), mean IoU {}, min score {}; false positives {:.3}/frame ({} on {} frames; {} of {} drill-free frames with a detection); detect median {} ms, p95 {} ms (decoding every box down to score 0.05; `cargo bench --bench detector` times the product's 0.8)",
         100.0 * s.recall,
         s.detected,
         s.drill_frames,

@@ -57,11 +57,26 @@ pub struct EvalArgs {
     pub reliability_png: Option<PathBuf>,
     /// Move each edge of every box by a random amount within +-this many pixels (the same
     /// moves for the same frames on every run): how much the pose depends on the box.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = non_negative_px)]
     pub box_jitter_px: f32,
     /// Another set of box moves (repeat a small set of frames under several).
     #[arg(long, default_value_t = 0)]
     pub box_jitter_seed: u64,
+}
+
+fn non_negative_px(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("{s:?}: give a number of pixels >= 0")),
+    }
+}
+
+/// The splitmix64 finalizer.
+fn mix(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^ (x >> 31)
 }
 
 /// Reproducible box-edge moves: frame `i`'s edges move by amounts drawn from `i` and the
@@ -77,14 +92,11 @@ impl BoxJitter {
         if self.px <= 0.0 {
             return b;
         }
-        // splitmix64: a well-mixed stream from a counter, with no RNG state to thread through.
-        let mut z = (frame as u64 ^ self.seed.rotate_left(32)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        // Each edge's move is the splitmix64 finalizer of (seed, frame, edge): independent
+        // across edges and frames, with no RNG state to thread through.
+        let key = mix(self.seed ^ mix(frame as u64));
         std::array::from_fn(|i| {
-            z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut x = z;
-            x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            x ^= x >> 31;
+            let x = mix(key ^ (i as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
             let unit = (x >> 11) as f64 / (1u64 << 53) as f64; // [0, 1)
             b[i] + self.px * (2.0 * unit as f32 - 1.0)
         })
@@ -235,6 +247,9 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         px: args.box_jitter_px,
         seed: args.box_jitter_seed,
     };
+    if args.frames.is_some() {
+        args.scenes.refuse_random_only("a frame directory")?;
+    }
     let (patterns, scenario) = match &args.frames {
         Some(dir) => (
             eval_frame_dir(dir, &mut estimator, detector.as_mut(), jitter)?,
@@ -416,6 +431,7 @@ pub fn evaluate(
         p.failure = Some("no_drill_in_ground_truth".into());
         return p;
     };
+    p.has_grasp_truth = d.grasp.is_some();
     let [x0, y0, x1, y1] = match detector {
         None => d.bbox_xyxy.map(|v| v as f32),
         Some(det) => match det.detect(&RgbView::packed(&image.rgb, image.width, image.height)) {
@@ -438,7 +454,6 @@ pub fn evaluate(
         &[x0, y0, x1, y1],
         &d.bbox_xyxy.map(|v| v as f32),
     )));
-    p.has_grasp_truth = d.grasp.is_some();
     let depth = DepthImage {
         depth: &image.depth,
         intrinsics: k,
@@ -545,6 +560,16 @@ mod tests {
         // Uniform on +-6 px: about half the moves are over 3 px.
         assert!((300..500).contains(&moved), "{moved}");
         assert_ne!(j.apply(b, 0), j.apply(b, 1));
+        // No edge repeats a neighbouring frame's move of another edge.
+        let d = |f: usize| {
+            j.apply(b, f)
+                .iter()
+                .zip(&b)
+                .map(|(m, o)| m - o)
+                .collect::<Vec<_>>()
+        };
+        let (f0, f1) = (d(10), d(11));
+        assert!(f0.iter().all(|x| !f1.contains(x)), "{f0:?} {f1:?}");
         assert_ne!(j.apply(b, 0), BoxJitter { px: 6.0, seed: 1 }.apply(b, 0));
     }
 }

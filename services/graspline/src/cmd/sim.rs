@@ -60,6 +60,33 @@ pub struct ScenarioArgs {
 }
 
 impl ScenarioArgs {
+    /// `--pitch-deg` and `--table` shape random scenes only: elsewhere they would be ignored
+    /// without a word.
+    pub fn refuse_random_only(&self, what: &str) -> anyhow::Result<()> {
+        if self.pitch_deg.is_some() || self.table != 0.0 {
+            anyhow::bail!(
+                "--pitch-deg and --table apply to --scenario random|train, not to {what}"
+            );
+        }
+        Ok(())
+    }
+
+    /// `--pitch-deg`, checked, else the random scenes' default; checks `--table` too.
+    pub fn pitch_down_deg(&self) -> anyhow::Result<(f64, f64)> {
+        if !(0.0..=1.0).contains(&self.table) {
+            anyhow::bail!("--table {}: give a fraction in 0..1", self.table);
+        }
+        match self.pitch_deg.as_deref() {
+            None => Ok(RandomOptions::default().pitch_down_deg),
+            Some(&[lo, hi]) if (0.0..=89.0).contains(&lo) && (lo..=89.0).contains(&hi) => {
+                Ok((lo, hi))
+            }
+            Some(v) => {
+                anyhow::bail!("--pitch-deg {v:?}: give MIN,MAX with 0 <= MIN <= MAX <= 89 degrees")
+            }
+        }
+    }
+
     pub fn drills_dir(&self) -> PathBuf {
         self.drills_dir.clone().unwrap_or_else(default_drills_dir)
     }
@@ -133,6 +160,7 @@ impl SceneSource {
     pub fn new(args: &ScenarioArgs, k: CameraIntrinsics) -> anyhow::Result<Self> {
         Ok(match args.scenario {
             ScenarioKind::Paper => {
+                args.refuse_random_only("the paper set")?;
                 let mut v = scenario::paper(
                     &args.drill_specs()?,
                     args.noise.unwrap_or(NoiseModel::Ideal),
@@ -146,20 +174,8 @@ impl SceneSource {
             ScenarioKind::Random | ScenarioKind::Train => {
                 let train = args.scenario == ScenarioKind::Train;
                 let defaults = RandomOptions::default();
-                let pitch_down_deg = match args.pitch_deg.as_deref() {
-                    None => defaults.pitch_down_deg,
-                    Some(&[lo, hi]) if (0.0..=89.0).contains(&lo) && (lo..=89.0).contains(&hi) => {
-                        (lo, hi)
-                    }
-                    Some(v) => anyhow::bail!(
-                        "--pitch-deg {v:?}: give MIN,MAX with 0 <= MIN <= MAX <= 89 degrees"
-                    ),
-                };
-                if !(0.0..=1.0).contains(&args.table) {
-                    anyhow::bail!("--table {}: give a fraction in 0..1", args.table);
-                }
                 let opts = RandomOptions {
-                    pitch_down_deg,
+                    pitch_down_deg: args.pitch_down_deg()?,
                     table_probability: args.table,
                     seed: args.seed,
                     intrinsics: k,
