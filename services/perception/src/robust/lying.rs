@@ -17,7 +17,8 @@ use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band_in};
 use super::stats::median;
 use super::tuning::MIN_PART_CONTRAST;
 use super::tuning::{
-    LIKE_LENGTHS, LYING_GRIP_HEIGHT_M, SIDE_HANDLE_RISE_M, SPARSE_CORE_DIV,
+    LIKE_LENGTHS, LYING_COARSE_STEP_RAD, LYING_COARSE_STEPS, LYING_FINE_STEP_RAD, LYING_FINE_STEPS,
+    LYING_GRIP_HEIGHT_M, LYING_MIN_BODY_POINTS, SIDE_HANDLE_RISE_M, SPARSE_CORE_DIV,
     VISIBLE_HALF_BIAS_AT_45_M, VISIBLE_HALF_BIAS_MAX_M,
 };
 use super::{PartFit, PlanePt, centroid_xy};
@@ -41,8 +42,8 @@ pub(crate) fn fit(
     let mut core = CoreSearch::DEFAULT;
     for sparse_div in [CoreSearch::DEFAULT.sparse_div, SPARSE_CORE_DIV] {
         core.sparse_div = sparse_div;
-        for i in 0..30 {
-            let th = i as f64 * 6f64.to_radians();
+        for i in 0..LYING_COARSE_STEPS {
+            let th = i as f64 * LYING_COARSE_STEP_RAD;
             let c = band_contrast(pts, core, centre, th, slice_m, jump_m, profile);
             if c > best.1 {
                 best = (th, c);
@@ -58,8 +59,8 @@ pub(crate) fn fit(
         });
     }
     let coarse = best.0;
-    for i in -5..=5 {
-        let th = coarse + i as f64 * 1f64.to_radians();
+    for i in -LYING_FINE_STEPS..=LYING_FINE_STEPS {
+        let th = coarse + i as f64 * LYING_FINE_STEP_RAD;
         let c = band_contrast(pts, core, centre, th, slice_m, jump_m, profile);
         if c > best.1 {
             best = (th, c);
@@ -70,10 +71,10 @@ pub(crate) fn fit(
 
     // Refine the direction on the body's circular sections, through the body's centroid.
     collect_body(pts, centre, d, &band, body_above, body);
-    if body.len() < 20 {
+    if body.len() < LYING_MIN_BODY_POINTS {
         return Err(EstimateError::TooFewPoints {
             found: body.len(),
-            needed: 20,
+            needed: LYING_MIN_BODY_POINTS,
             rule: Refusal::LyingTooFewBodyPoints,
         });
     }

@@ -73,8 +73,9 @@ impl RidgeFit {
 
 use super::tuning::{
     AGREEMENT_SCALE_DEG, CREST_BAND_M, LONG_RIDGE_INLIERS, LONG_RIDGE_SLOPE_SE, LONG_RIDGE_SPAN_M,
-    MAX_FUSE_DEG, MIN_RIDGE_INLIERS, MIRROR_SLOPE_ERROR, RIDGE_GATE_M, SECTIONS_SLOPE_ERROR,
-    THEIL_SEN_MIN_DT_M, TIGHT_RIDGE_SLOPE_SE,
+    MAX_CREST_CURVATURE_PER_M, MAX_FUSE_DEG, MIN_CREST_POINTS, MIN_RIDGE_INLIERS,
+    MIN_RIDGE_SECTIONS, MIN_RIDGE_SPREAD_M2, MIRROR_SLOPE_ERROR, RIDGE_GATE_M,
+    RIDGE_RESIDUAL_FLOOR_M, SECTIONS_SLOPE_ERROR, THEIL_SEN_MIN_DT_M, TIGHT_RIDGE_SLOPE_SE,
 };
 use super::tuning::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
 
@@ -183,7 +184,7 @@ fn ridge_once(
         t_max = t_max.max(p.0);
     }
     let var_t = stt - st * st / sw.max(1.0);
-    if sw < 4.0 || var_t < 1e-5 {
+    if sw < MIN_RIDGE_SECTIONS || var_t < MIN_RIDGE_SPREAD_M2 {
         return None;
     }
     let b = (ste - st * se / sw) / var_t;
@@ -192,7 +193,9 @@ fn ridge_once(
     for p in c.iter().filter(|p| (p.1 - a0 - b0 * p.0).abs() <= gate) {
         sr2 += (p.1 - a - b * p.0).powi(2);
     }
-    let s_res = (sr2 / (sw - 2.0).max(1.0)).sqrt().max(0.0005);
+    let s_res = (sr2 / (sw - 2.0).max(1.0))
+        .sqrt()
+        .max(RIDGE_RESIDUAL_FLOOR_M);
     Some((b, sw as usize, t_max - t_min, s_res / var_t.sqrt()))
 }
 
@@ -235,16 +238,17 @@ impl TopSums {
 
     /// Lateral position of the crest, `None` with too few points.
     fn crest(&self) -> Option<f64> {
-        if self.n < 4.0 {
+        if self.n < MIN_CREST_POINTS {
             return None;
         }
         let mid = 0.5 * (self.e_min + self.e_max);
         let s = &self.e;
         let m = nalgebra::Matrix3::new(s[0], s[1], s[2], s[1], s[2], s[3], s[2], s[3], s[4]);
         let rhs = nalgebra::Vector3::new(self.ze[0], self.ze[1], self.ze[2]);
-        // Curvature of a round top of radius r is -1/(2r): -10 /m and stronger for r < 5 cm.
         match m.lu().solve(&rhs) {
-            Some(p) if p.z < -8.0 => Some((-p.y / (2.0 * p.z)).clamp(self.e_min, self.e_max)),
+            Some(p) if p.z < MAX_CREST_CURVATURE_PER_M => {
+                Some((-p.y / (2.0 * p.z)).clamp(self.e_min, self.e_max))
+            }
             _ => Some(mid),
         }
     }

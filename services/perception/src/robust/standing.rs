@@ -14,18 +14,18 @@ use nalgebra::{Vector2, Vector3};
 
 use super::axis::{AxisFit, CameraGeometry, refine, resolve_sign, strip_score};
 use super::mirror::{NEAR, WIDE, fit_plane};
-use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band, find_band_in};
+use super::profile::{Band, MAX_SLICES, Profile, find_band, find_band_in};
 use super::ridge::{RidgeFit, fuse};
 use super::standing_grip::{GripShape, grip_centre, grip_centre_cut};
 use super::symmetry::FreeSpace;
 use super::tuning::{
-    ACROSS_EXCESS_M, ALT_COS, ALT_MARGIN, ALT_STRIP_SHARE, BODY_REF_ABOVE_BAND_M, END_ON_VIEW_COS,
-    FAR_COS, FULL_EVIDENCE_SECTIONS, MAX_END_FACE_ALONG_M, MAX_END_ON_WIDTH_M, MAX_GRIP_FOOT_FRAC,
-    MAX_MIRROR_WEIGHT, MIN_ALT_HITS, MIN_BODY_ALONG_M, MIN_PART_CONTRAST, MIRROR_FROM_VIEW_COS,
-    MIRROR_RAMP_VIEW_COS, MIRROR_SUPPORT_FROM_HITS, MIRROR_SUPPORT_RAMP_HITS, MIRROR_TAU_M,
-    NEAR_CUT_MARGIN_M, NEAR_CUT_POINTS, NO_PLANE_HITS, OBLIQUE_PROBE_SECTIONS,
-    OBLIQUE_PROBE_VIEW_COS, RIDGE_FLOOR, RIDGE_FLOOR_LIMB, RIDGE_FLOOR_SIDE_ON,
-    RIDGE_LIMB_ABOVE_TOP_M, SIDE_VIEW_COS, STRIP_GAIN,
+    ACROSS_EXCESS_M, ALT_COS, ALT_MARGIN, ALT_STRIP_SHARE, BODY_REF_ABOVE_BAND_M, COARSE_DIRECTION,
+    END_ON_VIEW_COS, FAR_COS, FINE_DIRECTION, FULL_EVIDENCE_SECTIONS, LOW_CORE,
+    MAX_END_FACE_ALONG_M, MAX_END_ON_WIDTH_M, MAX_GRIP_FOOT_FRAC, MAX_MIRROR_WEIGHT, MIN_ALT_HITS,
+    MIN_BODY_ALONG_M, MIN_PART_CONTRAST, MIRROR_FROM_VIEW_COS, MIRROR_RAMP_VIEW_COS,
+    MIRROR_SUPPORT_FROM_HITS, MIRROR_SUPPORT_RAMP_HITS, MIRROR_TAU_M, NEAR_CUT_MARGIN_M,
+    NEAR_CUT_POINTS, NO_PLANE_HITS, OBLIQUE_PROBE_SECTIONS, OBLIQUE_PROBE_VIEW_COS, RIDGE_FLOOR,
+    RIDGE_FLOOR_LIMB, RIDGE_FLOOR_SIDE_ON, RIDGE_LIMB_ABOVE_TOP_M, SIDE_VIEW_COS, STRIP_GAIN,
 };
 use super::{PartFit, PlanePt};
 use crate::{EstimateError, Refusal, RobustConfig};
@@ -292,12 +292,7 @@ fn band_of(
     {
         return first.map(|b| (b, false));
     }
-    let low = CoreSearch {
-        from: 0.15,
-        to: 0.45,
-        sparse_div: 4,
-    };
-    find_band_in(profile, width, MIN_PART_CONTRAST as f32, jump_m, low)
+    find_band_in(profile, width, MIN_PART_CONTRAST as f32, jump_m, LOW_CORE)
         .map(|b| (b, true))
         .or(first.map(|b| (b, false)))
 }
@@ -345,8 +340,10 @@ impl AxisContext<'_> {
     /// land within reach of the refinement, and it is the costliest step (a depth look-up
     /// per point).
     fn coarse(&self, g0: Vector2<f64>) -> (Vector2<f64>, f64, f64) {
-        let d = self.search(g0, 0.0, 4f64.to_radians(), 45, 160);
-        let d = self.search(g0, angle(d) - 4f64.to_radians(), 1f64.to_radians(), 9, 300);
+        let (coarse, fine) = (COARSE_DIRECTION, FINE_DIRECTION);
+        let d = self.search(g0, 0.0, coarse.step_rad, coarse.steps, coarse.samples);
+        let from = angle(d) - coarse.step_rad;
+        let d = self.search(g0, from, fine.step_rad, fine.steps, fine.samples);
         let strip_frac = (self.strip(g0, d) / self.body.len() as f64).clamp(0.0, 1.0);
         let half_w = self.cfg.axis_strip_half_width_m;
         // Undecided here, the final line's sign decides (or refuses).

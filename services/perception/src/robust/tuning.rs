@@ -93,6 +93,37 @@ pub(crate) const MIN_PART_CONTRAST: f64 = 1.3;
 
 // Standing fit (standing.rs)
 
+/// Where the grip band is looked for again when the first search fails or lands too high:
+/// the battery tops of all our drills lie at 15-45 % of the height, and seen from above the
+/// grip under the body's overhang is sparse (1 / 4 of a typical slice).
+pub(crate) const LOW_CORE: super::profile::CoreSearch = super::profile::CoreSearch {
+    from: 0.15,
+    to: 0.45,
+    sparse_div: 4,
+};
+
+/// One pass of the standing fit's direction search through the grip.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct DirectionSearch {
+    pub step_rad: f64,
+    pub steps: usize,
+    /// Body points sampled per direction (each costs a depth look-up).
+    pub samples: usize,
+}
+
+/// 4° over the half turn on a sparse sample, then 1° around the best on more points: it
+/// only has to land within reach of the refinement, and it is the costliest step.
+pub(crate) const COARSE_DIRECTION: DirectionSearch = DirectionSearch {
+    step_rad: 4f64.to_radians(),
+    steps: 45,
+    samples: 160,
+};
+pub(crate) const FINE_DIRECTION: DirectionSearch = DirectionSearch {
+    step_rad: 1f64.to_radians(),
+    steps: 9,
+    samples: 300,
+};
+
 /// The body's sections are referred to this height above the grip band's top.
 pub(crate) const BODY_REF_ABOVE_BAND_M: f64 = 0.04;
 
@@ -278,6 +309,19 @@ pub(crate) const CONSENSUS_FINE_STEP: f64 = 0.002;
 
 // Top ridge (ridge.rs)
 
+/// A ridge line needs this many sections and this spread of their positions along the
+/// axis (m²) to have a slope; its residual is at least this (a perfect fit of 4 sections
+/// would claim an exact slope).
+pub(crate) const MIN_RIDGE_SECTIONS: f64 = 4.0;
+pub(crate) const MIN_RIDGE_SPREAD_M2: f64 = 1e-5;
+pub(crate) const RIDGE_RESIDUAL_FLOOR_M: f64 = 0.0005;
+
+/// A section's crest needs this many top points; its parabola must curve down at least this
+/// much (a round top of radius r curves -1/(2r): -10 /m and stronger for r < 5 cm), else the
+/// middle of its extent stands in.
+pub(crate) const MIN_CREST_POINTS: f64 = 4.0;
+pub(crate) const MAX_CREST_CURVATURE_PER_M: f64 = -8.0;
+
 /// `fuse`: a ridge of fewer agreeing sections than this says nothing.
 pub(crate) const MIN_RIDGE_INLIERS: usize = 8;
 /// Expected slope errors (tan) of the direction the ridge is fused with: the sections'
@@ -314,6 +358,15 @@ pub(crate) const SELF_MIRROR_M: f32 = 0.01;
 pub(crate) const MAX_HALF_WIDTH_M: f32 = 0.05;
 
 // Lying fit (lying.rs)
+
+/// The grip band's direction: 30 steps of 6° over the half turn, then ±5 steps of 1°.
+pub(crate) const LYING_COARSE_STEPS: usize = 30;
+pub(crate) const LYING_COARSE_STEP_RAD: f64 = 6f64.to_radians();
+pub(crate) const LYING_FINE_STEPS: i32 = 5;
+pub(crate) const LYING_FINE_STEP_RAD: f64 = 1f64.to_radians();
+
+/// The body beyond the grip band needs this many points for its sections.
+pub(crate) const LYING_MIN_BODY_POINTS: usize = 20;
 
 /// Only the grip's near half is seen, the more so the lower the view: the visible points'
 /// centre lies toward the camera from the true one by this over the tangent of the
