@@ -12,7 +12,10 @@ use nalgebra::Vector2;
 
 use super::PlanePt;
 use super::axis::ReachHist;
-use super::tuning::{ALONG_VIEW, END_M, MIN_BODY_M, NEAR_CHUCK_MIN_M, REACH_MARGIN_M, TALL_END};
+use super::tuning::{
+    ALONG_VIEW, END_M, FULL_MARGIN_NEAR_M, FULL_MARGIN_REACH_M, MIN_BODY_M, MIN_THICKNESS_M,
+    NEAR_CHUCK_MIN_M, REACH_MARGIN_M, TALL_END,
+};
 
 /// What the body shows at one end.
 #[derive(Debug, Clone, Copy)]
@@ -39,7 +42,7 @@ pub(crate) fn chuck_sign(
     view: Vector2<f64>,
     thickness_m: f64,
 ) -> Option<(Vector2<f64>, f64)> {
-    let (pos, neg) = ends(body, g, d, thickness_m.max(0.01) as f32)?;
+    let (pos, neg) = ends(body, g, d, thickness_m.max(MIN_THICKNESS_M) as f32)?;
     if pos.reach_m + neg.reach_m < MIN_BODY_M {
         return None;
     }
@@ -52,19 +55,22 @@ pub(crate) fn chuck_sign(
         if diff.abs() < REACH_MARGIN_M {
             return None;
         }
-        (diff > 0.0, diff.abs() / 0.05)
+        (diff > 0.0, diff.abs() / FULL_MARGIN_REACH_M)
     } else {
         // +d leads away from the camera when it has a positive component along the view.
         let near_is_pos = along < 0.0;
         let (near, far) = if near_is_pos { (pos, neg) } else { (neg, pos) };
         if far.reach_m >= near.reach_m + REACH_MARGIN_M {
             // The far reach is a lower bound: clearly longer, it is the chuck.
-            (!near_is_pos, (far.reach_m - near.reach_m) / 0.05)
+            (
+                !near_is_pos,
+                (far.reach_m - near.reach_m) / FULL_MARGIN_REACH_M,
+            )
         } else {
             let chuck_near = near.reach_m >= NEAR_CHUCK_MIN_M;
             (
                 near_is_pos == chuck_near,
-                (near.reach_m - NEAR_CHUCK_MIN_M).abs() / 0.02,
+                (near.reach_m - NEAR_CHUCK_MIN_M).abs() / FULL_MARGIN_NEAR_M,
             )
         }
     };

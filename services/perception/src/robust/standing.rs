@@ -19,13 +19,14 @@ use super::ridge::{RidgeFit, fuse};
 use super::standing_grip::{GripShape, grip_centre, grip_centre_cut};
 use super::symmetry::FreeSpace;
 use super::tuning::{
-    ACROSS_EXCESS_M, ALT_COS, ALT_MARGIN, ALT_STRIP_SHARE, BODY_REF_ABOVE_BAND_M, COARSE_DIRECTION,
-    END_ON_VIEW_COS, FAR_COS, FINE_DIRECTION, FULL_EVIDENCE_SECTIONS, LOW_CORE,
-    MAX_END_FACE_ALONG_M, MAX_END_ON_WIDTH_M, MAX_GRIP_FOOT_FRAC, MAX_MIRROR_WEIGHT, MIN_ALT_HITS,
-    MIN_BODY_ALONG_M, MIN_PART_CONTRAST, MIRROR_FROM_VIEW_COS, MIRROR_RAMP_VIEW_COS,
-    MIRROR_SUPPORT_FROM_HITS, MIRROR_SUPPORT_RAMP_HITS, MIRROR_TAU_M, NEAR_CUT_MARGIN_M,
-    NEAR_CUT_POINTS, NO_PLANE_HITS, OBLIQUE_PROBE_SECTIONS, OBLIQUE_PROBE_VIEW_COS, RIDGE_FLOOR,
-    RIDGE_FLOOR_LIMB, RIDGE_FLOOR_SIDE_ON, RIDGE_LIMB_ABOVE_TOP_M, SIDE_VIEW_COS, STRIP_GAIN,
+    ACROSS_EXCESS_M, ALT_COS, ALT_MARGIN, ALT_STRIP_SHARE, AXIAL_FINE_NARROW_DEG,
+    AXIAL_FINE_WIDE_DEG, BODY_REF_ABOVE_BAND_M, COARSE_DIRECTION, END_ON_VIEW_COS, FAR_COS,
+    FINE_DIRECTION, FULL_EVIDENCE_SECTIONS, LOW_CORE, MAX_END_FACE_ALONG_M, MAX_END_ON_WIDTH_M,
+    MAX_GRIP_FOOT_FRAC, MAX_MIRROR_WEIGHT, MIN_ALT_HITS, MIN_BODY_ALONG_M, MIN_BODY_POINTS,
+    MIN_PART_CONTRAST, MIRROR_FROM_VIEW_COS, MIRROR_RAMP_VIEW_COS, MIRROR_SUPPORT_FROM_HITS,
+    MIRROR_SUPPORT_RAMP_HITS, MIRROR_TAU_M, NEAR_CUT_MARGIN_M, NEAR_CUT_POINTS, NO_PLANE_HITS,
+    OBLIQUE_PROBE_SECTIONS, OBLIQUE_PROBE_VIEW_COS, RIDGE_FLOOR, RIDGE_FLOOR_LIMB,
+    RIDGE_FLOOR_SIDE_ON, RIDGE_LIMB_ABOVE_TOP_M, SIDE_VIEW_COS, STRIP_GAIN, UNREFINED_FINE_DEG,
 };
 use super::{PartFit, PlanePt};
 use crate::{EstimateError, Refusal, RobustConfig};
@@ -155,10 +156,10 @@ fn split_body(
     body.extend(pts.iter().filter(|p| p.z > band.hi).copied());
     lower.clear();
     lower.extend(pts.iter().filter(|p| p.z <= band.hi).copied());
-    if body.len() < 20 {
+    if body.len() < MIN_BODY_POINTS {
         return Err(EstimateError::TooFewPoints {
             found: body.len(),
-            needed: 20,
+            needed: MIN_BODY_POINTS,
             rule: Refusal::TooFewBodyPoints,
         });
     }
@@ -475,9 +476,10 @@ impl AxisContext<'_> {
                 && self.view.dot(&probe.dir).abs() < OBLIQUE_PROBE_VIEW_COS);
         }
         if axial {
-            let d = self.fine(g0, d1, 10.0, 1.0, d1);
+            let (wide, narrow) = (AXIAL_FINE_WIDE_DEG, AXIAL_FINE_NARROW_DEG);
+            let d = self.fine(g0, d1, wide.0, wide.1, d1);
             let g = grip_with(d);
-            let d = self.fine(g, d, 1.0, 0.25, d1);
+            let d = self.fine(g, d, narrow.0, narrow.1, d1);
             return (
                 g,
                 AxisFit {
@@ -492,7 +494,8 @@ impl AxisContext<'_> {
         let g = grip_with(fit1.dir);
         let mut fit2 = refine_at(g, fit1.dir);
         if !fit2.refined {
-            fit2.dir = self.fine(g, fit2.dir, 3.0, 0.25, d1);
+            let (half, step) = UNREFINED_FINE_DEG;
+            fit2.dir = self.fine(g, fit2.dir, half, step, d1);
         }
         (g, fit2)
     }

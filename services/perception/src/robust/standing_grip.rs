@@ -5,6 +5,7 @@ use nalgebra::Vector2;
 
 use super::PlanePt;
 use super::profile::{Band, MAX_SLICES, Profile};
+use super::tuning::{FRONT_FIT_FRAC, GRIP_CENTRE_SCALE_M, TRIGGER_CUT_MARGIN_M};
 
 /// Centre of the grip's cross-sections (plane x-y), averaged over the slices inside the
 /// band, each corrected for the camera seeing only its near half.
@@ -54,7 +55,7 @@ pub(super) fn grip_centre(
         centres[n] = (lat * s.mean_s() + view * rc, s.count as f64);
         n += 1;
     }
-    robust_mean(&centres[..n], 0.01)
+    robust_mean(&centres[..n], GRIP_CENTRE_SCALE_M)
 }
 
 /// How the grip's cross-section is modelled and sampled.
@@ -124,8 +125,8 @@ pub(super) fn grip_centre_cut(
         let i = idx(p.z);
         front[i] = front[i].max(along(p));
     }
-    // Front line t = a + b z over the lower 45 % of the band.
-    let n_fit = ((n_sl as f32 * 0.45) as usize).max(3).min(n_sl);
+    // Front line t = a + b z over the lower part of the band.
+    let n_fit = ((n_sl as f32 * FRONT_FIT_FRAC) as usize).max(3).min(n_sl);
     let (mut n, mut sz, mut st, mut szz, mut szt) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
     for (i, &f) in front[..n_fit].iter().enumerate() {
         if f.is_finite() {
@@ -145,7 +146,7 @@ pub(super) fn grip_centre_cut(
     grip.reset(lo, slice);
     for p in pts.iter().filter(|p| p.z >= lo && p.z < hi) {
         if let Some((a, b)) = cut
-            && along(p) as f64 > a + b * p.z as f64 + 0.003
+            && along(p) as f64 > a + b * p.z as f64 + TRIGGER_CUT_MARGIN_M
         {
             continue;
         }

@@ -15,6 +15,7 @@ use nalgebra::{Vector2, Vector3};
 use shared_types::CameraIntrinsics;
 
 use super::PlanePt;
+use super::tuning::MIN_MIRROR_DEPTH_M;
 use crate::frame::PlaneBasis;
 
 /// Looks reflected points up in the depth image.
@@ -145,7 +146,7 @@ impl Sample {
                 continue;
             }
             let z = p[2] - 2.0 * o * nc.z;
-            if z < 0.05 {
+            if z < MIN_MIRROR_DEPTH_M {
                 continue;
             }
             // Rounded by truncation after the bounds check: `f32::round` is a library call

@@ -93,6 +93,26 @@ pub(crate) const MIN_PART_CONTRAST: f64 = 1.3;
 
 // Standing fit (standing.rs)
 
+/// The body above the grip band needs this many points for the direction search.
+pub(crate) const MIN_BODY_POINTS: usize = 20;
+
+/// Fine direction searches, (half width, step) in degrees: seen along the axis, ±10° by 1°
+/// then ±1° by 0.25° around the coarse line; where the sections did not refine it, ±3° by
+/// 0.25°.
+pub(crate) const AXIAL_FINE_WIDE_DEG: (f64, f64) = (10.0, 1.0);
+pub(crate) const AXIAL_FINE_NARROW_DEG: (f64, f64) = (1.0, 0.25);
+pub(crate) const UNREFINED_FINE_DEG: (f64, f64) = (3.0, 0.25);
+
+/// Grip centre (standing_grip.rs): the per-slice centres' robust mean scale; the handle's
+/// front line is fitted over this lower share of the band, and points this far in front of
+/// it are the trigger.
+pub(crate) const GRIP_CENTRE_SCALE_M: f64 = 0.01;
+pub(crate) const FRONT_FIT_FRAC: f32 = 0.45;
+pub(crate) const TRIGGER_CUT_MARGIN_M: f64 = 0.003;
+
+/// Free space (symmetry.rs): a mirrored point nearer the camera than this is behind it.
+pub(crate) const MIN_MIRROR_DEPTH_M: f32 = 0.05;
+
 /// Where the grip band is looked for again when the first search fails or lands too high:
 /// the battery tops of all our drills lie at 15-45 % of the height, and seen from above the
 /// grip under the body's overhang is sparse (1 / 4 of a typical slice).
@@ -452,6 +472,13 @@ pub(crate) const MAX_TURN_COS: f64 = 0.966;
 pub(crate) const CONTRAST: f64 = 1.65;
 
 // Lying, chuck end (lying_sign.rs)
+
+/// The end test's band is at least this thick; its margin is full at this difference of
+/// reach between the ends (seen from the side or from the near end), or this distance of
+/// the near end's reach from a chuck's.
+pub(crate) const MIN_THICKNESS_M: f64 = 0.01;
+pub(crate) const FULL_MARGIN_REACH_M: f64 = 0.05;
+pub(crate) const FULL_MARGIN_NEAR_M: f64 = 0.02;
 
 /// Length of the end taken for its thickness.
 pub(crate) const END_M: f64 = 0.02;
