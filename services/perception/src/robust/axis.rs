@@ -27,6 +27,7 @@ use super::tuning::{
     ROUND_RMS_PER_RADIUS, SECTION_RADIUS_M, SIDE_VIEW_COS, SIGN_ALONG_VIEW_COS,
     SIGN_MARGIN_SCALE_M, SIGN_SIDE_M,
 };
+use super::tuning::{REACH_BIN_M, REACH_FROM_M};
 use super::tuning::{SECTION_BIN_M as BIN_M, SECTION_BINS as BINS, SECTION_T0_M as T0};
 use crate::Refusal;
 
@@ -54,6 +55,8 @@ pub(crate) fn strip_score(
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ReachHist([u32; REACH_BINS]);
 
+/// Reaches along the axis are binned from `REACH_FROM_M` in `REACH_BIN_M` steps: ±40 cm
+/// around the grip holds any drill.
 const REACH_BINS: usize = 80;
 
 impl Default for ReachHist {
@@ -66,7 +69,7 @@ impl ReachHist {
     #[inline]
     pub fn add(&mut self, t_m: f64) {
         // No `floor`: truncation is the same on the range kept, and a library call less.
-        let b = (t_m + 0.4) / 0.01;
+        let b = (t_m - REACH_FROM_M) / REACH_BIN_M;
         if (0.0..REACH_BINS as f64).contains(&b) {
             self.0[b as usize] += 1;
         }
@@ -78,7 +81,10 @@ impl ReachHist {
         let occupied = |i: &usize| self.0[*i] >= 2;
         let hi = (0..REACH_BINS).rev().find(occupied)?;
         let lo = (0..REACH_BINS).find(occupied)?;
-        Some(((hi + 1) as f64 * 0.01 - 0.4, lo as f64 * 0.01 - 0.4))
+        Some((
+            (hi + 1) as f64 * REACH_BIN_M + REACH_FROM_M,
+            lo as f64 * REACH_BIN_M + REACH_FROM_M,
+        ))
     }
 }
 

@@ -14,8 +14,9 @@ use super::lying::{fill_across, refined_on_body, rel};
 use super::lying_sign::chuck_sign;
 use super::profile::{MAX_SLICES, Profile};
 use super::tuning::{
-    BODY_OVER_BATTERY, CONTRAST, GAP_M, GRIP_BEHIND_BATTERY_M, MAX_TURN_COS, MIN_BODY_FRAC,
-    MIN_PART_FRAC, MIN_PART_SLICES, NARROW_M, PART_M,
+    BODY_OVER_BATTERY, CONTRAST, GAP_COARSE_STEP_DEG, GAP_COARSE_STEPS, GAP_FINE_STEP_DEG,
+    GAP_FINE_STEPS, GAP_M, GRIP_BEHIND_BATTERY_M, MAX_TURN_COS, MIN_BODY_FRAC, MIN_PART_FRAC,
+    MIN_PART_SLICES, NARROW_M, PART_M,
 };
 use super::{PartFit, PlanePt, centroid_xy, trimmed_range};
 use crate::{EstimateError, Refusal};
@@ -56,12 +57,15 @@ pub(crate) fn fit(
             *best = Some(s);
         }
     };
-    for i in 0..60 {
-        consider((i as f64 * 3.0).to_radians(), &mut best);
+    for i in 0..GAP_COARSE_STEPS {
+        consider((i as f64 * GAP_COARSE_STEP_DEG).to_radians(), &mut best);
     }
     let coarse = best.map(|b| b.d.y.atan2(b.d.x)).ok_or(not_split())?;
-    for i in -6..=6 {
-        consider(coarse + (i as f64 * 0.5).to_radians(), &mut best);
+    for i in -GAP_FINE_STEPS..=GAP_FINE_STEPS {
+        consider(
+            coarse + (i as f64 * GAP_FINE_STEP_DEG).to_radians(),
+            &mut best,
+        );
     }
     let s = best.ok_or(not_split())?;
     if !GAP_M.contains(&s.gap_m()) {

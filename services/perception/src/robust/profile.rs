@@ -5,6 +5,7 @@
 //! the same way, from cross-section area). Lying, the axis runs along the grip in the
 //! floor plane and the width is the extent along the chuck.
 
+use super::tuning::{GROW_OUT_FRAC, GROW_WIDTH_MULT, MIN_OBJECT_SLICES};
 use crate::{EstimateError, Refusal};
 
 /// Slices the profile can hold (5 mm slices → 64 cm).
@@ -220,7 +221,7 @@ fn extent(width: &[f32], n: usize) -> Result<(usize, usize), EstimateError> {
             rule: Refusal::EmptyProfile,
         });
     };
-    if last - first < 8 {
+    if last - first < MIN_OBJECT_SLICES {
         return Err(EstimateError::PartsNotSeparable {
             rule: Refusal::ObjectTooShort,
         });
@@ -308,10 +309,11 @@ impl BandWalk<'_> {
             let s = &self.profile.slices[i];
             let out_s = (c.s_min - s.s_min).min(s.s_max - c.s_max);
             let out_r = (c.r_min - s.r_min).min(s.r_max - c.r_max);
-            out_s.max(out_r) > 0.2 * self.core_width
+            out_s.max(out_r) > GROW_OUT_FRAC * self.core_width
         };
         self.valid(i)
-            && (self.width[i] > t || (self.width[i] > 1.5 * self.core_width && grew_both_ways()))
+            && (self.width[i] > t
+                || (self.width[i] > GROW_WIDTH_MULT * self.core_width && grew_both_ways()))
     }
 
     fn mean(&self, i: usize) -> [f32; 2] {

@@ -86,6 +86,14 @@ pub(crate) const NEAR_QUANTILE_DIV: usize = 4;
 
 // Part split (profile.rs)
 
+/// An object spanning fewer slices than this is too short to hold three parts.
+pub(crate) const MIN_OBJECT_SLICES: usize = 8;
+
+/// Walking out of the grip core, a slice wider than `GROW_WIDTH_MULT` times the core that
+/// reaches past it on both sides by `GROW_OUT_FRAC` of the core's width has left the grip.
+pub(crate) const GROW_OUT_FRAC: f32 = 0.2;
+pub(crate) const GROW_WIDTH_MULT: f32 = 1.5;
+
 /// The least width contrast (the grip's neighbours over the grip) that makes a grip band,
 /// standing or lying; less is refused as no grip. Also the zero of the confidence's part
 /// term. (It was written out as 1.3 in four places.)
@@ -238,6 +246,10 @@ pub(crate) const NO_PLANE_HITS: usize = 20;
 pub(crate) const MAX_END_ON_WIDTH_M: f64 = 0.185;
 
 // Chuck axis and sign (axis.rs)
+
+/// The reach histogram's first edge and bin width along the axis.
+pub(crate) const REACH_FROM_M: f64 = -0.4;
+pub(crate) const REACH_BIN_M: f64 = 0.01;
 
 /// `resolve_sign`: body points more than this along the line from the grip are on one
 /// side or the other.
@@ -433,6 +445,12 @@ pub(crate) const JOIN_ALONG_MAX: f64 = 0.5;
 pub(crate) const MAX_LYING_SPAN_M: f32 = 0.42;
 
 // Lying, grip hidden (lying_gap.rs)
+
+/// The gap's direction: 60 steps of 3° over the half turn, then ±6 steps of 0.5°.
+pub(crate) const GAP_COARSE_STEPS: usize = 60;
+pub(crate) const GAP_COARSE_STEP_DEG: f64 = 3.0;
+pub(crate) const GAP_FINE_STEPS: i32 = 6;
+pub(crate) const GAP_FINE_STEP_DEG: f64 = 0.5;
 
 /// The grip meets the battery this far behind the battery's middle, along the chuck:
 /// 1.9-2.4 cm on the meshes and the procedural drills.
