@@ -140,6 +140,14 @@ pub(crate) fn fit_support_plane(
     Some(fit)
 }
 
+/// How many of `points` lie on `plane` (within the inlier tolerance).
+pub(crate) fn inliers_among(points: &[Vector3<f32>], plane: &Plane, params: &PlaneParams) -> usize {
+    points
+        .iter()
+        .filter(|p| plane.height(p).abs() <= params.tol(p))
+        .count()
+}
+
 /// Flags the points clearly below `plane` in `mask`; returns how many.
 fn mark_below(
     points: &[Vector3<f32>],

@@ -56,7 +56,7 @@ use rand_pcg::Pcg32;
 
 use crate::cloud::{PixelRect, for_each_point, stride_for};
 use crate::frame::{PlaneBasis, grasp_frame};
-use crate::plane::{Plane, PlaneParams, fit_support_plane};
+use crate::plane::{Plane, PlaneParams, fit_support_plane, inliers_among};
 use crate::{
     DepthImage, EstimateError, Evidence, FitPath, GraspEstimate, Posture, Refusal, RobustConfig,
 };
@@ -306,9 +306,15 @@ fn support_plane(
             .as_ref()
             .map_or(f64::INFINITY, |s| steep.inliers as f64 / s.inliers as f64);
         // A table under the drill has next to nothing below it; a slanted face of the drill
-        // or of clutter has the floor behind it.
+        // or of clutter has the floor behind it. And it is what the rows below the box see:
+        // a slanted surface far behind the drill that outnumbers a grazing floor is not.
         let clear_below = steep.below * STEEP_MAX_BELOW_DIV < steep.inliers;
-        if gain >= STEEP_INLIER_GAIN && clear_below {
+        let under = &buf.plane_pts[hint.clone()];
+        let p50 = params(cfg.max_plane_tilt_deg);
+        let under_box = support.as_ref().is_none_or(|s| {
+            inliers_among(under, &steep.plane, &p50) >= inliers_among(under, &s.plane, &p50)
+        });
+        if gain >= STEEP_INLIER_GAIN && clear_below && under_box {
             support = Some(steep);
         }
     }
