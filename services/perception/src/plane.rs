@@ -98,9 +98,10 @@ pub(crate) fn fit_support_plane(
     let foot = if foot.len() < FOOT_MIN { &[][..] } else { foot };
     let mut fit = ransac(points, mask, floor_hint.clone(), params, rng)?;
     // A plane with a lot of data under it is a box top or a flank: look below it, twice
-    // at most (floor under a box under a drill is as deep as scenes get).
+    // at most (floor under a box under a drill is as deep as scenes get). `mask` holds the
+    // points below the current plane throughout.
+    fit.below = mark_below(points, &fit.plane, params, mask);
     for _ in 0..2 {
-        fit.below = mark_below(points, &fit.plane, params, mask);
         if fit.below < 30 || fit.below * 6 < fit.inliers {
             break;
         }
@@ -117,11 +118,11 @@ pub(crate) fn fit_support_plane(
                     break;
                 }
                 fit = lower;
+                fit.below = mark_below(points, &fit.plane, params, mask);
             }
             _ => break,
         }
     }
-    fit.below = mark_below(points, &fit.plane, params, mask);
     // The object floating high above the plane found: that is the floor beyond a table's
     // edge, and the table top the object stands on lies above it.
     if !foot.is_empty() && !touches(foot, &fit.plane, params) {
@@ -306,20 +307,26 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
 
-    #[test]
-    fn finds_floor_under_box_top() {
-        // Level camera 0.5 m above the floor (y = +0.5 down), a box top at y = 0.3.
+    /// A level camera over a floor grid at `floor_y` (y down) and a smaller top at `top_y`.
+    fn floor_and_top(floor_y: f32, top_y: f32) -> Vec<Vector3<f32>> {
         let mut pts = Vec::new();
         for i in 0..40 {
             for j in 0..40 {
                 let x = -0.4 + i as f32 * 0.02;
                 let z = 0.8 + j as f32 * 0.02;
-                pts.push(Vector3::new(x, 0.5, z));
+                pts.push(Vector3::new(x, floor_y, z));
                 if i < 30 && j < 30 {
-                    pts.push(Vector3::new(x * 0.5, 0.3, z));
+                    pts.push(Vector3::new(x * 0.5, top_y, z));
                 }
             }
         }
+        pts
+    }
+
+    #[test]
+    fn finds_floor_under_box_top() {
+        // Level camera 0.5 m above the floor (y = +0.5 down), a box top at y = 0.3.
+        let pts = floor_and_top(0.5, 0.3);
         let params = PlaneParams {
             iterations: 80,
             tol_m: 0.005,
@@ -337,17 +344,7 @@ mod tests {
     #[test]
     fn the_plane_the_object_stands_on_is_the_support() {
         // The floor 0.8 m under the camera, a table top 0.4 m above it.
-        let mut pts = Vec::new();
-        for i in 0..40 {
-            for j in 0..40 {
-                let x = -0.4 + i as f32 * 0.02;
-                let z = 0.8 + j as f32 * 0.02;
-                pts.push(Vector3::new(x, 0.8, z));
-                if i < 30 && j < 30 {
-                    pts.push(Vector3::new(x * 0.5, 0.4, z));
-                }
-            }
-        }
+        let pts = floor_and_top(0.8, 0.4);
         let column = |bottom_y: f32| -> Vec<Vector3<f32>> {
             (0..100)
                 .map(|k| Vector3::new(0.0, bottom_y - 0.2 * k as f32 / 100.0, 1.0))
