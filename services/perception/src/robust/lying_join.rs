@@ -37,18 +37,21 @@ pub(super) fn fit_lying(
     b: &mut super::standing::StandingBuffers,
     cam: &super::axis::CameraGeometry,
 ) -> Result<(super::PartFit, usize), EstimateError> {
-    let (slice_m, jump_m) = (j.slice_m, j.jump_m);
-    let chuck_m = j.chuck_length_m;
-    let first = super::lying::fit(
-        pts,
-        slice_m,
-        jump_m,
-        &mut b.profile,
-        &mut b.body,
-        cam,
-        chuck_m,
-    )
-    .and_then(|f| super::check_footprint(pts, &f.grip).map(|_| f));
+    let (slice_m, jump_m, chuck_m) = (j.slice_m, j.jump_m, j.chuck_length_m);
+    // The lying fit on some points, its grip checked against their footprint.
+    let mut fit_on = |pts: &[PlanePt]| {
+        super::lying::fit(
+            pts,
+            slice_m,
+            jump_m,
+            &mut b.profile,
+            &mut b.body,
+            cam,
+            chuck_m,
+        )
+        .and_then(|f| super::check_footprint(pts, &f.grip).map(|_| f))
+    };
+    let first = fit_on(pts);
     let e = match first {
         Ok(f) => return Ok((f, pts.len())),
         Err(e) => e,
@@ -68,16 +71,7 @@ pub(super) fn fit_lying(
     let grew = joined.len() > pts.len() && drill_sized(joined);
     let mut e = e;
     if grew {
-        let f = super::lying::fit(
-            joined,
-            slice_m,
-            jump_m,
-            &mut b.profile,
-            &mut b.body,
-            cam,
-            chuck_m,
-        )
-        .and_then(|f| super::check_footprint(joined, &f.grip).map(|_| f));
+        let f = fit_on(joined);
         match f {
             Ok(f)
                 if joined_behind_across(pts, joined, &f.axis)

@@ -116,8 +116,6 @@ pub(crate) struct RobustBuffers {
     /// Box samples in the middle of the box's width and its bottom: where the drill meets
     /// its support.
     foot_pts: Vec<Vector3<f32>>,
-    /// Scratch for the depths of the box's middle.
-    central_z: Vec<f32>,
     objects: Vec<PlanePt>,
     objects_central: Vec<bool>,
     /// All the objects, before the drill's component is chosen.
@@ -139,7 +137,6 @@ impl RobustBuffers {
             box_pts: Vec::with_capacity(n),
             central: Vec::with_capacity(n),
             foot_pts: Vec::with_capacity(n),
-            central_z: Vec::with_capacity(n),
             objects: Vec::with_capacity(n),
             objects_central: Vec::with_capacity(n),
             objects_all: Vec::with_capacity(n),
@@ -554,19 +551,19 @@ struct Grasp {
 /// middle of the box sees is on something behind the drill (a wall, the floor beyond a
 /// table's edge, seen through the drill's gaps) that the part fit took for it.
 fn grip_at_box_depth(buf: &mut RobustBuffers, grip: &Point3<f64>) -> Result<(), EstimateError> {
-    buf.central_z.clear();
-    buf.central_z.extend(
+    buf.heights.clear();
+    buf.heights.extend(
         buf.box_pts
             .iter()
             .zip(&buf.central)
             .filter(|(_, c)| **c)
             .map(|(p, _)| p.z),
     );
-    if buf.central_z.is_empty() {
+    if buf.heights.is_empty() {
         return Ok(());
     }
-    let i = buf.central_z.len() / NEAR_QUANTILE_DIV;
-    let near_z = stats::nth(&mut buf.central_z, i) as f64;
+    let i = buf.heights.len() / NEAR_QUANTILE_DIV;
+    let near_z = stats::nth(&mut buf.heights, i) as f64;
     if grip.z > near_z + MAX_GRIP_BEHIND_BOX_M {
         return Err(EstimateError::PartsNotSeparable {
             rule: Refusal::GripBehindBox,
