@@ -8,25 +8,26 @@ fn graspline() -> Command {
     Command::new(env!("CARGO_BIN_EXE_graspline"))
 }
 
+/// `graspline sim ARGS --out OUT`, which must succeed.
+fn sim(args: &[&str], out: &std::path::Path) {
+    let status = graspline()
+        .arg("sim")
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .status()
+        .unwrap();
+    assert!(status.success(), "graspline sim {args:?}");
+}
+
 #[test]
 fn sim_writes_a_frame_directory_with_ground_truth() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("frames");
-    let status = graspline()
-        .args([
-            "sim",
-            "--scenario",
-            "random",
-            "--seed",
-            "4",
-            "--count",
-            "3",
-            "--out",
-        ])
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(status.success());
+    sim(
+        &["--scenario", "random", "--seed", "4", "--count", "3"],
+        &out,
+    );
     let frames = FrameDir::open(&out).unwrap();
     assert_eq!(frames.indices(), &[0, 1, 2]);
     let (_, gt) = frames.read(2).unwrap();
@@ -38,12 +39,7 @@ fn sim_writes_a_frame_directory_with_ground_truth() {
 #[test]
 fn sim_paper_scenario_for_one_drill_has_sixteen_patterns() {
     let dir = tempfile::tempdir().unwrap();
-    let status = graspline()
-        .args(["sim", "--scenario", "paper", "--drill", "b", "--out"])
-        .arg(dir.path())
-        .status()
-        .unwrap();
-    assert!(status.success());
+    sim(&["--scenario", "paper", "--drill", "b"], dir.path());
     let frames = FrameDir::open(dir.path()).unwrap();
     assert_eq!(frames.len(), 16);
     let (_, gt) = frames.read(0).unwrap();
@@ -87,21 +83,10 @@ fn preview_writes_a_png() {
 fn eval_scores_box_only_frames_on_posed_or_refused() {
     let dir = tempfile::tempdir().unwrap();
     let frames = dir.path().join("frames");
-    let status = graspline()
-        .args([
-            "sim",
-            "--scenario",
-            "paper",
-            "--drill",
-            "a",
-            "--count",
-            "3",
-            "--out",
-        ])
-        .arg(&frames)
-        .status()
-        .unwrap();
-    assert!(status.success());
+    sim(
+        &["--scenario", "paper", "--drill", "a", "--count", "3"],
+        &frames,
+    );
     // Frame 1 loses its grasp truth.
     let gt_path = frames.join("gt/000001.json");
     let mut gt: serde_json::Value =

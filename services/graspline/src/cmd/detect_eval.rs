@@ -194,7 +194,9 @@ fn empty_options(args: &ScenarioArgs, k: CameraIntrinsics) -> anyhow::Result<Ran
         mesh_drills_dir: Some(args.drills_dir()),
         noise: args.noise.unwrap_or(NoiseModel::StructuredLight),
         empty_probability: 1.0,
-        pitch_down_deg: args.pitch_down_deg()?,
+        pitch_down_deg: args
+            .pitch_deg
+            .unwrap_or(RandomOptions::default().pitch_down_deg),
         table_probability: args.table,
         ..RandomOptions::default()
     })

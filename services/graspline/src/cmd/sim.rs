@@ -51,12 +51,31 @@ pub struct ScenarioArgs {
     pub lying: Option<f64>,
     /// How far random/train cameras look down, `MIN,MAX` degrees (default 0,35; a robot's
     /// head or arm camera over a table looks down up to 80).
-    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX")]
-    pub pitch_deg: Option<Vec<f64>>,
+    #[arg(long, value_parser = pitch_range, value_name = "MIN,MAX")]
+    pub pitch_deg: Option<(f64, f64)>,
     /// Fraction of random/train scenes whose drill stands on a table, the room's floor below
     /// it seen past its edges (default 0).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = fraction)]
     pub table: f64,
+}
+
+fn pitch_range(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("{s:?}: give MIN,MAX with 0 <= MIN <= MAX <= 89 degrees");
+    let (lo, hi) = s.split_once(',').ok_or_else(bad)?;
+    let (lo, hi): (f64, f64) = (
+        lo.trim().parse().map_err(|_| bad())?,
+        hi.trim().parse().map_err(|_| bad())?,
+    );
+    ((0.0..=89.0).contains(&lo) && (lo..=89.0).contains(&hi))
+        .then_some((lo, hi))
+        .ok_or_else(bad)
+}
+
+fn fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!("{s:?}: give a fraction in 0..1")),
+    }
 }
 
 impl ScenarioArgs {
@@ -69,22 +88,6 @@ impl ScenarioArgs {
             );
         }
         Ok(())
-    }
-
-    /// `--pitch-deg`, checked, else the random scenes' default; checks `--table` too.
-    pub fn pitch_down_deg(&self) -> anyhow::Result<(f64, f64)> {
-        if !(0.0..=1.0).contains(&self.table) {
-            anyhow::bail!("--table {}: give a fraction in 0..1", self.table);
-        }
-        match self.pitch_deg.as_deref() {
-            None => Ok(RandomOptions::default().pitch_down_deg),
-            Some(&[lo, hi]) if (0.0..=89.0).contains(&lo) && (lo..=89.0).contains(&hi) => {
-                Ok((lo, hi))
-            }
-            Some(v) => {
-                anyhow::bail!("--pitch-deg {v:?}: give MIN,MAX with 0 <= MIN <= MAX <= 89 degrees")
-            }
-        }
     }
 
     pub fn drills_dir(&self) -> PathBuf {
@@ -175,7 +178,7 @@ impl SceneSource {
                 let train = args.scenario == ScenarioKind::Train;
                 let defaults = RandomOptions::default();
                 let opts = RandomOptions {
-                    pitch_down_deg: args.pitch_down_deg()?,
+                    pitch_down_deg: args.pitch_deg.unwrap_or(defaults.pitch_down_deg),
                     table_probability: args.table,
                     seed: args.seed,
                     intrinsics: k,
