@@ -255,7 +255,7 @@ def detection_loss(raw, gt, centres, box_w=2.0, l1_w=0.05):
 def augment(x, boxes, gen, strength=1.0):
     """x float [B,3,H,W] in 0..1, boxes [B,4] (NaN = none). Cheap, batch-vectorised:
     scale/translate jitter (affine, pad 114), horizontal flip, brightness/contrast/saturation,
-    per-channel gain, optional blur, gaussian noise."""
+    per-channel gain, hue rotation (30 %), optional blur, gaussian noise."""
     B = x.shape[0]
     dev = x.device
     u = lambda *s: torch.rand(*s, generator=gen)
@@ -295,6 +295,16 @@ def augment(x, boxes, gen, strength=1.0):
     grey = x.mean(dim=1, keepdim=True)
     sat = 1 + (u(B, 1, 1, 1) * 2 - 1) * 0.5 * strength
     x = (x - grey) * sat + grey
+    # hue: a rotation about the grey axis for 30 % of images, so that the detector keys on a
+    # drill's shape more than on its paint (drills come orange, red, green, blue, yellow...)
+    hue = u(B) < 0.3 * strength
+    if hue.any():
+        ang = (u(int(hue.sum())) * 2 - 1) * math.pi
+        k = torch.full((3,), 1 / math.sqrt(3.0))
+        kx = torch.tensor([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+        c, sn = torch.cos(ang)[:, None, None], torch.sin(ang)[:, None, None]
+        rot = c * torch.eye(3) + sn * kx + (1 - c) * torch.outer(k, k)
+        x[hue] = torch.einsum("bij,bjhw->bihw", rot, x[hue])
     blur = u(B) < 0.25 * strength
     if blur.any():
         k = torch.tensor([1.0, 2.0, 1.0])

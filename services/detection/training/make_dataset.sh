@@ -5,6 +5,8 @@
 #
 #   train/train_SSSS   --scenario train,  seeds 1001..(1000+TRAIN_CHUNKS), 1000 frames each
 #   train/random_SSSS  --scenario random, seeds 2001..(2000+RANDOM_CHUNKS), 1000 frames each
+#   train/household_SSSS --scenario household, seeds 6001..(6000+HOUSEHOLD_CHUNKS), 1000 frames
+#                      each, 15 % drill-free (the rich look, clutter touching the drill)
 #   val/random_s7      --scenario random, seed 7, 300 frames      (model selection)
 #   val/empty_s3001    --scenario train,  seed 3001, 2500 frames  (~250 drill-free ones used)
 #   val/empty_s5001    --scenario train,  seed 5001, 2500 frames  (2nd FP check, model choice)
@@ -13,13 +15,17 @@
 #   eval/empty_s4001   --scenario train,  seed 4001, 2500 frames  (first 200 drill-free used)
 #
 # Usage: services/detection/training/make_dataset.sh
-# Env:   DATA, TRAIN_CHUNKS (16), RANDOM_CHUNKS (3), GRASPLINE_DRILLS_DIR (default: the repository's data/drills)
+#        Two instances may run at once (one per core): each claims a directory before
+#        rendering it, so they split the work.
+# Env:   DATA, TRAIN_CHUNKS (16), RANDOM_CHUNKS (3), HOUSEHOLD_CHUNKS (8),
+#        GRASPLINE_DRILLS_DIR (default: the repository's data/drills)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
 DATA="${DATA:-$ROOT/out/detector_data}"
 TRAIN_CHUNKS="${TRAIN_CHUNKS:-16}"
 RANDOM_CHUNKS="${RANDOM_CHUNKS:-3}"
-BIN="$ROOT/target/release/graspline"
+HOUSEHOLD_CHUNKS="${HOUSEHOLD_CHUNKS:-8}"
+BIN="${GRASPLINE_BIN:-$ROOT/target/release/graspline}"
 
 if [ ! -x "$BIN" ]; then
   (cd "$ROOT" && cargo build --release -p graspline)
@@ -28,8 +34,10 @@ fi
 render() { # dir scenario seed count [extra args...]
   local dir="$1" scenario="$2" seed="$3" count="$4"; shift 4
   if [ -f "$dir/.done" ]; then return; fi
-  rm -rf "$dir"
   mkdir -p "$(dirname "$dir")"
+  # The claim: another instance renders this one (a claim left by a killed run: delete it).
+  mkdir "$dir.claim" 2>/dev/null || return 0
+  rm -rf "$dir"
   if [ "$scenario" = paper ]; then
     "$BIN" sim --scenario paper --seed "$seed" --out "$dir" "$@"
   else
@@ -37,6 +45,7 @@ render() { # dir scenario seed count [extra args...]
   fi
   rm -rf "$dir/depth"
   touch "$dir/.done"
+  rmdir "$dir.claim"
 }
 
 for i in $(seq 1 "$TRAIN_CHUNKS"); do
@@ -46,6 +55,9 @@ done
 # set now stands them all (lying is its own option), so ask for those 10 % explicitly.
 for i in $(seq 1 "$RANDOM_CHUNKS"); do
   s=$((2000 + i)); render "$DATA/train/random_$s" random "$s" 1000 --lying 0.1
+done
+for i in $(seq 1 "$HOUSEHOLD_CHUNKS"); do
+  s=$((6000 + i)); render "$DATA/train/household_$s" household "$s" 1000 --drill-free 0.15
 done
 render "$DATA/val/random_s7" random 7 300 --lying 0.1
 render "$DATA/val/empty_s3001" train 3001 2500

@@ -10,13 +10,17 @@
 //! World frame used by scenes: metres, Z up, the floor is z = 0.
 
 pub mod camera;
+pub mod colour_camera;
 pub mod drill;
+pub mod household;
 pub mod mesh;
 pub mod noise;
 pub mod primitives;
 pub mod render;
 pub mod scenario;
 pub mod scene;
+pub mod shadow;
+pub mod surface;
 
 pub use camera::CameraPose;
 pub use noise::NoiseModel;

@@ -2,6 +2,8 @@
 
 use nalgebra::{Isometry3, Point3};
 
+use crate::surface::Pattern;
+
 /// An RGB8 texture, row 0 at the top (image convention), sampled with OBJ texture
 /// coordinates (v = 0 at the bottom).
 #[derive(Debug, Clone, PartialEq)]
@@ -37,6 +39,16 @@ pub struct Mesh {
     pub uvs: Vec<[f32; 2]>,
     pub triangles: Vec<[u32; 3]>,
     pub texture: Option<Texture>,
+    /// A solid texture over the base colours (rich look only), with its frame.
+    pub pattern: Option<MeshPattern>,
+}
+
+/// A [`Pattern`] fixed to a mesh: it follows the mesh through [`Mesh::transform`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshPattern {
+    pub pattern: Pattern,
+    /// Pattern frame from the mesh's current model frame.
+    pub pattern_from_model: Isometry3<f32>,
 }
 
 impl Mesh {
@@ -66,6 +78,18 @@ impl Mesh {
         for p in &mut self.positions {
             *p = pose * *p;
         }
+        if let Some(mp) = &mut self.pattern {
+            mp.pattern_from_model *= pose.inverse();
+        }
+    }
+
+    /// Covers the mesh with `pattern`, laid out in the mesh's current model frame.
+    pub fn with_pattern(mut self, pattern: Pattern) -> Self {
+        self.pattern = Some(MeshPattern {
+            pattern,
+            pattern_from_model: Isometry3::identity(),
+        });
+        self
     }
 
     /// Sets every vertex colour to `rgb`.

@@ -9,6 +9,8 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use shared_types::CameraIntrinsics;
 
 use crate::mesh::Mesh;
+use crate::shadow::ShadowMap;
+use crate::surface::{Pattern, Recolour};
 
 /// Triangles closer than this are dropped rather than clipped: in our scenes nothing the
 /// camera should see comes this close.
@@ -35,6 +37,25 @@ pub struct Lighting {
     pub diffuse: f32,
     /// Per-channel multiplier for the light's colour.
     pub tint: [f32; 3],
+    /// Strength of a Blinn-Phong highlight (0 = matte, the plain look) and its exponent.
+    pub specular: f32,
+    pub shininess: f32,
+}
+
+impl Lighting {
+    /// The highlight at a surface with normal `n` seen along `ray` (camera to surface).
+    #[inline]
+    fn highlight(&self, n: &Vector3<f32>, ray: &Vector3<f32>) -> f32 {
+        if self.specular <= 0.0 {
+            return 0.0;
+        }
+        let half = self.to_light - ray.normalize();
+        let norm = half.norm();
+        if norm < 1e-6 {
+            return 0.0;
+        }
+        self.specular * (n.dot(&half) / norm).max(0.0).powf(self.shininess)
+    }
 }
 
 /// An infinite plane n·p + d = 0 (camera frame) drawn with a two-colour checker.
@@ -48,6 +69,8 @@ pub struct PlaneSurface {
     pub tile_m: f32,
     pub rgb: [u8; 3],
     pub alt_rgb: [u8; 3],
+    /// Drawn over the checker's colour; [`Pattern::Plain`] keeps the checker alone.
+    pub pattern: Pattern,
 }
 
 /// A mesh to rasterize with its pose.
@@ -55,6 +78,8 @@ pub struct MeshInstance<'a> {
     pub mesh: &'a Mesh,
     pub camera_from_model: Isometry3<f32>,
     pub class: PixelClass,
+    /// Repaints the mesh's saturated colours (a drill of another colour).
+    pub recolour: Option<Recolour>,
 }
 
 /// Owns every per-pixel buffer, so rendering a frame allocates nothing after the first.
@@ -65,6 +90,9 @@ pub struct Renderer {
     class: Vec<PixelClass>,
     /// |cos| of the angle between the surface normal and the viewing ray, for dropouts.
     cos_incidence: Vec<f32>,
+    /// Share of each pixel's brightness that comes straight from the light (diffuse and
+    /// highlight), which a cast shadow takes away.
+    direct_share: Vec<f32>,
     scratch_vertices: Vec<Point3<f32>>,
 }
 
@@ -77,6 +105,7 @@ impl Renderer {
             rgb: vec![0; 3 * n],
             class: vec![PixelClass::Empty; n],
             cos_incidence: vec![0.0; n],
+            direct_share: vec![0.0; n],
             scratch_vertices: Vec::new(),
         }
     }
@@ -124,6 +153,9 @@ impl Renderer {
         // division and one square root per pixel: this pass touches every pixel of the frame.
         struct Prepared {
             colours: [[u8; 3]; 2],
+            /// Light on the plane (it is flat: one value) and the share of it that is direct.
+            s: f32,
+            share: f32,
             /// n · ray = n_u * u + row constant.
             n_u: f32,
             /// Pattern coordinates of the unnormalised ray, per unit u and per row.
@@ -144,6 +176,8 @@ impl Renderer {
                         to_u8(shade(p.rgb, s, light.tint)),
                         to_u8(shade(p.alt_rgb, s, light.tint)),
                     ],
+                    s,
+                    share: 1.0 - light.ambient / s.max(1e-6),
                     n_u: p.normal.x / fx,
                     pat_u: [m[(0, 0)] / fx, m[(1, 0)] / fx],
                     pat_t: [
@@ -197,7 +231,18 @@ impl Renderer {
                 self.depth_m[i] = best_t;
                 self.class[i] = p.class;
                 self.cos_incidence[i] = -best_denom / (rx * rx + ry * ry + 1.0).sqrt();
-                self.rgb[3 * i..3 * i + 3].copy_from_slice(&q.colours[checker as usize]);
+                self.direct_share[i] = q.share;
+                if p.pattern == Pattern::Plain && light.specular <= 0.0 {
+                    self.rgb[3 * i..3 * i + 3].copy_from_slice(&q.colours[checker as usize]);
+                    continue;
+                }
+                let base = if checker == 0 { p.rgb } else { p.alt_rgb };
+                let base = p.pattern.colour(Point3::new(px, py, 0.0), base);
+                let ray = Vector3::new(rx, ry, 1.0);
+                let spec = light.highlight(&p.normal, &ray);
+                let col = lit(base, q.s, spec, light.tint);
+                self.direct_share[i] = direct_share(q.s, spec, base, light.ambient);
+                self.rgb[3 * i..3 * i + 3].copy_from_slice(&to_u8(col));
             }
         }
     }
@@ -212,6 +257,14 @@ impl Renderer {
         let (fx, fy, cx, cy) = (k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32);
         let textured = mesh.texture.is_some() && mesh.uvs.len() == mesh.positions.len();
         let has_colors = mesh.colors.len() == mesh.positions.len();
+        // The plain look keeps its original, flat per-triangle colour path.
+        let rich = mesh.pattern.is_some() || inst.recolour.is_some() || light.specular > 0.0;
+        let pattern_from_camera = mesh.pattern.map(|mp| {
+            (
+                mp.pattern,
+                mp.pattern_from_model * inst.camera_from_model.inverse(),
+            )
+        });
 
         for tri in &mesh.triangles {
             let [a, b, c] = tri.map(|i| i as usize);
@@ -235,6 +288,8 @@ impl Renderer {
             }
             let s = light.ambient + light.diffuse * n.dot(&light.to_light).max(0.0);
             let cos_inc = -n.dot(&p0.coords) / p0.coords.norm();
+            let centroid = (p0.coords + p1.coords + p2.coords) / 3.0;
+            let spec = light.highlight(&n, &centroid);
 
             let proj = |p: &Point3<f32>| (fx * p.x / p.z + cx, fy * p.y / p.z + cy);
             let (u0, v0) = proj(&p0);
@@ -253,13 +308,17 @@ impl Renderer {
             }
             let inv_area = 1.0 / area;
             let (iz0, iz1, iz2) = (1.0 / p0.z, 1.0 / p1.z, 1.0 / p2.z);
+            let vertex_rgb = if has_colors {
+                mesh.colors[a]
+            } else {
+                [180, 180, 180]
+            };
             let flat = if textured {
                 [0.0; 3]
-            } else if has_colors {
-                shade(mesh.colors[a], s, light.tint)
             } else {
-                shade([180, 180, 180], s, light.tint)
+                shade(vertex_rgb, s, light.tint)
             };
+            let flat_share = 1.0 - light.ambient / s.max(1e-6);
             for v in min_v..=max_v {
                 let vf = v as f32;
                 for u in min_u..=max_u {
@@ -279,12 +338,27 @@ impl Renderer {
                     self.depth_m[i] = z;
                     self.class[i] = inst.class;
                     self.cos_incidence[i] = cos_inc;
-                    let col = if textured {
+                    self.direct_share[i] = flat_share;
+                    let texel = || {
                         let (t0, t1, t2) = (mesh.uvs[a], mesh.uvs[b], mesh.uvs[c]);
                         let pu = (w0 * t0[0] * iz0 + w1 * t1[0] * iz1 + w2 * t2[0] * iz2) * z;
                         let pv = (w0 * t0[1] * iz0 + w1 * t1[1] * iz1 + w2 * t2[1] * iz2) * z;
                         let tex = mesh.texture.as_ref().expect("checked above");
-                        shade(tex.sample([pu, pv]), s, light.tint)
+                        tex.sample([pu, pv])
+                    };
+                    let col = if rich {
+                        let mut base = if textured { texel() } else { vertex_rgb };
+                        if let Some((pattern, pfc)) = &pattern_from_camera {
+                            let p = Point3::new((uf - cx) / fx * z, (vf - cy) / fy * z, z);
+                            base = pattern.colour(pfc * p, base);
+                        }
+                        if let Some(r) = &inst.recolour {
+                            base = r.apply(base);
+                        }
+                        self.direct_share[i] = direct_share(s, spec, base, light.ambient);
+                        lit(base, s, spec, light.tint)
+                    } else if textured {
+                        shade(texel(), s, light.tint)
                     } else {
                         flat
                     };
@@ -354,6 +428,61 @@ pub fn unoccluded_coverage(
         }
     }
     scratch.iter().filter(|&&b| b).count()
+}
+
+impl Renderer {
+    /// Darkens what the shadow map says the light cannot reach, by the share of each pixel's
+    /// brightness that came straight from the light.
+    pub fn apply_shadows(&mut self, map: &ShadowMap) {
+        let k = self.intrinsics;
+        let (w, h) = (k.width as usize, k.height as usize);
+        let (fx, fy, cx, cy) = (k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32);
+        for v in 0..h {
+            for u in 0..w {
+                let i = v * w + u;
+                let z = self.depth_m[i];
+                if !z.is_finite() || self.direct_share[i] <= 0.0 {
+                    continue;
+                }
+                let p = Point3::new((u as f32 - cx) / fx * z, (v as f32 - cy) / fy * z, z);
+                let light = map.light_at(p);
+                if light < 1.0 {
+                    let f = 1.0 - self.direct_share[i] * (1.0 - light);
+                    for c in &mut self.rgb[3 * i..3 * i + 3] {
+                        *c = (*c as f32 * f) as u8;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The colour image, for the colour camera's own effects.
+    pub fn rgb_mut(&mut self) -> &mut [u8] {
+        &mut self.rgb
+    }
+}
+
+/// Diffuse light `s` on `rgb` plus a white highlight `spec`, tinted by the light's colour.
+#[inline]
+fn lit(rgb: [u8; 3], s: f32, spec: f32, tint: [f32; 3]) -> [f32; 3] {
+    let mut c = shade(rgb, s, tint);
+    for (c, t) in c.iter_mut().zip(tint) {
+        *c += 255.0 * spec * t;
+    }
+    c
+}
+
+/// The share of a lit pixel's brightness that the light gives directly (not ambient).
+#[inline]
+fn direct_share(s: f32, spec: f32, rgb: [u8; 3], ambient: f32) -> f32 {
+    let luma = (rgb[0] as f32 + rgb[1] as f32 + rgb[2] as f32) / 3.0;
+    let ambient_part = ambient * luma;
+    let total = s * luma + 255.0 * spec;
+    if total <= 1e-3 {
+        0.0
+    } else {
+        (1.0 - ambient_part / total).clamp(0.0, 1.0)
+    }
 }
 
 #[inline]

@@ -15,6 +15,7 @@ use shared_types::CameraIntrinsics;
 
 use crate::camera::CameraPose;
 use crate::drill::{DrillLoadError, DrillModel, DrillSpec, find_mesh_drills};
+use crate::household;
 use crate::mesh::Mesh;
 use crate::noise::NoiseModel;
 use crate::primitives;
@@ -114,6 +115,12 @@ pub struct RandomOptions {
     /// Chance that the drill and the distractors stand on a table, with the room's floor
     /// below it visible past its edges (0 draws nothing, so older sets are unchanged).
     pub table_probability: f64,
+    /// Textured surfaces, highlights, cast shadows, drills of other colours and a real colour
+    /// camera's faults ([`crate::scene::RichLook`]); off, scenes render as they always have.
+    pub rich_look: bool,
+    /// Household clutter ([`crate::household::clutter`]), which may touch the drill, instead
+    /// of the primitive distractors that keep their distance.
+    pub household_clutter: bool,
 }
 
 impl Default for RandomOptions {
@@ -134,6 +141,30 @@ impl Default for RandomOptions {
             allow_occlusion: false,
             allow_cut_by_border: false,
             table_probability: 0.0,
+            rich_look: false,
+            household_clutter: false,
+        }
+    }
+}
+
+impl RandomOptions {
+    /// The household set: a drill on a table (most of the time) or the floor of a home or
+    /// workshop, among clutter that may touch and partly hide it, seen by a robot's head or
+    /// wrist camera 0.3-1.5 m away looking down 0-80 deg with up to 10 deg of roll, in the
+    /// rich look; 30 % of the drills lie on their side.
+    pub fn household() -> Self {
+        Self {
+            distance_m: (0.3, 1.5),
+            camera_height_m: (0.15, 1.5),
+            pitch_down_deg: (0.0, 80.0),
+            roll_deg: (-10.0, 10.0),
+            max_distractors: 8,
+            lying_probability: 0.3,
+            allow_occlusion: true,
+            table_probability: 0.6,
+            rich_look: true,
+            household_clutter: true,
+            ..Self::default()
         }
     }
 }
@@ -237,8 +268,11 @@ impl RandomScenes {
                     continue;
                 }
                 let drill = scene.drill.as_ref().expect("just placed");
-                scene.distractors =
-                    random_distractors(&mut rng, drill, o.max_distractors, o.allow_occlusion);
+                scene.distractors = if o.household_clutter {
+                    household::clutter(&mut rng, drill, o.max_distractors, o.allow_occlusion)
+                } else {
+                    random_distractors(&mut rng, drill, o.max_distractors, o.allow_occlusion)
+                };
                 if o.table_probability > 0.0 && rng.random_bool(o.table_probability.min(1.0)) {
                     scene.table = Some(random_table(&mut rng, drill, &scene.distractors));
                 }
@@ -260,6 +294,24 @@ impl RandomScenes {
                 if let Some(t) = &scene.table {
                     scene.params.insert("table_drop_m".into(), t.drop_m.into());
                 }
+                if o.rich_look {
+                    // A generator of its own, so the look never shifts the scene's geometry.
+                    let mut look_rng = Pcg64::seed_from_u64(
+                        o.seed ^ (index as u64).wrapping_mul(0xD1B5_4A32_D192_ED03) ^ LOOK_SALT,
+                    );
+                    scene.look = Some(household::random_look(&mut look_rng));
+                    if o.household_clutter {
+                        scene.appearance =
+                            household::room_appearance(&mut look_rng, scene.appearance);
+                        for w in &mut scene.walls {
+                            household::room_wall(&mut look_rng, w);
+                        }
+                    }
+                    scene.params.insert("look".into(), "rich".into());
+                }
+                if o.household_clutter {
+                    scene.params.insert("clutter".into(), "household".into());
+                }
                 if empty {
                     scene.drill = None;
                     scene.params.insert("empty".into(), true.into());
@@ -273,6 +325,8 @@ impl RandomScenes {
         })
     }
 }
+
+const LOOK_SALT: u64 = 0x6C6F_6F6B_5F72_6963;
 
 fn params(v: serde_json::Value) -> serde_json::Map<String, serde_json::Value> {
     match v {

@@ -13,10 +13,13 @@ use rand_pcg::Pcg64;
 use shared_types::CameraIntrinsics;
 
 use crate::camera::CameraPose;
+use crate::colour_camera::ColourCamera;
 use crate::drill::DrillModel;
 use crate::mesh::Mesh;
 use crate::noise::{self, NoiseModel};
 use crate::render::{self, Lighting, MeshInstance, PixelClass, PlaneSurface, Renderer};
+use crate::shadow::ShadowMap;
+use crate::surface::{Pattern, Recolour};
 
 /// How a drill rests on the floor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -164,6 +167,23 @@ impl Default for Appearance {
     }
 }
 
+/// What the rich look adds to a scene: textured surfaces, highlights, cast shadows, a drill
+/// of another colour and a real colour camera's faults. A scene without one renders as
+/// before (flat colours, checkers, matte, no shadows), bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RichLook {
+    pub floor: Pattern,
+    pub walls: Pattern,
+    pub table: Pattern,
+    pub specular: f32,
+    pub shininess: f32,
+    pub shadows: bool,
+    pub drill_recolour: Option<Recolour>,
+    pub camera: ColourCamera,
+    /// Seeds the colour camera's noise.
+    pub seed: u64,
+}
+
 /// Everything needed to render one frame.
 #[derive(Debug, Clone)]
 pub struct Scene {
@@ -181,6 +201,8 @@ pub struct Scene {
     pub noise_seed: u64,
     /// The scenario's own parameters, copied into the ground truth.
     pub params: serde_json::Map<String, serde_json::Value>,
+    /// `None`: the plain look.
+    pub look: Option<RichLook>,
 }
 
 impl Scene {
@@ -196,6 +218,7 @@ impl Scene {
             noise: NoiseModel::Ideal,
             noise_seed: 0,
             params: serde_json::Map::new(),
+            look: None,
         }
     }
 
@@ -272,6 +295,7 @@ impl Simulator {
         let camera_from_world = world_from_camera.inverse();
         let cfw32: Isometry3<f32> = camera_from_world.cast();
         let a = &scene.appearance;
+        let look = scene.look.as_ref();
         let mut planes = vec![plane(
             &camera_from_world,
             Vector3::z(),
@@ -280,6 +304,7 @@ impl Simulator {
             a.floor_tile_m,
             a.floor_rgb,
             a.floor_alt_rgb,
+            look.map_or(Pattern::Plain, |l| l.floor),
         )];
         for w in &scene.walls {
             // The wall's visible side faces the camera: its normal points back toward it.
@@ -291,6 +316,7 @@ impl Simulator {
                 w.tile_m,
                 w.rgb,
                 w.alt_rgb,
+                look.map_or(Pattern::Plain, |l| l.walls),
             ));
         }
         let light = Lighting {
@@ -298,8 +324,13 @@ impl Simulator {
             ambient: a.ambient,
             diffuse: a.diffuse,
             tint: a.tint,
+            specular: look.map_or(0.0, |l| l.specular),
+            shininess: look.map_or(1.0, |l| l.shininess),
         };
-        let table = scene.table.map(|t| t.mesh());
+        let table = scene.table.map(|t| match look {
+            Some(l) => t.mesh().with_pattern(l.table),
+            None => t.mesh(),
+        });
         let mut meshes: Vec<MeshInstance<'_>> = scene
             .distractors
             .iter()
@@ -308,6 +339,7 @@ impl Simulator {
                 mesh: m,
                 camera_from_model: cfw32,
                 class: PixelClass::Distractor,
+                recolour: None,
             })
             .collect();
         if let Some(d) = &scene.drill {
@@ -315,10 +347,16 @@ impl Simulator {
                 mesh: &d.model.mesh,
                 camera_from_model: (camera_from_world * d.world_from_drill).cast(),
                 class: PixelClass::Drill,
+                recolour: look.and_then(|l| l.drill_recolour),
             });
         }
         self.renderer
             .render(&planes, &meshes, &light, a.background_rgb);
+        if look.is_some_and(|l| l.shadows)
+            && let Some(map) = ShadowMap::build(&meshes, light.to_light)
+        {
+            self.renderer.apply_shadows(&map);
+        }
     }
 
     /// Renders the scene with its noise model and computes its ground truth.
@@ -328,7 +366,12 @@ impl Simulator {
         let mut rng = Pcg64::seed_from_u64(scene.noise_seed);
         noise::depth_image(&self.renderer, scene.noise, &mut rng, &mut depth);
         let k = scene.intrinsics;
-        let image = RgbdImage::new(k.width, k.height, self.renderer.rgb().to_vec(), depth)
+        let mut rgb = self.renderer.rgb().to_vec();
+        if let Some(look) = &scene.look {
+            let mut rng = Pcg64::seed_from_u64(look.seed);
+            look.camera.apply(&mut rgb, k.width as usize, &mut rng);
+        }
+        let image = RgbdImage::new(k.width, k.height, rgb, depth)
             .expect("renderer buffers match the intrinsics");
         let truth = self.ground_truth(scene);
         SimFrame {
@@ -399,6 +442,7 @@ fn plane(
     tile_m: f64,
     rgb: [u8; 3],
     alt_rgb: [u8; 3],
+    pattern: Pattern,
 ) -> PlaneSurface {
     // n·p_w + d = 0 with p_w = R^T (p_c - t): n_c = R n, d_c = d - n_c·t.
     let n_c = camera_from_world.rotation * normal_world;
@@ -427,6 +471,7 @@ fn plane(
         tile_m: tile_m as f32,
         rgb,
         alt_rgb,
+        pattern,
     }
 }
 

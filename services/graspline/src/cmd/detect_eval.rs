@@ -139,7 +139,7 @@ pub fn run(args: &DetectEvalArgs) -> anyhow::Result<()> {
             let mut sim = Simulator::new(k);
             let source = SceneSource::new(&args.scenes, k)?;
             let empty = args.empty.unwrap_or(match args.scenes.scenario {
-                ScenarioKind::Random => DEFAULT_EMPTY_RANDOM,
+                ScenarioKind::Random | ScenarioKind::Household => DEFAULT_EMPTY_RANDOM,
                 _ => 0,
             });
             let n = source.len() + empty;
@@ -185,8 +185,16 @@ fn progress(done: usize, total: usize) {
     }
 }
 
-/// The random scenario's options with every scene drill-free.
+/// The random scenario's options with every scene drill-free (the household set's own,
+/// for the household set).
 fn empty_options(args: &ScenarioArgs, k: CameraIntrinsics) -> anyhow::Result<RandomOptions> {
+    if args.scenario == ScenarioKind::Household {
+        return Ok(RandomOptions {
+            seed: args.seed.wrapping_add(EMPTY_SEED_OFFSET),
+            empty_probability: 1.0,
+            ..args.random_options(k)?
+        });
+    }
     Ok(RandomOptions {
         seed: args.seed.wrapping_add(EMPTY_SEED_OFFSET),
         intrinsics: k,
@@ -197,7 +205,7 @@ fn empty_options(args: &ScenarioArgs, k: CameraIntrinsics) -> anyhow::Result<Ran
         pitch_down_deg: args
             .pitch_deg
             .unwrap_or(RandomOptions::default().pitch_down_deg),
-        table_probability: args.table,
+        table_probability: args.table.unwrap_or(0.0),
         ..RandomOptions::default()
     })
 }

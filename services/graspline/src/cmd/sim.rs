@@ -22,6 +22,11 @@ pub enum ScenarioKind {
     /// The random set made harder for detector training: distractors may occlude the drill,
     /// the drill may be cut by the image border, and 10 % of scenes have no drill.
     Train,
+    /// Scenes as a robot sees them in a home or workshop: the rich look (textures, highlights,
+    /// cast shadows, drills of other colours, colour-camera faults), household clutter that
+    /// may touch and partly hide the drill, tables 60 % of the time, cameras 0.3-1.5 m away
+    /// looking down 0-80 deg with up to 10 deg of roll, 30 % of drills lying.
+    Household,
 }
 
 /// Which scenes to render or evaluate; shared by `sim` and `eval`.
@@ -53,10 +58,14 @@ pub struct ScenarioArgs {
     /// head or arm camera over a table looks down up to 80).
     #[arg(long, value_parser = pitch_range, value_name = "MIN,MAX")]
     pub pitch_deg: Option<(f64, f64)>,
-    /// Fraction of random/train scenes whose drill stands on a table, the room's floor below
-    /// it seen past its edges (default 0).
-    #[arg(long, default_value_t = 0.0, value_parser = fraction)]
-    pub table: f64,
+    /// Fraction of random/train/household scenes whose drill stands on a table, the room's
+    /// floor below it seen past its edges (default 0; 0.6 for household).
+    #[arg(long, value_parser = fraction)]
+    pub table: Option<f64>,
+    /// Fraction of random/train/household scenes with no drill at all (default 0.1 for
+    /// train, else 0).
+    #[arg(long, value_parser = fraction)]
+    pub drill_free: Option<f64>,
 }
 
 fn pitch_range(s: &str) -> Result<(f64, f64), String> {
@@ -79,15 +88,43 @@ fn fraction(s: &str) -> Result<f64, String> {
 }
 
 impl ScenarioArgs {
-    /// `--pitch-deg` and `--table` shape random scenes only: elsewhere they would be ignored
-    /// without a word.
+    /// `--pitch-deg`, `--table` and `--drill-free` shape random scenes only: elsewhere they
+    /// would be ignored without a word.
     pub fn refuse_random_only(&self, what: &str) -> anyhow::Result<()> {
-        if self.pitch_deg.is_some() || self.table != 0.0 {
+        if self.pitch_deg.is_some() || self.table.is_some() || self.drill_free.is_some() {
             anyhow::bail!(
-                "--pitch-deg and --table apply to --scenario random|train, not to {what}"
+                "--pitch-deg, --table and --drill-free apply to --scenario random|train|household, not to {what}"
             );
         }
         Ok(())
+    }
+
+    /// The options of a random-like set (random, train, household).
+    pub fn random_options(&self, k: CameraIntrinsics) -> anyhow::Result<RandomOptions> {
+        let base = match self.scenario {
+            ScenarioKind::Household => RandomOptions::household(),
+            _ => RandomOptions::default(),
+        };
+        let train = self.scenario == ScenarioKind::Train;
+        let household = self.scenario == ScenarioKind::Household;
+        Ok(RandomOptions {
+            pitch_down_deg: self.pitch_deg.unwrap_or(base.pitch_down_deg),
+            table_probability: self.table.unwrap_or(base.table_probability),
+            seed: self.seed,
+            intrinsics: k,
+            drills: self.drill_specs()?,
+            mesh_drills_dir: Some(self.drills_dir()),
+            noise: self.noise.unwrap_or(base.noise),
+            lying_probability: self.lying.unwrap_or(if train {
+                0.1
+            } else {
+                base.lying_probability
+            }),
+            allow_occlusion: train || household,
+            allow_cut_by_border: train,
+            empty_probability: self.drill_free.unwrap_or(if train { 0.1 } else { 0.0 }),
+            ..base
+        })
     }
 
     pub fn drills_dir(&self) -> PathBuf {
@@ -174,28 +211,10 @@ impl SceneSource {
                 }
                 Self::Fixed(v)
             }
-            ScenarioKind::Random | ScenarioKind::Train => {
-                let train = args.scenario == ScenarioKind::Train;
-                let defaults = RandomOptions::default();
-                let opts = RandomOptions {
-                    pitch_down_deg: args.pitch_deg.unwrap_or(defaults.pitch_down_deg),
-                    table_probability: args.table,
-                    seed: args.seed,
-                    intrinsics: k,
-                    drills: args.drill_specs()?,
-                    mesh_drills_dir: Some(args.drills_dir()),
-                    noise: args.noise.unwrap_or(NoiseModel::StructuredLight),
-                    lying_probability: args.lying.unwrap_or(if train { 0.1 } else { 0.0 }),
-                    allow_occlusion: train,
-                    allow_cut_by_border: train,
-                    empty_probability: if train { 0.1 } else { 0.0 },
-                    ..defaults
-                };
-                Self::Random {
-                    scenes: Box::new(RandomScenes::new(opts)?),
-                    count: args.count.unwrap_or(100),
-                }
-            }
+            ScenarioKind::Random | ScenarioKind::Train | ScenarioKind::Household => Self::Random {
+                scenes: Box::new(RandomScenes::new(args.random_options(k)?)?),
+                count: args.count.unwrap_or(100),
+            },
         })
     }
 
