@@ -7,6 +7,16 @@
 //! z forward). [`noise`] turns ideal depth into Kinect-like depth and [`scenario`] builds the
 //! paper's 32 patterns and seeded random sets.
 //!
+//! Two looks. The plain look (flat colours, checkers, matte Lambert, no shadows) is what
+//! every set rendered before the household set and still renders bit for bit. The rich look
+//! ([`scene::RichLook`], drawn per scene by [`household::random_look`]) adds solid textures
+//! ([`surface`]: wood, fabric, mottled paint, printed labels), a Blinn-Phong highlight, cast
+//! shadows from a shadow map ([`shadow`]), drills repainted green, blue, yellow, black..., and
+//! what a colour camera does ([`colour_camera`]: exposure, white balance, tone curve,
+//! vignetting, blur, sensor noise, JPEG). The household set
+//! ([`scenario::RandomOptions::household`]) uses it with clutter from a home or workshop that
+//! may touch the drill ([`household::clutter`]).
+//!
 //! World frame used by scenes: metres, Z up, the floor is z = 0.
 
 pub mod camera;

@@ -151,7 +151,8 @@ impl RandomOptions {
     /// The household set: a drill on a table (most of the time) or the floor of a home or
     /// workshop, among clutter that may touch and partly hide it, seen by a robot's head or
     /// wrist camera 0.3-1.5 m away looking down 0-80 deg with up to 10 deg of roll, in the
-    /// rich look; 30 % of the drills lie on their side.
+    /// rich look, depth from an active-stereo (RealSense D4xx) camera; 30 % of the drills lie
+    /// on their side.
     pub fn household() -> Self {
         Self {
             distance_m: (0.3, 1.5),
@@ -162,6 +163,7 @@ impl RandomOptions {
             lying_probability: 0.3,
             allow_occlusion: true,
             table_probability: 0.6,
+            noise: NoiseModel::ActiveStereo,
             rich_look: true,
             household_clutter: true,
             ..Self::default()

@@ -43,7 +43,8 @@ pub struct ScenarioArgs {
     /// repeat for several. Default: A and B for the paper set, all for the random one.
     #[arg(long = "drill")]
     pub drills: Vec<String>,
-    /// Depth noise; default ideal for the paper set, structured-light for the random one.
+    /// Depth noise: ideal, structured-light (Kinect v1) or active-stereo (RealSense D4xx);
+    /// default ideal for the paper set, active-stereo for household, structured-light otherwise.
     #[arg(long)]
     pub noise: Option<NoiseModel>,
     /// Where mesh drills are found (default: $GRASPLINE_DRILLS_DIR, else the repository's
