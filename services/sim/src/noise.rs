@@ -105,9 +105,11 @@ mod d4xx {
     pub const FLYING_PROB: f64 = 0.5;
     /// Dark (low IR albedo) surfaces return too little projector pattern to match: below
     /// this luminance (0-255, from the colour image as a proxy for IR albedo) holes start,
-    /// reaching DARK_DROP_MAX_PROB at black (both chosen).
+    /// reaching DARK_DROP_MAX_PROB at black (both chosen). At 0.5 the household set's drill
+    /// boxes kept a median 88 % of their depth (5th percentile 67 %), less than the 91-99 %
+    /// measured on real D4xx and Kinect frames of drills (issue 14); at 0.15, 93 % (74 %).
     pub const DARK_LUMA_START: f32 = 40.0;
-    pub const DARK_DROP_MAX_PROB: f32 = 0.5;
+    pub const DARK_DROP_MAX_PROB: f32 = 0.15;
     /// Below this |cos| of incidence the return starts to vanish, and is gone at
     /// GRAZING_COS_GONE (chosen; lower than the Kinect's, since the projector pattern only
     /// adds texture and the passive stereo still matches slanted surfaces).
@@ -641,7 +643,7 @@ mod tests {
     fn active_stereo_dark_surfaces_have_more_holes() {
         let (_, bright) = active_stereo_wall(1.0, [200, 200, 200]);
         let (_, dark) = active_stereo_wall(1.0, [15, 15, 15]);
-        assert!(dark > bright + 0.15, "dark {dark:.3}, bright {bright:.3}");
+        assert!(dark > bright + 0.05, "dark {dark:.3}, bright {bright:.3}");
     }
 
     #[test]
