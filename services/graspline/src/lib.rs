@@ -31,6 +31,9 @@ pub enum Command {
     Eval(EvalArgs),
     /// Drill detector recall, IoU and false positives against ground-truth boxes.
     DetectEval(cmd::detect_eval::DetectEvalArgs),
+    /// Per frame of a frame directory: an overlay PNG (detector boxes, truth, grasp, outcome),
+    /// the box's points as a PLY coloured by the estimator's roles, and a summary.json.
+    Inspect(cmd::inspect::InspectArgs),
     /// The streaming pipeline: camera-ingest, detector, grasp-estimator and arm-controller
     /// as supervised processes over iceoryx2 shared memory. No arguments: the demo.
     Run(RunArgs),
@@ -50,6 +53,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => cmd::run::run(&args),
         Command::Bench(args) => cmd::bench::run(&args),
         Command::DetectEval(args) => cmd::detect_eval::run(&args),
+        Command::Inspect(args) => cmd::inspect::run(&args),
         Command::Chaos(args) => cmd::chaos::run(&args),
     }
 }

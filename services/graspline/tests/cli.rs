@@ -144,3 +144,97 @@ fn eval_scores_box_only_frames_on_posed_or_refused() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("without"), "{stderr}");
 }
+
+/// `graspline inspect` on two simulated frames with their labelled boxes: an overlay per
+/// frame, the box's points as a PLY, and a summary with a pose or a refusal per frame.
+#[test]
+fn inspect_writes_overlays_point_clouds_and_a_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = dir.path().join("frames");
+    sim(&["--scenario", "random", "--count", "2"], &frames);
+    let out_dir = dir.path().join("inspect");
+    let out = graspline()
+        .args(["inspect", "--boxes", "oracle", "--frames"])
+        .arg(&frames)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let input = FrameDir::open(&frames).unwrap();
+    for i in 0..2 {
+        let (image, _) = input.read(i).unwrap();
+        let png = image::open(out_dir.join(format!("{i:06}.png")))
+            .unwrap()
+            .to_rgb8();
+        assert_eq!((png.width(), png.height()), (image.width, image.height));
+        let changed = png
+            .as_raw()
+            .chunks(3)
+            .zip(image.rgb.chunks(3))
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(changed > 500, "frame {i}: {changed} pixels drawn");
+
+        let ply = std::fs::read_to_string(out_dir.join(format!("{i:06}.ply"))).unwrap();
+        let (header, body) = ply.split_once("end_header\n").expect("a PLY header");
+        assert!(header.starts_with("ply\nformat ascii 1.0\n"), "{header}");
+        let declared: usize = header
+            .lines()
+            .find_map(|l| l.strip_prefix("element vertex "))
+            .expect("a vertex count")
+            .parse()
+            .unwrap();
+        let rows: Vec<&str> = body.lines().collect();
+        assert_eq!(rows.len(), declared, "frame {i}");
+        assert!(declared > 100, "frame {i}: {declared} points");
+        for row in &rows {
+            let fields: Vec<&str> = row.split(' ').collect();
+            assert_eq!(fields.len(), 7, "{row}");
+            let z: f32 = fields[2].parse().unwrap();
+            assert!(z > 0.0, "{row}");
+            let role: u8 = fields[6].parse().unwrap();
+            assert!(role < 6, "{row}");
+        }
+    }
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).unwrap()).unwrap();
+    let frames_out = summary["frames"].as_array().unwrap();
+    assert_eq!(frames_out.len(), 2);
+    for f in frames_out {
+        let run = &f["runs"][0];
+        assert_eq!(run["boxes"], "oracle");
+        assert_eq!(run["box_iou"], 1.0);
+        let posed = run["estimate"]["position_m"].is_array();
+        let refused = run["refusal"]["code"].is_string();
+        assert!(posed != refused, "{run}");
+        if posed {
+            assert!(run["errors"]["position_error_m"].is_number(), "{run}");
+        }
+    }
+}
+
+#[test]
+fn inspect_of_a_missing_directory_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no-such-frames");
+    let out = graspline()
+        .args(["inspect", "--boxes", "oracle", "--frames"])
+        .arg(&missing)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("no-such-frames") && stderr.contains("does not exist"),
+        "stderr: {stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "stderr: {stderr}");
+    assert!(!dir.path().join("out").exists());
+}

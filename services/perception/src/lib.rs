@@ -13,6 +13,9 @@
 //! metres and radians. The floor is `n·p + d = 0` with the unit normal `n` pointing up, to
 //! the camera's side (so `d` > 0 is the camera's height above it).
 //!
+//! [`GraspEstimator::estimate_traced`] gives the same result plus what it looked at, point by
+//! point, for debugging tools; it is built after the estimate, which does no extra work for it.
+//!
 //! The crate is pure: no I/O, no logging, no threads. [`GraspEstimator::new`] sizes every
 //! buffer, so `estimate` does not allocate once the first frame of a size has been seen.
 
@@ -28,6 +31,7 @@ mod pca;
 mod plane;
 mod refusal;
 mod robust;
+mod trace;
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
@@ -36,6 +40,7 @@ use shared_types::CameraIntrinsics;
 pub use config::{EstimatorConfig, Method, PaperConfig, RobustConfig};
 pub use error::{EstimateError, FitRefusal, MAX_FALLBACKS};
 pub use refusal::{Refusal, Stage};
+pub use trace::{EstimateTrace, PointRole, TracedPlane, TracedPoint};
 
 /// A registered depth image: `depth[v * width + u]` in raw units of
 /// `intrinsics.depth_scale_m`; 0 means no return.
@@ -179,5 +184,50 @@ impl GraspEstimator {
             Method::Paper => paper::estimate(&self.cfg.paper, &mut self.paper, depth, &rect),
             Method::Robust => robust::estimate(&self.cfg.robust, &mut self.robust, depth, &rect),
         }
+    }
+
+    /// [`estimate`](Self::estimate), and what it looked at: every box sample with the role
+    /// the estimate gave it (support plane, drill by part, other), for a person debugging a
+    /// frame (`graspline inspect`), not for the pipeline.
+    ///
+    /// The result is `estimate`'s own: this calls it unchanged, then builds the trace from
+    /// its buffers and by redoing its support plane and standing part split (deterministic,
+    /// so the same ones); `estimate` itself does no extra work for this. The trace
+    /// allocates. Robust method: the roles are the estimate's (parts by the standing grip
+    /// band; a lying drill's points are [`PointRole::Drill`], its fits split it along the
+    /// floor, not by height). Paper method: the box samples with no roles
+    /// ([`PointRole::Other`]) and no plane: the paper's cut and clusters are not kept.
+    pub fn estimate_traced(
+        &mut self,
+        depth: &DepthImage,
+        bbox: PixelBox,
+    ) -> (Result<GraspEstimate, EstimateError>, EstimateTrace) {
+        let checked =
+            cloud::validate(depth).and_then(|()| cloud::clip_box(&bbox, depth.intrinsics));
+        let result = self.estimate(depth, bbox);
+        let Ok(rect) = checked else {
+            // Refused at the door: no samples were taken (the buffers hold another frame's).
+            return (result, EstimateTrace::default());
+        };
+        let trace = match self.cfg.method {
+            Method::Robust => {
+                robust::trace::trace(&self.cfg.robust, &mut self.robust, depth, &rect, &result)
+            }
+            Method::Paper => {
+                let stride = cloud::stride_for(rect.area(), self.cfg.robust.max_box_samples);
+                let mut points = Vec::new();
+                cloud::for_each_point(depth, &rect, stride, |_, _, p| {
+                    points.push(TracedPoint {
+                        position_m: p,
+                        role: PointRole::Other,
+                    });
+                });
+                EstimateTrace {
+                    points,
+                    ..EstimateTrace::default()
+                }
+            }
+        };
+        (result, trace)
     }
 }

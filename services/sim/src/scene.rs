@@ -301,10 +301,12 @@ impl Simulator {
             Vector3::z(),
             scene.table.map_or(0.0, |t| t.drop_m),
             PixelClass::Floor,
-            a.floor_tile_m,
-            a.floor_rgb,
-            a.floor_alt_rgb,
-            look.map_or(Pattern::Plain, |l| l.floor),
+            PlaneLook {
+                tile_m: a.floor_tile_m,
+                rgb: a.floor_rgb,
+                alt_rgb: a.floor_alt_rgb,
+                pattern: look.map_or(Pattern::Plain, |l| l.floor),
+            },
         )];
         for w in &scene.walls {
             // The wall's visible side faces the camera: its normal points back toward it.
@@ -313,10 +315,12 @@ impl Simulator {
                 -w.normal_world,
                 w.distance_m,
                 PixelClass::Wall,
-                w.tile_m,
-                w.rgb,
-                w.alt_rgb,
-                look.map_or(Pattern::Plain, |l| l.walls),
+                PlaneLook {
+                    tile_m: w.tile_m,
+                    rgb: w.rgb,
+                    alt_rgb: w.alt_rgb,
+                    pattern: look.map_or(Pattern::Plain, |l| l.walls),
+                },
             ));
         }
         let light = Lighting {
@@ -434,15 +438,20 @@ impl Simulator {
     }
 }
 
+/// How a floor or wall looks: checker tiles of two colours, under a pattern.
+struct PlaneLook {
+    tile_m: f64,
+    rgb: [u8; 3],
+    alt_rgb: [u8; 3],
+    pattern: Pattern,
+}
+
 fn plane(
     camera_from_world: &Isometry3<f64>,
     normal_world: Vector3<f64>,
     offset_world: f64,
     class: PixelClass,
-    tile_m: f64,
-    rgb: [u8; 3],
-    alt_rgb: [u8; 3],
-    pattern: Pattern,
+    look: PlaneLook,
 ) -> PlaneSurface {
     // n·p_w + d = 0 with p_w = R^T (p_c - t): n_c = R n, d_c = d - n_c·t.
     let n_c = camera_from_world.rotation * normal_world;
@@ -468,10 +477,10 @@ fn plane(
         offset_m: d_c as f32,
         class,
         pattern_from_camera: (pattern_from_world * world_from_camera).cast(),
-        tile_m: tile_m as f32,
-        rgb,
-        alt_rgb,
-        pattern,
+        tile_m: look.tile_m as f32,
+        rgb: look.rgb,
+        alt_rgb: look.alt_rgb,
+        pattern: look.pattern,
     }
 }
 

@@ -1,7 +1,7 @@
 //! `graspline detect-eval`: the drill detector alone, against the ground-truth boxes of a
 //! scenario set (plus drill-free scenes for false positives) or of a frame directory.
 
-mod score;
+pub(crate) mod score;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -22,8 +22,9 @@ use score::{MATCH_IOU, Pattern, Summary, score_frame, summarize};
 /// the drill removed, and stay clear of the detector's training seeds (1001-3001, 7).
 const EMPTY_SEED_OFFSET: u64 = 9000;
 
-/// Every box the model scores at least this is written to the report.
-const REPORT_MIN_SCORE: f32 = 0.05;
+/// Every box the model scores at least this is written to the report (and drawn by
+/// `inspect`).
+pub(crate) const REPORT_MIN_SCORE: f32 = 0.05;
 
 /// `--empty` when not given, for the random scenario.
 const DEFAULT_EMPTY_RANDOM: usize = 200;

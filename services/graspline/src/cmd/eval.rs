@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use graspline_detection::{Detector, OrtDetector, RgbView};
-use graspline_framedir::{GroundTruth, RgbdImage};
+use graspline_framedir::{GraspTruth, GroundTruth, RgbdImage};
 use graspline_perception::{
-    DepthImage, EstimatorConfig, GraspEstimator, Method, PixelBox, metrics,
+    DepthImage, EstimatorConfig, GraspEstimate, GraspEstimator, Method, PixelBox, metrics,
 };
 use graspline_sim::Simulator;
 use nalgebra::{Point3, Vector3};
@@ -169,6 +169,51 @@ pub struct EstimateOut {
     pub points_used: usize,
     /// What the confidence was made from (robust method).
     pub evidence: Option<graspline_perception::Evidence>,
+}
+
+impl EstimateOut {
+    pub fn of(est: &GraspEstimate) -> Self {
+        Self {
+            position_m: est.position_m.coords.into(),
+            chuck_axis: est.chuck_axis.into_inner().into(),
+            floor_normal: est.floor_normal.into_inner().into(),
+            posture: est.posture,
+            confidence: est.confidence,
+            points_used: est.points_used,
+            evidence: est.evidence,
+        }
+    }
+}
+
+/// A pose's errors against its frame's grasp truth, by the paper's equations.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct PoseErrors {
+    pub position_error_m: f64,
+    /// The chuck direction's error about the floor normal (the paper's).
+    pub orientation_error_deg: f64,
+    pub orientation_error_3d_deg: f64,
+}
+
+impl PoseErrors {
+    /// `floor_normal`: the truth's, the plane the paper's orientation error is measured in.
+    pub fn of(est: &GraspEstimate, grasp: &GraspTruth, floor_normal: [f64; 3]) -> Self {
+        let truth_axis = Vector3::from(grasp.chuck_axis);
+        Self {
+            position_error_m: metrics::position_error_m(
+                &est.position_m,
+                &Point3::from(grasp.position_m),
+            ),
+            orientation_error_deg: metrics::orientation_error_deg(
+                &est.chuck_axis,
+                &truth_axis,
+                &Vector3::from(floor_normal),
+            ),
+            orientation_error_3d_deg: metrics::orientation_error_3d_deg(
+                &est.chuck_axis,
+                &truth_axis,
+            ),
+        }
+    }
 }
 
 #[derive(Debug, Serialize)]
@@ -462,30 +507,12 @@ pub fn evaluate(
         Ok(est) => {
             p.estimated = true;
             p.confidence = Some(est.confidence);
-            p.estimate = Some(EstimateOut {
-                position_m: est.position_m.coords.into(),
-                chuck_axis: est.chuck_axis.into_inner().into(),
-                floor_normal: est.floor_normal.into_inner().into(),
-                posture: est.posture,
-                confidence: est.confidence,
-                points_used: est.points_used,
-                evidence: est.evidence,
-            });
+            p.estimate = Some(EstimateOut::of(&est));
             if let Some(g) = &d.grasp {
-                let truth_axis = Vector3::from(g.chuck_axis);
-                p.position_error_m = Some(metrics::position_error_m(
-                    &est.position_m,
-                    &Point3::from(g.position_m),
-                ));
-                p.orientation_error_deg = Some(metrics::orientation_error_deg(
-                    &est.chuck_axis,
-                    &truth_axis,
-                    &Vector3::from(truth.floor_normal),
-                ));
-                p.orientation_error_3d_deg = Some(metrics::orientation_error_3d_deg(
-                    &est.chuck_axis,
-                    &truth_axis,
-                ));
+                let e = PoseErrors::of(&est, g, truth.floor_normal);
+                p.position_error_m = Some(e.position_error_m);
+                p.orientation_error_deg = Some(e.orientation_error_deg);
+                p.orientation_error_3d_deg = Some(e.orientation_error_3d_deg);
             }
         }
         Err(e) => {

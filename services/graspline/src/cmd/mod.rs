@@ -2,6 +2,7 @@ pub mod bench;
 pub mod chaos;
 pub mod detect_eval;
 pub mod eval;
+pub mod inspect;
 pub mod reliability;
 pub mod run;
 pub mod sim;

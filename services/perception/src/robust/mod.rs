@@ -48,6 +48,7 @@ mod standing;
 mod standing_grip;
 mod stats;
 mod symmetry;
+pub(crate) mod trace;
 mod tuning;
 
 use nalgebra::{Point3, Unit, Vector3};
@@ -477,12 +478,8 @@ fn fit_parts(
         tol_per_m2: FREE_SPACE_TOL_GAIN * cfg.plane_tol_per_m2,
         no_return: cfg.mirror_no_return,
     };
-    // Slices must hold a few sample rows, or the grip's narrowest slice is just the
-    // sparsest one.
     let z_med = median_depth(&buf.box_pts, &mut buf.heights);
-    let slice_m = cfg
-        .profile_slice_m
-        .max(MIN_SLICE_ROWS * stride as f64 * z_med / k.fy);
+    let slice_m = profile_slice_m(cfg, stride, z_med, k.fy);
     let spacing_per_m = stride as f64 / k.fx;
     let cam = axis::CameraGeometry {
         height_m: support.plane.offset_m,
@@ -537,6 +534,13 @@ fn fit_parts(
             }
         }
     }
+}
+
+/// Height of a profile slice: slices must hold a few sample rows, or the grip's narrowest
+/// slice is just the sparsest one. Shared with [`trace`], which redoes the standing split.
+fn profile_slice_m(cfg: &RobustConfig, stride: usize, z_med_m: f64, fy: f64) -> f64 {
+    cfg.profile_slice_m
+        .max(MIN_SLICE_ROWS * stride as f64 * z_med_m / fy)
 }
 
 /// Stage 6's output, in the camera optical frame.

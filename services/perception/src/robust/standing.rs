@@ -58,11 +58,7 @@ pub(crate) fn fit(
         lower,
         spans,
     } = bufs;
-    // Horizontal viewing direction (from the camera's foot, the plane origin) and lateral.
-    let view = super::centroid_xy(pts)
-        .try_normalize(1e-9)
-        .unwrap_or(Vector2::y());
-    let lat = Vector2::new(view.y, -view.x);
+    let (view, lat) = view_axes(pts);
     let (band, fallback) = split_parts(cfg, pts, view, lat, slice_m, profile)?;
     let shape = GripShape {
         aspect: cfg.grip_aspect,
@@ -116,6 +112,26 @@ pub(crate) fn fit(
         sign_margin: line.sign_margin,
         path: crate::FitPath::Standing,
     })
+}
+
+/// Horizontal viewing direction (from the camera's foot, the plane origin) and lateral.
+fn view_axes(pts: &[PlanePt]) -> (Vector2<f64>, Vector2<f64>) {
+    let view = super::centroid_xy(pts)
+        .try_normalize(1e-9)
+        .unwrap_or(Vector2::y());
+    (view, Vector2::new(view.y, -view.x))
+}
+
+/// The grip band [`fit`]'s part split finds on `pts`, for [`super::trace`]: the same
+/// computation on the same points, so the same band.
+pub(super) fn grip_band(
+    cfg: &RobustConfig,
+    pts: &[PlanePt],
+    slice_m: f32,
+    profile: &mut Profile,
+) -> Result<Band, EstimateError> {
+    let (view, lat) = view_axes(pts);
+    split_parts(cfg, pts, view, lat, slice_m, profile).map(|(band, _)| band)
 }
 
 /// Part split: the height profile of the drill (slices up the support normal) and the
