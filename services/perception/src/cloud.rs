@@ -146,6 +146,37 @@ pub(crate) fn for_each_point(
     }
 }
 
+/// [`for_each_point`] without the pixels on a depth edge: those with a row or column
+/// neighbour whose depth differs from theirs by more than `jump_rel` of it (see
+/// `RobustConfig::edge_jump_rel`). `jump_rel <= 0` keeps every pixel.
+pub(crate) fn for_each_point_off_edges(
+    depth: &DepthImage,
+    rect: &PixelRect,
+    stride: usize,
+    jump_rel: f32,
+    mut f: impl FnMut(usize, usize, Vector3<f32>),
+) {
+    if jump_rel <= 0.0 {
+        return for_each_point(depth, rect, stride, f);
+    }
+    let w = depth.intrinsics.width as usize;
+    let h = depth.intrinsics.height as usize;
+    let d = depth.depth;
+    for_each_point(depth, rect, stride, |u, v, p| {
+        let i = v * w + u;
+        let tol = jump_rel * d[i] as f32;
+        // A missing neighbour is no evidence either way.
+        let jumps = |n: u16| n != 0 && (n as f32 - d[i] as f32).abs() > tol;
+        let on_edge = (u >= 1 && jumps(d[i - 1]))
+            || (u + 1 < w && jumps(d[i + 1]))
+            || (v >= 1 && jumps(d[i - w]))
+            || (v + 1 < h && jumps(d[i + w]));
+        if !on_edge {
+            f(u, v, p);
+        }
+    });
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -208,6 +239,34 @@ mod tests {
         )
         .unwrap();
         assert_eq!(e.area(), 640 * 480);
+    }
+
+    #[test]
+    fn edge_pixels_are_left_out_and_flat_ones_kept() {
+        let k = CameraIntrinsics {
+            width: 8,
+            height: 3,
+            ..CameraIntrinsics::default()
+        };
+        // A step from 1.000 m to 1.100 m between columns 3 and 4, a hole at column 6.
+        let row: [u16; 8] = [1000, 1001, 1000, 1000, 1100, 1100, 0, 1100];
+        let depth: Vec<u16> = row.iter().copied().cycle().take(24).collect();
+        let img = DepthImage {
+            depth: &depth,
+            intrinsics: &k,
+        };
+        let rect = PixelRect {
+            u0: 0,
+            v0: 1,
+            u1: 8,
+            v1: 2,
+        };
+        let mut kept = Vec::new();
+        for_each_point_off_edges(&img, &rect, 1, 0.05, |u, _, _| kept.push(u));
+        assert_eq!(kept, vec![0, 1, 2, 5, 7]);
+        let mut all = Vec::new();
+        for_each_point_off_edges(&img, &rect, 1, 0.0, |u, _, _| all.push(u));
+        assert_eq!(all, vec![0, 1, 2, 3, 4, 5, 7]);
     }
 
     #[test]

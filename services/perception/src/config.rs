@@ -62,6 +62,17 @@ impl Default for EstimatorConfig {
     }
 }
 
+impl EstimatorConfig {
+    /// The defaults for a camera whose depth has no mixed pixels at edges (a renderer's
+    /// exact depth, with or without axial noise): every box pixel is kept
+    /// (`RobustConfig::edge_jump_rel` = 0).
+    pub fn ideal_camera() -> Self {
+        let mut cfg = Self::default();
+        cfg.robust.edge_jump_rel = 0.0;
+        cfg
+    }
+}
+
 /// The paper's method. Only what the paper leaves open is configurable.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -96,6 +107,15 @@ pub struct RobustConfig {
     pub max_box_samples: usize,
     /// Target number of samples in the floor band around and below the box.
     pub max_band_samples: usize,
+    /// Box pixels on a depth edge are not sampled: a pixel with a row or column neighbour
+    /// more than this share of its depth nearer or farther. A real camera's depth at an
+    /// edge mixes the two sides (flying pixels of active stereo and time of flight, a
+    /// structured-light camera's interpolation), points in mid-air that widen the drill's
+    /// profile. 0 keeps every pixel: an ideal camera has no such pixels, and the paper
+    /// protocol's ideal frames are measured that way (with 0.05 there, its largest errors
+    /// grow from 9.8 mm / 1.93 deg to 10.0 mm / 2.12 deg, the drill losing its silhouette).
+    /// Chosen on the development set (household seed 0, random seed 0 and lying seed 1).
+    pub edge_jump_rel: f64,
     /// The floor band reaches this fraction of the box height below the box ...
     pub band_below_frac: f64,
     /// ... and this fraction of the box width to either side.
@@ -180,6 +200,7 @@ impl Default for RobustConfig {
         Self {
             max_box_samples: 10000,
             max_band_samples: 900,
+            edge_jump_rel: 0.05,
             band_below_frac: 0.5,
             band_side_frac: 0.3,
             plane_iterations: 120,

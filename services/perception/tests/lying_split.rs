@@ -39,7 +39,7 @@ fn errors(g: &GraspEstimate, f: &Frame) -> (f64, f64) {
 /// Frames refused before the join (no grip band, or too short a body), now found.
 #[test]
 fn split_drill_is_joined() {
-    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    let mut est = GraspEstimator::new(EstimatorConfig::ideal_camera());
     for (name, drill, h, dist, yaw) in [
         ("A", DrillSpec::A, 0.3, 0.7, 240.0),
         ("A", DrillSpec::A, 0.3, 0.7, 270.0),
@@ -64,7 +64,7 @@ fn split_drill_is_joined() {
 /// grip hidden (`robust/lying_gap.rs`), which must then be right.
 #[test]
 fn joined_grip_on_the_far_part_is_refused() {
-    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    let mut est = GraspEstimator::new(EstimatorConfig::ideal_camera());
     let mut placed = 0;
     for (name, drill, h, dist, yaw) in [
         ("A", DrillSpec::A, 0.2, 0.7, 75.0),

@@ -54,7 +54,7 @@ const PAPER: Check = Check {
 
 #[test]
 fn paper_patterns_all_yaws_both_drills() {
-    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    let mut est = GraspEstimator::new(EstimatorConfig::ideal_camera());
     for (name, drill) in [("A", DrillSpec::A), ("B", DrillSpec::B)] {
         for dist in [0.6, 0.8] {
             for yaw in (0..8).map(|i| 45.0 * i as f64) {
@@ -74,7 +74,7 @@ fn paper_patterns_all_yaws_both_drills() {
 
 #[test]
 fn far_better_than_the_paper_method() {
-    let mut robust = GraspEstimator::new(EstimatorConfig::default());
+    let mut robust = GraspEstimator::new(EstimatorConfig::ideal_camera());
     let mut paper = GraspEstimator::new(EstimatorConfig {
         method: graspline_perception::Method::Paper,
         ..Default::default()
@@ -105,7 +105,7 @@ fn far_better_than_the_paper_method() {
 
 #[test]
 fn loose_detector_box() {
-    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    let mut est = GraspEstimator::new(EstimatorConfig::ideal_camera());
     let tol = Check {
         pos_m: 0.01,
         ori_deg: 4.0,
@@ -149,7 +149,7 @@ fn tilted(drill: DrillSpec, (h, d, yaw, roll): (f64, f64, f64, f64)) -> Frame {
 
 #[test]
 fn tilted_and_rolled_cameras() {
-    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    let mut est = GraspEstimator::new(EstimatorConfig::ideal_camera());
     let tol = Check {
         pos_m: 0.012,
         ori_deg: 5.0,
@@ -182,7 +182,7 @@ fn lying(drill: DrillSpec, yaw: f64) -> Frame {
 
 #[test]
 fn lying_drill() {
-    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    let mut est = GraspEstimator::new(EstimatorConfig::ideal_camera());
     let tol = Check {
         pos_m: 0.01,
         ori_deg: 4.0,
@@ -208,7 +208,7 @@ fn lying_drill() {
 
 #[test]
 fn distractors_next_to_the_drill() {
-    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    let mut est = GraspEstimator::new(EstimatorConfig::ideal_camera());
     for drill in [DrillSpec::A, DrillSpec::B] {
         for yaw in [0.0, 135.0, 270.0] {
             let sc = Scene {
@@ -235,7 +235,7 @@ fn distractors_next_to_the_drill() {
 
 #[test]
 fn gaussian_depth_noise() {
-    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    let mut est = GraspEstimator::new(EstimatorConfig::ideal_camera());
     let tol = Check {
         pos_m: 0.012,
         ori_deg: 2.5,
@@ -267,7 +267,7 @@ fn gaussian_depth_noise() {
 #[test]
 #[ignore = "known limitations of the robust method"]
 fn known_limitations() {
-    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    let mut est = GraspEstimator::new(EstimatorConfig::ideal_camera());
     let tol = Check {
         pos_m: 0.01,
         ori_deg: 4.0,
@@ -310,7 +310,7 @@ fn known_limitations() {
 /// background's grip.
 #[test]
 fn background_through_the_gaps_is_never_the_drill() {
-    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    let mut est = GraspEstimator::new(EstimatorConfig::ideal_camera());
     for drill in [DrillSpec::A, DrillSpec::B] {
         for yaw in [90.0, 270.0] {
             let sc = Scene {

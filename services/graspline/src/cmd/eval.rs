@@ -11,7 +11,7 @@ use graspline_framedir::{GraspTruth, GroundTruth, RgbdImage};
 use graspline_perception::{
     DepthImage, EstimatorConfig, GraspEstimate, GraspEstimator, Method, PixelBox, metrics,
 };
-use graspline_sim::Simulator;
+use graspline_sim::{NoiseModel, Simulator};
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 use serde_json::{Map, Value};
@@ -284,9 +284,15 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         BoxSource::Detector => Some(args.detector.load()?),
         BoxSource::Oracle => None,
     };
+    // A simulated ideal camera has no mixed depth at edges: the drill keeps its silhouette.
+    let ideal = args.frames.is_none() && args.scenes.noise_model() == NoiseModel::Ideal;
     let mut estimator = GraspEstimator::new(EstimatorConfig {
         method: args.method,
-        ..EstimatorConfig::default()
+        ..if ideal {
+            EstimatorConfig::ideal_camera()
+        } else {
+            EstimatorConfig::default()
+        }
     });
     let jitter = BoxJitter {
         px: args.box_jitter_px,

@@ -115,7 +115,7 @@ impl ScenarioArgs {
             intrinsics: k,
             drills: self.drill_specs()?,
             mesh_drills_dir: Some(self.drills_dir()),
-            noise: self.noise.unwrap_or(base.noise),
+            noise: self.noise_model(),
             lying_probability: self.lying.unwrap_or(if train {
                 0.1
             } else {
@@ -125,6 +125,15 @@ impl ScenarioArgs {
             allow_cut_by_border: train,
             empty_probability: self.drill_free.unwrap_or(if train { 0.1 } else { 0.0 }),
             ..base
+        })
+    }
+
+    /// The depth camera of the set: `--noise`, else the scenario's own.
+    pub fn noise_model(&self) -> NoiseModel {
+        self.noise.unwrap_or(match self.scenario {
+            ScenarioKind::Paper => NoiseModel::Ideal,
+            ScenarioKind::Household => RandomOptions::household().noise,
+            ScenarioKind::Random | ScenarioKind::Train => RandomOptions::default().noise,
         })
     }
 
@@ -202,11 +211,7 @@ impl SceneSource {
         Ok(match args.scenario {
             ScenarioKind::Paper => {
                 args.refuse_random_only("the paper set")?;
-                let mut v = scenario::paper(
-                    &args.drill_specs()?,
-                    args.noise.unwrap_or(NoiseModel::Ideal),
-                    k,
-                )?;
+                let mut v = scenario::paper(&args.drill_specs()?, args.noise_model(), k)?;
                 if let Some(c) = args.count {
                     v.truncate(c);
                 }

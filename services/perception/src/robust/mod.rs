@@ -55,7 +55,7 @@ use nalgebra::{Point3, Unit, Vector3};
 use rand::SeedableRng;
 use rand_pcg::Pcg32;
 
-use crate::cloud::{PixelRect, for_each_point, stride_for};
+use crate::cloud::{PixelRect, for_each_point, for_each_point_off_edges, stride_for};
 use crate::frame::{PlaneBasis, grasp_frame};
 use crate::plane::{Plane, PlaneParams, fit_support_plane, inliers_among};
 use crate::{
@@ -213,7 +213,7 @@ fn sample_box(
     buf.central.clear();
     buf.foot_pts.clear();
     let foot_from_v = rect.v1 as f32 - rect.height() as f32 * FOOT_FRAC;
-    for_each_point(depth, rect, stride, |u, v, p| {
+    for_each_point_off_edges(depth, rect, stride, cfg.edge_jump_rel as f32, |u, v, p| {
         buf.box_pts.push(p);
         let in_column = (u as f32 - cu).abs() <= hu;
         buf.central.push(in_column && (v as f32 - cv).abs() <= hv);

@@ -1,0 +1,56 @@
+//! Random scenes rendered by the simulator and estimated from their labelled boxes.
+
+use graspline_framedir::GraspTruth;
+use graspline_perception::metrics;
+use graspline_perception::{
+    DepthImage, EstimateError, EstimatorConfig, GraspEstimate, GraspEstimator, PixelBox,
+};
+use graspline_sim::{Simulator, scenario};
+use nalgebra::{Point3, Vector3};
+
+/// Scene `i` rendered, its labelled box estimated: the result, the grasp truth and the
+/// floor normal (camera frame).
+pub fn estimate_scene(
+    scenes: &scenario::RandomScenes,
+    i: usize,
+    est: &mut GraspEstimator,
+) -> (
+    Result<GraspEstimate, EstimateError>,
+    GraspTruth,
+    Vector3<f64>,
+) {
+    let scene = scenes.scene(i).expect("scene");
+    let f = Simulator::new(scene.intrinsics).render(&scene);
+    let d = f.truth.drill.as_ref().expect("a drill in view");
+    let truth = d.grasp.expect("simulated truth has a grasp");
+    let [x0, y0, x1, y1] = d.bbox_xyxy.map(|v| v as f32);
+    let depth = DepthImage {
+        depth: &f.image.depth,
+        intrinsics: &scene.intrinsics,
+    };
+    let r = est.estimate(&depth, PixelBox { x0, y0, x1, y1 });
+    (r, truth, Vector3::from(f.truth.floor_normal))
+}
+
+pub fn scenes(opts: scenario::RandomOptions) -> scenario::RandomScenes {
+    scenario::RandomScenes::new(opts).expect("random scenes (the mesh drills ship in data/drills)")
+}
+
+/// How many of the first `n` scenes are posed within 2 cm / 10 deg.
+pub fn good_of(opts: scenario::RandomOptions, n: usize, cfg: EstimatorConfig) -> usize {
+    let scenes = scenes(opts);
+    let mut est = GraspEstimator::new(cfg);
+    let mut good = 0;
+    for i in 0..n {
+        if let (Ok(g), truth, floor) = estimate_scene(&scenes, i, &mut est) {
+            let pos = metrics::position_error_m(&g.position_m, &Point3::from(truth.position_m));
+            let ori = metrics::orientation_error_deg(
+                &g.chuck_axis,
+                &Vector3::from(truth.chuck_axis),
+                &floor,
+            );
+            good += usize::from(pos <= 0.02 && ori <= 10.0);
+        }
+    }
+    good
+}
