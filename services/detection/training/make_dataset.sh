@@ -13,6 +13,7 @@
 #   eval/random_s0     --scenario random, seed 0, 1000 frames     (reported metrics)
 #   eval/paper_all     --scenario paper --drill all (80 frames: 16 per drill a, b + 3 meshes)
 #   eval/empty_s4001   --scenario train,  seed 4001, 2500 frames  (first 200 drill-free used)
+#   eval/household_s1000 --scenario household, seed 1000, 1000 frames, 15 % drill-free (held out)
 #
 # Usage: services/detection/training/make_dataset.sh
 #        Two instances may run at once (one per core): each claims a directory before
@@ -65,4 +66,5 @@ render "$DATA/val/empty_s5001" train 5001 2500
 render "$DATA/eval/random_s0" random 0 1000 --lying 0.1
 render "$DATA/eval/paper_all" paper 0 0 --drill all
 render "$DATA/eval/empty_s4001" train 4001 2500
+render "$DATA/eval/household_s1000" household 1000 1000 --drill-free 0.15
 echo "dataset ready under $DATA"

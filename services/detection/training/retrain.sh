@@ -10,8 +10,9 @@
 # Usage (from anywhere):  services/detection/training/retrain.sh
 # Env: ITERS (5000), FT_ITERS (400), RUN (out/detector/run), FT (out/detector/ft), ONNX (services/detection/models/drill_detector.onnx),
 #      plus make_dataset.sh's DATA / TRAIN_CHUNKS / RANDOM_CHUNKS.
-# Wall time on the 2-core dev machine: ~2 min venv, ~9 min renders, ~84 + 5 min training
-# (1 thread, while others compiled), ~3 min cache/export/eval.
+# Wall time on the 2-core dev machine: ~2 min venv, ~25 min renders (2 instances of
+# make_dataset.sh in parallel: ~14 min), ~14 min decoding the 27,000 frames once, ~90 + 8 min
+# training (1 thread, while others compiled), ~3 min export/eval.
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 ROOT="$(cd "$HERE/../../.." && pwd)"
@@ -33,5 +34,6 @@ PY="$ROOT/.venv/bin/python"
 "$PY" "$HERE/evaluate.py" --onnx "$ONNX" --threads 2 --json "$FT/eval.json" \
   --set "paper=$DATA/eval/paper_all" \
   --set "random=$DATA/eval/random_s0" \
-  --set "empty=$DATA/eval/empty_s4001:empty200"
+  --set "empty=$DATA/eval/empty_s4001:empty200" \
+  --set "household=$DATA/eval/household_s1000"
 echo "model: $ONNX   metrics: $FT/eval.json"

@@ -5,11 +5,12 @@ Reproducible: fixed seeds (--seed), single-threaded CPU, deterministic batch sam
 augmentation. Checkpoints and a JSON-lines log go to --out (default <repo>/out/detector/run).
 
 Hyper-parameters (defaults = the shipped model):
-  --iters 5000 --batch 32       iterations x batch size (160k samples, ~8.4 epochs of 19k)
+  --iters 5000 --batch 32       iterations x batch size (160k samples, ~5.9 epochs of 27k)
   --lr 3e-3 --wd 1e-4           AdamW; linear warm-up 300 iters then cosine to lr*0.02
   --ema 0.998                   weight EMA (the EMA weights are evaluated / exported)
   --aug 1.0                     augmentation strength (zoom 1/1.3..1.3, shift +-12 %, h-flip,
-                                brightness/contrast +-35 %, saturation +-50 %, channel gain
+                                brightness/contrast +-35 %, saturation +-50 %, hue rotation
+                                (30 % of images, any angle), channel gain
                                 +-10 %, 25 % 3x3 blur, gaussian noise sigma <= 0.03)
   loss: BCE(cls, centre-sampled positives, radius 1.5 cells) / num_pos
         + 2 * centre-ness weighted GIoU + 0.05 * L1 (in cells)
