@@ -50,7 +50,8 @@ fn paper_protocol_every_drill() {
         );
     }
     let mut sim = Simulator::new(k);
-    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    // The paper's ideal camera: no mixed depth at edges, every box pixel kept.
+    let mut est = GraspEstimator::new(EstimatorConfig::ideal_camera());
     for (name, spec) in drills {
         let (_, pos_max, ori_mean, ori_max) = *BOUNDS
             .iter()

@@ -3,10 +3,13 @@
 //!
 //! A logistic regression on the logs of the evidence terms, the sign margin, which fit
 //! produced the pose and how near the camera's minimum range it is; no evidence term may
-//! lower it (the axis term, collinear with the others, came out at 0). The coefficients were fitted by
+//! lower it (the axis term, collinear with the others on random scenes alone, counts since
+//! the household set, where clutter often leaves the axis ill-supported, joined the fit).
+//! The coefficients were fitted by
 //! `services/perception/calibration/fit_confidence.py` on the development set only (random
-//! scenes, seeds 0-9, 500 frames each, 20 % lying, every drill, the shipped detector's
-//! boxes: 4,670 poses) and are checked on the held-out set (seeds 1000-1009) by
+//! scenes, seeds 0-9, 500 frames each, 20 % lying, every drill, the detector's boxes; and
+//! household scenes, seeds 0-1, 500 frames each, labelled boxes: 5,324 poses) and are
+//! checked on the held-out set (random seeds 1000-1009, household seed 1000) by
 //! `graspline eval`'s reliability table; see the crate README's "Tuning discipline".
 
 use crate::{Evidence, FitPath};
@@ -31,19 +34,20 @@ struct Coefficients {
     near_min_range: f64,
 }
 
-/// `fit_confidence.py /tmp/cal/dev_detector_{0..9}.json` (seeds 0-9, `--count 500
-/// --lying 0.2 --boxes detector`).
+/// `fit_confidence.py /tmp/cal/dev_detector_{0..9}.json /tmp/cal/dev_household_{0,1}.json`
+/// (random seeds 0-9, `--count 500 --lying 0.2 --boxes detector`; household seeds 0-1,
+/// `--count 500 --boxes oracle`).
 const FITTED: Coefficients = Coefficients {
-    bias: 3.2801220753313807,
-    ln_floor: 0.3170486403588715,
-    ln_points: 0.41748278431757885,
-    ln_parts: 1.0460670353260997,
-    ln_axis: 0.0,
-    sign_margin: 0.9882475139396374,
-    lying: -2.2316215652601676,
-    lying_joined: -1.2338832457209137,
-    lying_hidden_grip: -2.1899115437192043,
-    near_min_range: -0.4007958327457516,
+    bias: 3.001450973258284,
+    ln_floor: 0.48873210463417144,
+    ln_points: 0.3511790830927389,
+    ln_parts: 2.0251022683591517,
+    ln_axis: 0.5039074520216992,
+    sign_margin: 0.6905830964908403,
+    lying: -2.0272299327854086,
+    lying_joined: -0.6928848173980031,
+    lying_hidden_grip: -1.67958834766287,
+    near_min_range: -0.12228359952389602,
 };
 
 /// The calibrated confidence of a pose with evidence `e`, in (0, 1).
