@@ -79,6 +79,7 @@ mod tests {
 
     fn evidence(path: FitPath, all: f64) -> Evidence {
         Evidence {
+            box_shift_stable: true,
             floor: all,
             points: all,
             parts: all,

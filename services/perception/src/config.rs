@@ -116,6 +116,11 @@ pub struct RobustConfig {
     /// grow from 9.8 mm / 1.93 deg to 10.0 mm / 2.12 deg, the drill losing its silhouette).
     /// Chosen on the development set (household seed 0, random seed 0 and lying seed 1).
     pub edge_jump_rel: f64,
+    /// The pose is estimated again from the box grown and from it shrunk by this many
+    /// pixels on every side; if either refuses, or moves the grip more than 2 cm or turns
+    /// the chuck more than 10 deg, the pose is not to be trusted (`stability.rs`). 0 turns
+    /// the check off (it costs up to two more estimates per posed frame).
+    pub box_shift_px: f64,
     /// The floor band reaches this fraction of the box height below the box ...
     pub band_below_frac: f64,
     /// ... and this fraction of the box width to either side.
@@ -201,6 +206,7 @@ impl Default for RobustConfig {
             max_box_samples: 10000,
             max_band_samples: 900,
             edge_jump_rel: 0.05,
+            box_shift_px: 4.0,
             band_below_frac: 0.5,
             band_side_frac: 0.3,
             plane_iterations: 120,

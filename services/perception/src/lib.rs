@@ -31,6 +31,7 @@ mod pca;
 mod plane;
 mod refusal;
 mod robust;
+mod stability;
 mod trace;
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
@@ -137,6 +138,14 @@ pub struct Evidence {
     /// The grip centre's range beyond the camera's minimum range (`min_range_m`), metres:
     /// near it, an end of the drill may be cut off.
     pub beyond_min_range_m: f64,
+    /// Whether the pose held when the box was grown and shrunk by
+    /// `RobustConfig::box_shift_px` (true when that check is off); see `stability.rs`.
+    #[serde(default = "stable_default")]
+    pub box_shift_stable: bool,
+}
+
+fn stable_default() -> bool {
+    true
 }
 
 impl GraspEstimate {
@@ -182,7 +191,11 @@ impl GraspEstimator {
         let rect = cloud::clip_box(&bbox, depth.intrinsics)?;
         match self.cfg.method {
             Method::Paper => paper::estimate(&self.cfg.paper, &mut self.paper, depth, &rect),
-            Method::Robust => robust::estimate(&self.cfg.robust, &mut self.robust, depth, &rect),
+            Method::Robust => {
+                let mut g = robust::estimate(&self.cfg.robust, &mut self.robust, depth, &rect)?;
+                stability::check(&self.cfg.robust, &mut self.robust, depth, &bbox, &mut g);
+                Ok(g)
+            }
         }
     }
 
@@ -211,6 +224,10 @@ impl GraspEstimator {
         };
         let trace = match self.cfg.method {
             Method::Robust => {
+                // The box-shift check left its last estimate in the buffers: redo the main one.
+                if self.cfg.robust.box_shift_px > 0.0 && result.is_ok() {
+                    let _ = robust::estimate(&self.cfg.robust, &mut self.robust, depth, &rect);
+                }
                 robust::trace::trace(&self.cfg.robust, &mut self.robust, depth, &rect, &result)
             }
             Method::Paper => {

@@ -3,9 +3,9 @@
 //! depth has flying pixels at edges. Labelled boxes.
 mod sim_scenes;
 
-use graspline_perception::EstimatorConfig;
+use graspline_perception::{EstimatorConfig, RobustConfig};
 use graspline_sim::scenario::RandomOptions;
-use sim_scenes::good_of;
+use sim_scenes::{confident_of, good_of};
 
 /// Development seed 0, first 40 scenes.
 const SCENES: usize = 40;
@@ -31,3 +31,38 @@ fn depth_edge_pixels_are_left_out_on_active_stereo_frames() {
 
 const MIN_GOOD: usize = 17;
 const MIN_GAIN: usize = 6;
+
+/// A pose that moves or is refused when the box grows or shrinks by 4 px is not confident
+/// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 21 poses at
+/// confidence >= 0.5 with the check, 1 of them grossly off (> 5 cm or 20 deg); 29 without
+/// it, 4 gross.
+#[test]
+fn poses_that_move_with_the_box_are_not_confident() {
+    let opts = || RandomOptions {
+        seed: 0,
+        ..RandomOptions::household()
+    };
+    let (on, on_gross) = confident_of(opts(), SCENES, EstimatorConfig::default());
+    let off_cfg = EstimatorConfig {
+        robust: RobustConfig {
+            box_shift_px: 0.0,
+            ..RobustConfig::default()
+        },
+        ..EstimatorConfig::default()
+    };
+    let (off, off_gross) = confident_of(opts(), SCENES, off_cfg);
+    eprintln!(
+        "household seed 0: {on} confident ({on_gross} gross) with the check, {off} ({off_gross}) without"
+    );
+    assert!(
+        on_gross <= MAX_GROSS_CHECKED,
+        "{on_gross} of {on} confident poses gross"
+    );
+    assert!(
+        off_gross >= on_gross + MIN_GROSS_CAUGHT,
+        "{off_gross} without, {on_gross} with"
+    );
+}
+
+const MAX_GROSS_CHECKED: usize = 1;
+const MIN_GROSS_CAUGHT: usize = 3;

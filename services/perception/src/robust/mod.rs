@@ -613,6 +613,7 @@ fn evidence(
         sign_margin: fit.sign_margin,
         path: fit.path,
         beyond_min_range_m: range_m - cfg.min_range_m,
+        box_shift_stable: true,
     }
 }
 

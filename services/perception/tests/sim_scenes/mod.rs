@@ -1,5 +1,8 @@
 //! Random scenes rendered by the simulator and estimated from their labelled boxes.
 
+// Each test file that includes this module uses only some of it.
+#![allow(dead_code)]
+
 use graspline_framedir::GraspTruth;
 use graspline_perception::metrics;
 use graspline_perception::{
@@ -53,4 +56,31 @@ pub fn good_of(opts: scenario::RandomOptions, n: usize, cfg: EstimatorConfig) ->
         }
     }
     good
+}
+
+/// Of the first `n` scenes: the poses at confidence >= 0.5, and how many of them are more
+/// than 5 cm or 20 deg off.
+pub fn confident_of(
+    opts: scenario::RandomOptions,
+    n: usize,
+    cfg: EstimatorConfig,
+) -> (usize, usize) {
+    let scenes = scenes(opts);
+    let mut est = GraspEstimator::new(cfg);
+    let (mut confident, mut gross) = (0, 0);
+    for i in 0..n {
+        if let (Ok(g), truth, floor) = estimate_scene(&scenes, i, &mut est)
+            && g.confidence >= 0.5
+        {
+            let pos = metrics::position_error_m(&g.position_m, &Point3::from(truth.position_m));
+            let ori = metrics::orientation_error_deg(
+                &g.chuck_axis,
+                &Vector3::from(truth.chuck_axis),
+                &floor,
+            );
+            confident += 1;
+            gross += usize::from(pos > 0.05 || ori > 20.0);
+        }
+    }
+    (confident, gross)
 }
