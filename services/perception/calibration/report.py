@@ -41,7 +41,17 @@ print(len(rows), "frames; posed", len(est), "%.3f" % (len(est) / len(rows)))
 fitted = os.path.join(os.path.dirname(__file__), "fitted.txt")
 coef = dict(l.split(" = ") for l in open(fitted).read().splitlines() if " = " in l)
 w = [float(coef[k]) for k in fc.FEATURES]
-model = lambda p: fc.sigmoid(sum(a * b for a, b in zip(w, fc.features(p["estimate"]["evidence"]))))
+# A pose that did not hold when the box grew and shrank is capped (src/stability.rs).
+UNSTABLE_MAX_CONFIDENCE = 0.4
+
+
+def model(p):
+    ev = p["estimate"]["evidence"]
+    c = fc.sigmoid(sum(a * b for a, b in zip(w, fc.features(ev))))
+    return c if ev.get("box_shift_stable", True) else min(c, UNSTABLE_MAX_CONFIDENCE)
+
+
+
 print("max |python model - rust confidence| = %.2e" % max(abs(model(p) - p["confidence"]) for p in est))
 
 bins = [i / 10 for i in range(11)]
