@@ -10,17 +10,20 @@ use sim_scenes::{confident_of, good_of};
 /// Development seed 0, first 40 scenes.
 const SCENES: usize = 40;
 
+fn dev_scenes() -> RandomOptions {
+    RandomOptions {
+        seed: 0,
+        ..RandomOptions::household()
+    }
+}
+
 /// Leaving depth-edge pixels out of the box samples (`RobustConfig::edge_jump_rel`): the
 /// flying pixels at the drill's silhouette no longer widen its profile. On these 40 scenes:
 /// 19 posed within 2 cm / 10 deg with edge pixels left out, 9 with every pixel kept.
 #[test]
 fn depth_edge_pixels_are_left_out_on_active_stereo_frames() {
-    let opts = || RandomOptions {
-        seed: 0,
-        ..RandomOptions::household()
-    };
-    let with = good_of(opts(), SCENES, EstimatorConfig::default());
-    let without = good_of(opts(), SCENES, EstimatorConfig::ideal_camera());
+    let with = good_of(dev_scenes(), SCENES, EstimatorConfig::default());
+    let without = good_of(dev_scenes(), SCENES, EstimatorConfig::ideal_camera());
     eprintln!("household seed 0: {with} good with edge pixels left out, {without} without");
     assert!(
         with >= MIN_GOOD,
@@ -38,11 +41,7 @@ const MIN_GAIN: usize = 6;
 /// it, 4 gross.
 #[test]
 fn poses_that_move_with_the_box_are_not_confident() {
-    let opts = || RandomOptions {
-        seed: 0,
-        ..RandomOptions::household()
-    };
-    let (on, on_gross) = confident_of(opts(), SCENES, EstimatorConfig::default());
+    let (on, on_gross) = confident_of(dev_scenes(), SCENES, EstimatorConfig::default());
     let off_cfg = EstimatorConfig {
         robust: RobustConfig {
             box_shift_px: 0.0,
@@ -50,7 +49,7 @@ fn poses_that_move_with_the_box_are_not_confident() {
         },
         ..EstimatorConfig::default()
     };
-    let (off, off_gross) = confident_of(opts(), SCENES, off_cfg);
+    let (off, off_gross) = confident_of(dev_scenes(), SCENES, off_cfg);
     eprintln!(
         "household seed 0: {on} confident ({on_gross} gross) with the check, {off} ({off_gross}) without"
     );

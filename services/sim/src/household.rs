@@ -7,12 +7,13 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Point3, Vector3};
 use rand::Rng;
 
 use crate::colour_camera::ColourCamera;
 use crate::mesh::Mesh;
 use crate::primitives;
+use crate::scenario;
 use crate::scene::{Appearance, PlacedDrill, RichLook, Wall};
 use crate::surface::{Pattern, Recolour};
 
@@ -161,7 +162,7 @@ pub fn clutter(
     let mut meshes = Vec::with_capacity(count);
     'objects: for _ in 0..count {
         for _ in 0..20 {
-            let (mut mesh, radius) = random_prop(rng);
+            let (mesh, radius) = random_prop(rng);
             let gap = if rng.random_bool(0.4) {
                 rng.random_range(-0.005..0.01)
             } else {
@@ -198,15 +199,7 @@ pub fn clutter(
             if blocks_view && !allow_occlusion {
                 continue;
             }
-            let yaw = UnitQuaternion::from_axis_angle(
-                &Vector3::z_axis(),
-                rng.random_range(0.0..2.0 * PI),
-            );
-            mesh.transform(&Isometry3::from_parts(
-                Translation3::new(x as f32, y as f32, 0.0),
-                yaw.cast(),
-            ));
-            meshes.push(mesh);
+            meshes.push(scenario::set_down(rng, mesh, x, y));
             placed.push((x, y, radius));
             continue 'objects;
         }

@@ -175,13 +175,8 @@ fn structured_light(
             if rng.random_bool(RANDOM_DROP_PROB) {
                 continue;
             }
-            let c = cos_inc[i];
-            if c < GRAZING_COS_START {
-                let p_drop = ((GRAZING_COS_START - c) / (GRAZING_COS_START - GRAZING_COS_GONE))
-                    .clamp(0.0, 1.0);
-                if rng.random_bool(p_drop as f64) {
-                    continue;
-                }
+            if grazing_drop(cos_inc[i], GRAZING_COS_START, GRAZING_COS_GONE, rng) {
+                continue;
             }
             // The projector sits to one side, so the far side of a depth edge is shadowed.
             let is_edge = [(0isize, -1isize), (0, 1), (-1, 0), (1, 0), (-2, 0), (2, 0)]
@@ -249,13 +244,8 @@ fn active_stereo(
                     continue;
                 }
             }
-            let c = cos_inc[i];
-            if c < GRAZING_COS_START {
-                let p_drop = ((GRAZING_COS_START - c) / (GRAZING_COS_START - GRAZING_COS_GONE))
-                    .clamp(0.0, 1.0);
-                if rng.random_bool(p_drop as f64) {
-                    continue;
-                }
+            if grazing_drop(cos_inc[i], GRAZING_COS_START, GRAZING_COS_GONE, rng) {
+                continue;
             }
             // Flying pixel: the matching window straddles an edge and settles between the
             // two sides. The 4-neighbour that differs most gives the other side; missing
@@ -347,6 +337,17 @@ fn speckle_holes(rng: &mut impl Rng, out: &mut [u16], width: usize, height: usiz
         }
         i += 1;
     }
+}
+
+/// Whether a return seen at `cos` of incidence is lost: never above `start`, always below
+/// `gone`, a linearly rising chance between (one draw from `rng` below `start`).
+#[inline]
+fn grazing_drop(cos: f32, start: f32, gone: f32, rng: &mut impl Rng) -> bool {
+    if cos >= start {
+        return false;
+    }
+    let p_drop = ((start - cos) / (start - gone)).clamp(0.0, 1.0);
+    rng.random_bool(p_drop as f64)
 }
 
 #[inline]

@@ -454,21 +454,22 @@ fn random_distractors(
             if blocks_view && !allow_occlusion {
                 continue;
             }
-            let yaw = UnitQuaternion::from_axis_angle(
-                &Vector3::z_axis(),
-                rng.random_range(0.0..2.0 * PI),
-            );
-            let mut m = mesh;
-            m.transform(&Isometry3::from_parts(
-                Translation3::new(x as f32, y as f32, 0.0),
-                yaw.cast(),
-            ));
-            meshes.push(m);
+            meshes.push(set_down(rng, mesh, x, y));
             placed.push((x, y, radius));
             continue 'objects;
         }
     }
     meshes
+}
+
+/// Moves a prop made at the origin to floor point (x, y), turned by a random yaw.
+pub(crate) fn set_down(rng: &mut impl Rng, mut mesh: Mesh, x: f64, y: f64) -> Mesh {
+    let yaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rng.random_range(0.0..2.0 * PI));
+    mesh.transform(&Isometry3::from_parts(
+        Translation3::new(x as f32, y as f32, 0.0),
+        yaw.cast(),
+    ));
+    mesh
 }
 
 /// One distractor at the origin resting on z = 0, with its horizontal bounding radius.
