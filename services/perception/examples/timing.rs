@@ -30,11 +30,22 @@ fn main() {
     for i in 0..100 {
         frames.push(sim.render(&rs.scene(i).unwrap()));
     }
-    for method in [Method::Robust, Method::Paper] {
-        let mut est = GraspEstimator::new(EstimatorConfig {
-            method,
-            ..Default::default()
-        });
+    // The robust method with and without its box-shift check, which re-estimates twice.
+    let mut unchecked = EstimatorConfig::default();
+    unchecked.robust.box_shift_px = 0.0;
+    let configs = [
+        ("robust", EstimatorConfig::default()),
+        ("robust, no box-shift check", unchecked),
+        (
+            "paper",
+            EstimatorConfig {
+                method: Method::Paper,
+                ..Default::default()
+            },
+        ),
+    ];
+    for (name, cfg) in configs {
+        let mut est = GraspEstimator::new(cfg);
         let mut t = Vec::new();
         for f in &frames {
             let Some(d) = f.truth.drill.as_ref() else {
@@ -60,7 +71,7 @@ fn main() {
         }
         t.sort_by(f64::total_cmp);
         println!(
-            "{method}: {} frames, ms per estimate: median {:.3} p90 {:.3} max {:.3}",
+            "{name}: {} frames, ms per estimate: median {:.3} p90 {:.3} max {:.3}",
             t.len(),
             t[t.len() / 2],
             t[t.len() * 9 / 10],
