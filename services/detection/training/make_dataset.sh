@@ -7,6 +7,12 @@
 #   train/random_SSSS  --scenario random, seeds 2001..(2000+RANDOM_CHUNKS), 1000 frames each
 #   train/household_SSSS --scenario household, seeds 6001..(6000+HOUSEHOLD_CHUNKS), 1000 frames
 #                      each, 15 % drill-free (the rich look, clutter touching the drill)
+#   train/household_photos_SSSS --scenario household --photos, seeds 7001..(7000+PHOTO_CHUNKS),
+#                      1000 frames each, 15 % drill-free: real photographs on walls, floors,
+#                      tables and packaging (fetch_photos.sh), for real cluttered backgrounds
+#   train/household_close_SSSS the same with a narrow lens (--focal-px 1066, the YCB-Video
+#                      camera's) at 0.5-1.3 m, seeds 7101..(7100+CLOSE_CHUNKS): drills
+#                      150-450 px across, as a table-top robot camera sees them
 #   val/random_s7      --scenario random, seed 7, 300 frames      (model selection)
 #   val/empty_s3001    --scenario train,  seed 3001, 2500 frames  (~250 drill-free ones used)
 #   val/empty_s5001    --scenario train,  seed 5001, 2500 frames  (2nd FP check, model choice)
@@ -14,11 +20,14 @@
 #   eval/paper_all     --scenario paper --drill all (80 frames: 16 per drill a, b + 3 meshes)
 #   eval/empty_s4001   --scenario train,  seed 4001, 2500 frames  (first 200 drill-free used)
 #   eval/household_s1000 --scenario household, seed 1000, 1000 frames, 15 % drill-free (held out)
+#   eval/household_photos_s1000  the same scenes with photographs (held out)
+#   eval/household_close_s1100   500 close-up frames, narrow lens (held out)
 #
 # Usage: services/detection/training/make_dataset.sh
 #        Two instances may run at once (one per core): each claims a directory before
 #        rendering it, so they split the work.
-# Env:   DATA, TRAIN_CHUNKS (16), RANDOM_CHUNKS (3), HOUSEHOLD_CHUNKS (8),
+# Env:   DATA, TRAIN_CHUNKS (16), RANDOM_CHUNKS (3), HOUSEHOLD_CHUNKS (8), PHOTO_CHUNKS (6), CLOSE_CHUNKS (3),
+#        PHOTOS (default <repo>/out/photos, made by fetch_photos.sh),
 #        GRASPLINE_DRILLS_DIR (default: the repository's data/drills)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
@@ -26,6 +35,10 @@ DATA="${DATA:-$ROOT/out/detector_data}"
 TRAIN_CHUNKS="${TRAIN_CHUNKS:-16}"
 RANDOM_CHUNKS="${RANDOM_CHUNKS:-3}"
 HOUSEHOLD_CHUNKS="${HOUSEHOLD_CHUNKS:-8}"
+PHOTO_CHUNKS="${PHOTO_CHUNKS:-6}"
+CLOSE_CHUNKS="${CLOSE_CHUNKS:-3}"
+PHOTOS="${PHOTOS:-$ROOT/out/photos}"
+if [ "$PHOTO_CHUNKS" -gt 0 ] || [ "$CLOSE_CHUNKS" -gt 0 ]; then PHOTOS="$PHOTOS" "$ROOT/services/detection/training/fetch_photos.sh"; fi
 BIN="${GRASPLINE_BIN:-$ROOT/target/release/graspline}"
 
 if [ ! -x "$BIN" ]; then
@@ -60,6 +73,13 @@ done
 for i in $(seq 1 "$HOUSEHOLD_CHUNKS"); do
   s=$((6000 + i)); render "$DATA/train/household_$s" household "$s" 1000 --drill-free 0.15
 done
+for i in $(seq 1 "$PHOTO_CHUNKS"); do
+  s=$((7000 + i)); render "$DATA/train/household_photos_$s" household "$s" 1000 --drill-free 0.15 --photos "$PHOTOS"
+done
+CLOSE=(--photos "$PHOTOS" --focal-px 1066 --distance-m 0.5,1.3)
+for i in $(seq 1 "$CLOSE_CHUNKS"); do
+  s=$((7100 + i)); render "$DATA/train/household_close_$s" household "$s" 1000 --drill-free 0.15 "${CLOSE[@]}"
+done
 render "$DATA/val/random_s7" random 7 300 --lying 0.1
 render "$DATA/val/empty_s3001" train 3001 2500
 render "$DATA/val/empty_s5001" train 5001 2500
@@ -67,4 +87,10 @@ render "$DATA/eval/random_s0" random 0 1000 --lying 0.1
 render "$DATA/eval/paper_all" paper 0 0 --drill all
 render "$DATA/eval/empty_s4001" train 4001 2500
 render "$DATA/eval/household_s1000" household 1000 1000 --drill-free 0.15
+if [ "$PHOTO_CHUNKS" -gt 0 ]; then
+  render "$DATA/eval/household_photos_s1000" household 1000 1000 --drill-free 0.15 --photos "$PHOTOS"
+fi
+if [ "$CLOSE_CHUNKS" -gt 0 ]; then
+  render "$DATA/eval/household_close_s1100" household 1100 500 --drill-free 0.15 "${CLOSE[@]}"
+fi
 echo "dataset ready under $DATA"

@@ -91,6 +91,8 @@ def main():
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--init", default=None, help="optional checkpoint to start from (fine-tuning)")
     ap.add_argument("--empty-frac", type=float, default=0.0, help="fraction of each batch drawn from drill-free frames (hard-negative fine-tuning)")
+    ap.add_argument("--focus", default=None, help="with --focus-frac: train directories whose name contains this (or one of these, comma-separated): fine-tuning on a new kind of frame")
+    ap.add_argument("--focus-frac", type=float, default=0.0, help="fraction of each batch drawn from the --focus directories, the rest from all")
     args = ap.parse_args()
 
     torch.set_num_threads(args.threads)
@@ -141,6 +143,12 @@ def main():
     log.write("\n")
     t0 = time.time()
     empty_idx = np.flatnonzero(np.isnan(boxes[:, 0]))
+    sizes = np.cumsum([0] + [len(a) for a in imgs])
+    focus_idx = np.concatenate([np.arange(sizes[j], sizes[j + 1]) for j, d in enumerate(train_dirs) if args.focus and any(f in os.path.basename(d) for f in args.focus.split(","))] or [np.zeros(0, np.int64)])
+    if args.focus_frac > 0 and len(focus_idx) == 0:
+        sys.exit(f"--focus {args.focus!r} matches no train directory")
+    if args.focus_frac > 0:
+        print(f"[{D.now()}] focus: {len(focus_idx)} frames from directories matching {args.focus!r}, {args.focus_frac:.0%} of each batch", flush=True)
     order = rng.permutation(n)
     pos = 0
     run = {}
@@ -148,10 +156,13 @@ def main():
         if pos + args.batch > n:
             order, pos = rng.permutation(n), 0
         k_empty = int(round(args.batch * args.empty_frac))
-        idx = order[pos : pos + args.batch - k_empty]
-        pos += args.batch - k_empty
+        k_focus = int(round(args.batch * args.focus_frac))
+        idx = order[pos : pos + args.batch - k_empty - k_focus]
+        pos += args.batch - k_empty - k_focus
         if k_empty:
             idx = np.concatenate([idx, rng.choice(empty_idx, k_empty, replace=False)])
+        if k_focus:
+            idx = np.concatenate([idx, rng.choice(focus_idx, k_focus, replace=False)])
         idx = np.sort(idx)
         x = torch.from_numpy(gather(imgs, idx)).permute(0, 3, 1, 2).float() / 255.0
         gt = torch.from_numpy(boxes[idx].copy())

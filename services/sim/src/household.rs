@@ -12,6 +12,7 @@ use rand::Rng;
 
 use crate::colour_camera::ColourCamera;
 use crate::mesh::Mesh;
+use crate::photo::{PhotoLayout, PhotoLibrary};
 use crate::primitives;
 use crate::scenario;
 use crate::scene::{Appearance, PlacedDrill, RichLook, Wall};
@@ -394,4 +395,58 @@ fn random_prop(rng: &mut impl Rng) -> (Mesh, f64) {
             )
         }
     }
+}
+
+/// Paints photographs from `lib` on the walls, floor and table of a scene in the rich look
+/// and on the printed labels of its clutter (packaging); returns the names of those used,
+/// for the ground truth. Draws only from `rng`, so a set rendered with photographs has the
+/// same geometry as one without.
+pub fn photo_surfaces(
+    rng: &mut impl Rng,
+    lib: &PhotoLibrary,
+    look: &mut RichLook,
+    clutter: &mut [Mesh],
+) -> Vec<String> {
+    let mut used = Vec::new();
+    // A photograph `width_m` wide whose top edge is `top_m` up (walls) or anywhere (floors).
+    let mut pick = |rng: &mut dyn rand::RngCore, layout, width_m: (f32, f32), top_m: (f32, f32)| {
+        let photo = lib.get(rng.random_range(0..lib.len()));
+        used.push(photo.name.clone());
+        let width_m = rng.random_range(width_m.0..width_m.1);
+        Pattern::Photo {
+            photo,
+            layout,
+            width_m,
+            origin_m: [
+                rng.random_range(-width_m..0.0),
+                rng.random_range(top_m.0..top_m.1),
+            ],
+            gain: rng.random_range(0.7..1.2),
+        }
+    };
+    // Walls carry a room's worth of things (a photograph 1.5-5 m across), floors and
+    // tables a rug, a board or papers; about half the printed packaging a real print.
+    if rng.random_bool(0.85) {
+        look.walls = pick(rng, PhotoLayout::Plane, (1.5, 5.0), (1.0, 2.5));
+    }
+    if rng.random_bool(0.5) {
+        look.floor = pick(rng, PhotoLayout::Plane, (0.8, 3.0), (-2.0, 2.0));
+    }
+    if rng.random_bool(0.4) {
+        look.table = pick(rng, PhotoLayout::Plane, (0.4, 1.5), (-1.0, 1.0));
+    }
+    for m in clutter {
+        let Some(mp) = &mut m.pattern else { continue };
+        if let Pattern::Label { z_max_m, .. } = mp.pattern
+            && rng.random_bool(0.5)
+        {
+            mp.pattern = pick(
+                rng,
+                PhotoLayout::Wrap,
+                (0.12, 0.5),
+                (z_max_m, z_max_m + 0.05),
+            );
+        }
+    }
+    used
 }

@@ -25,6 +25,7 @@ pub mod drill;
 pub mod household;
 pub mod mesh;
 pub mod noise;
+pub mod photo;
 pub mod primitives;
 pub mod render;
 pub mod scenario;

@@ -18,6 +18,7 @@ use crate::drill::{DrillLoadError, DrillModel, DrillSpec, find_mesh_drills};
 use crate::household;
 use crate::mesh::Mesh;
 use crate::noise::NoiseModel;
+use crate::photo::PhotoLibrary;
 use crate::primitives;
 use crate::scene::{Appearance, PlacedDrill, Posture, Scene, Table, Wall};
 
@@ -121,6 +122,9 @@ pub struct RandomOptions {
     /// Household clutter ([`crate::household::clutter`]), which may touch the drill, instead
     /// of the primitive distractors that keep their distance.
     pub household_clutter: bool,
+    /// Photographs painted on walls, floors, tables and packaging of scenes in the rich look
+    /// ([`household::photo_surfaces`]), for detector training; `None` changes nothing.
+    pub photos: Option<PhotoLibrary>,
 }
 
 impl Default for RandomOptions {
@@ -143,6 +147,7 @@ impl Default for RandomOptions {
             table_probability: 0.0,
             rich_look: false,
             household_clutter: false,
+            photos: None,
         }
     }
 }
@@ -311,6 +316,18 @@ impl RandomScenes {
                     }
                     scene.params.insert("look".into(), "rich".into());
                 }
+                if let (Some(lib), Some(look)) = (&o.photos, scene.look.as_mut()) {
+                    let mut photo_rng = Pcg64::seed_from_u64(
+                        o.seed ^ (index as u64).wrapping_mul(0xD1B5_4A32_D192_ED03) ^ PHOTO_SALT,
+                    );
+                    let used = household::photo_surfaces(
+                        &mut photo_rng,
+                        lib,
+                        look,
+                        &mut scene.distractors,
+                    );
+                    scene.params.insert("photos".into(), used.into());
+                }
                 if o.household_clutter {
                     scene.params.insert("clutter".into(), "household".into());
                 }
@@ -329,6 +346,7 @@ impl RandomScenes {
 }
 
 const LOOK_SALT: u64 = 0x6C6F_6F6B_5F72_6963;
+const PHOTO_SALT: u64 = 0x7068_6F74_6F73_2121;
 
 fn params(v: serde_json::Value) -> serde_json::Map<String, serde_json::Value> {
     match v {

@@ -8,6 +8,8 @@
 
 use nalgebra::Point3;
 
+use crate::photo::{Photo, PhotoLayout};
+
 /// How a surface's base colour varies over it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Pattern {
@@ -36,6 +38,15 @@ pub enum Pattern {
         /// Height of one row of print.
         row_m: f32,
         seed: u32,
+    },
+    /// A photograph `width_m` wide, its corner at `origin_m` of the layout's coordinates,
+    /// its brightness scaled by `gain` (see [`crate::photo`]).
+    Photo {
+        photo: &'static Photo,
+        layout: PhotoLayout,
+        width_m: f32,
+        origin_m: [f32; 2],
+        gain: f32,
     },
 }
 
@@ -102,6 +113,13 @@ impl Pattern {
                     && hash1(row, seed.wrapping_add(band as u32)) < 0.7;
                 if printed { ink } else { bands[band] }
             }
+            Pattern::Photo {
+                photo,
+                layout,
+                width_m,
+                origin_m,
+                gain,
+            } => photo.colour(q, layout, width_m, origin_m, gain),
         }
     }
 }

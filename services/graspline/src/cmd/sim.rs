@@ -8,6 +8,7 @@ use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use graspline_framedir::{FrameDir, FrameDirWriter, GroundTruth, RgbdImage};
 use graspline_sim::drill::{DrillSpec, default_drills_dir, find_mesh_drills};
+use graspline_sim::photo::PhotoLibrary;
 use graspline_sim::scenario::{self, RandomOptions, RandomScenes};
 use graspline_sim::scene::PlacedDrill;
 use graspline_sim::{NoiseModel, Posture, Scene, Simulator};
@@ -67,6 +68,32 @@ pub struct ScenarioArgs {
     /// train, else 0).
     #[arg(long, value_parser = fraction)]
     pub drill_free: Option<f64>,
+    /// Directory of photographs (PNG/JPEG) to paint on the walls, floors, tables and
+    /// packaging of household scenes, for detector training (fetch them with
+    /// services/detection/training/fetch_photos.sh). The scenes' geometry is unchanged.
+    #[arg(long, value_name = "DIR")]
+    pub photos: Option<PathBuf>,
+    /// Focal length of the simulated camera in pixels (fx = fy; VGA, principal point at the
+    /// centre); default 525 (a Kinect). 1066 is the narrow lens of the YCB-Video camera,
+    /// 615 a RealSense D4xx colour camera at 640x480.
+    #[arg(long, value_name = "PX")]
+    pub focal_px: Option<f64>,
+    /// How far random/train/household drills are from the camera, `MIN,MAX` metres
+    /// (default 0.4,1.5; household 0.3,1.5).
+    #[arg(long, value_parser = distance_range, value_name = "MIN,MAX")]
+    pub distance_m: Option<(f64, f64)>,
+}
+
+fn distance_range(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("{s:?}: give MIN,MAX with 0.2 <= MIN <= MAX <= 5 metres");
+    let (lo, hi) = s.split_once(',').ok_or_else(bad)?;
+    let (lo, hi): (f64, f64) = (
+        lo.trim().parse().map_err(|_| bad())?,
+        hi.trim().parse().map_err(|_| bad())?,
+    );
+    ((0.2..=5.0).contains(&lo) && (lo..=5.0).contains(&hi))
+        .then_some((lo, hi))
+        .ok_or_else(bad)
 }
 
 fn pitch_range(s: &str) -> Result<(f64, f64), String> {
@@ -97,7 +124,25 @@ impl ScenarioArgs {
                 "--pitch-deg, --table and --drill-free apply to --scenario random|train|household, not to {what}"
             );
         }
+        if self.photos.is_some() {
+            anyhow::bail!("--photos applies to --scenario household, not to {what}");
+        }
+        if self.focal_px.is_some() || self.distance_m.is_some() {
+            anyhow::bail!("--focal-px and --distance-m apply to random-like scenes, not to {what}");
+        }
         Ok(())
+    }
+
+    /// The simulated camera: the default one, with `--focal-px` when given.
+    pub fn intrinsics(&self) -> anyhow::Result<CameraIntrinsics> {
+        let mut k = CameraIntrinsics::default();
+        if let Some(f) = self.focal_px {
+            if !(f.is_finite() && (100.0..=5000.0).contains(&f)) {
+                bail!("--focal-px {f}: a focal length in [100, 5000] pixels");
+            }
+            (k.fx, k.fy) = (f, f);
+        }
+        Ok(k)
     }
 
     /// The options of a random-like set (random, train, household).
@@ -108,8 +153,18 @@ impl ScenarioArgs {
         };
         let train = self.scenario == ScenarioKind::Train;
         let household = self.scenario == ScenarioKind::Household;
+        let photos = match &self.photos {
+            None => None,
+            Some(_) if !household => bail!("--photos applies to --scenario household only"),
+            Some(dir) => Some(
+                PhotoLibrary::load_dir(dir)
+                    .with_context(|| format!("loading --photos {}", dir.display()))?,
+            ),
+        };
         Ok(RandomOptions {
+            photos,
             pitch_down_deg: self.pitch_deg.unwrap_or(base.pitch_down_deg),
+            distance_m: self.distance_m.unwrap_or(base.distance_m),
             table_probability: self.table.unwrap_or(base.table_probability),
             seed: self.seed,
             intrinsics: k,
@@ -180,7 +235,7 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
         .out
         .as_deref()
         .expect("clap requires --out without --preview");
-    let k = CameraIntrinsics::default();
+    let k = args.scenes.intrinsics()?;
     let mut sim = Simulator::new(k);
     let mut writer =
         FrameDirWriter::create(out, &k).with_context(|| format!("creating {}", out.display()))?;
