@@ -26,7 +26,7 @@ prefix="$dest/opt/graspline"
 staging=0
 [[ -n "$dest" ]] && staging=1
 
-bins=(camera-ingest detector grasp-estimator arm-controller sim-camera graspline)
+bins=(camera-ingest detector grasp-estimator arm-controller recorder sim-camera graspline)
 for b in "${bins[@]}"; do
     [[ -x "$bin_dir/$b" ]] || { echo "install.sh: $bin_dir/$b missing: cargo build --release --workspace" >&2; exit 1; }
 done

@@ -9,13 +9,14 @@ pub mod harness {
 
     use serde_json::Value;
 
-    pub const BINS: [&str; 6] = [
+    pub const BINS: [&str; 7] = [
         "graspline",
         "sim-camera",
         "camera-ingest",
         "detector",
         "grasp-estimator",
         "arm-controller",
+        "recorder",
     ];
 
     /// target/<profile>/, where the workspace's binaries are.

@@ -237,7 +237,7 @@ pub(crate) fn run(node: &Node, opts: &RunOptions, cmd: &str) -> anyhow::Result<I
                 i.wait_for_subscribers(
                     node,
                     &mut watchdog,
-                    opts.transport.frame_subscribers,
+                    opts.camera.expect_subscribers,
                     Duration::from_secs_f64(opts.camera.wait_for_subscribers_s),
                 )
             } else {

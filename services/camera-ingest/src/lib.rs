@@ -44,9 +44,14 @@ pub struct CameraConfig {
     /// The camera's calibration, replacing the intrinsics a source reports (e.g. a driver
     /// that only knows the factory values). Its width and height must match the frames.
     pub intrinsics: Option<CameraIntrinsics>,
-    /// Before the first frame, wait up to this long for `[transport] frame_subscribers`
-    /// subscribers (detector, grasp estimator), so that no frame goes to nobody. 0: don't.
+    /// Before the first frame, wait up to this long for `expect_subscribers` frame
+    /// subscribers, so that no frame goes to nobody. 0: don't.
     pub wait_for_subscribers_s: f64,
+    /// Frame subscribers to wait for: 2 (detector, grasp estimator); `graspline run
+    /// --record` asks for 3 (and the recorder). At most `[transport] frame_subscribers`.
+    pub expect_subscribers: usize,
+    /// Speed of an `mcap:` replay against its recorded rate (2 = twice as fast).
+    pub replay_speed: f64,
     /// A driver frame whose `capture_time_ns` is further than this from camera-ingest's own
     /// `CLOCK_MONOTONIC` when it arrives (older, or in the future) is refused and counted
     /// (`bad_capture_time`): a driver stamping another clock would otherwise make every
@@ -62,6 +67,8 @@ impl Default for CameraConfig {
             dir_loop: true,
             intrinsics: None,
             wait_for_subscribers_s: 5.0,
+            expect_subscribers: 2,
+            replay_speed: 1.0,
             max_capture_skew_ms: 500.0,
         }
     }
@@ -89,6 +96,16 @@ impl CameraConfig {
         }
         if let Err(e) = self.source.parse::<SourceSpec>() {
             p.push(e);
+        }
+        if !(1..=16).contains(&self.expect_subscribers) {
+            p.push(format!(
+                "expect_subscribers = {}: 1..=16 (and at most [transport] frame_subscribers)",
+                self.expect_subscribers
+            ));
+        }
+        let r = self.replay_speed;
+        if !(r.is_finite() && r > 0.0 && r <= 100.0) {
+            p.push(format!("replay_speed = {r}: a factor in (0, 100]"));
         }
         if let Some(k) = &self.intrinsics
             && let Err(e) = k.validate()
@@ -344,7 +361,7 @@ fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::R
     // systemd's watchdog (Type=notify): the loop wakes at least this often to ping.
     let mut watchdog = graspline_node::Watchdog::from_env();
     let _watchdog_wake = watchdog.attach(&ws)?;
-    let fps = opts.camera.fps;
+    let fps = src.fps(&opts.camera);
     let tick = ws
         .attach_interval(Duration::from_secs_f64(1.0 / fps))
         .map_err(|e| TransportError::WaitSet(e.to_string()))?;
@@ -353,7 +370,7 @@ fn run_timed(node: &Node, opts: &RunOptions, src: &mut TimedSource) -> anyhow::R
         && ingest.wait_for_subscribers(
             node,
             &mut watchdog,
-            opts.transport.frame_subscribers,
+            opts.camera.expect_subscribers,
             Duration::from_secs_f64(opts.camera.wait_for_subscribers_s),
         ) == Waited::Stop
     {

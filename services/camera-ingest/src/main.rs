@@ -15,9 +15,15 @@ use graspline_node::{CommonArgs, ConfigFile};
 struct Args {
     #[command(flatten)]
     common: CommonArgs,
-    /// `sim`, `dir:PATH` or `driver:CMD` (default: `[camera] source`).
+    /// `sim`, `dir:PATH`, `mcap:FILE` or `driver:CMD` (default: `[camera] source`).
     #[arg(long)]
     source: Option<SourceSpec>,
+    /// Overrides `[camera] expect_subscribers` (3 with a recorder).
+    #[arg(long)]
+    expect_subscribers: Option<usize>,
+    /// Overrides `[camera] replay_speed` (an `mcap:` source).
+    #[arg(long)]
+    replay_speed: Option<f64>,
     /// Frames per second (default: `[camera] fps`).
     #[arg(long)]
     fps: Option<f64>,
@@ -37,7 +43,20 @@ fn main_run(args: Args) -> anyhow::Result<()> {
         // The source in effect is what gets checked.
         camera.source = s.to_string();
     }
+    if let Some(n) = args.expect_subscribers {
+        camera.expect_subscribers = n;
+    }
+    if let Some(r) = args.replay_speed {
+        camera.replay_speed = r;
+    }
     camera.validate().map_err(anyhow::Error::msg)?;
+    if camera.expect_subscribers > transport.frame_subscribers {
+        anyhow::bail!(
+            "[camera] expect_subscribers = {} but [transport] frame_subscribers = {}",
+            camera.expect_subscribers,
+            transport.frame_subscribers
+        );
+    }
     let source: SourceSpec = camera.source.parse().map_err(anyhow::Error::msg)?;
     if args.common.check_config {
         check_source(&source, &args.common)?;
@@ -74,6 +93,14 @@ fn check_source(source: &SourceSpec, common: &CommonArgs) -> anyhow::Result<()> 
                 let err = String::from_utf8_lossy(&out.stderr);
                 let msg = graspline_node::log_message(err.lines().last().unwrap_or(""));
                 anyhow::bail!("sim-camera: {msg}");
+            }
+        }
+        SourceSpec::Mcap(p) => {
+            let channels = graspline_recording::Recording::open(p)
+                .and_then(|r| r.channels())
+                .map_err(|e| anyhow::anyhow!("[camera] source mcap:{}: {e}", p.display()))?;
+            if !channels.contains_key(graspline_recording::topic::FRAME) {
+                anyhow::bail!("[camera] source mcap:{}: no frames recorded", p.display());
             }
         }
         SourceSpec::Driver(_) => {}

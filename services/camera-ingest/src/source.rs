@@ -3,18 +3,22 @@ use std::path::PathBuf;
 use std::str::FromStr;
 
 use graspline_framedir::FrameDir;
+use graspline_recording::{FrameRecord, RecordedFrame, Recording};
 use shared_types::CameraIntrinsics;
 use shared_types::messages::{FrameTruth, MAX_HEIGHT, MAX_WIDTH};
 
 use crate::CameraConfig;
 
-/// Where frames come from: `sim`, `dir:PATH` or `driver:CMD`.
+/// Where frames come from: `sim`, `dir:PATH`, `mcap:FILE` or `driver:CMD`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum SourceSpec {
     /// The synthetic camera: the `sim-camera` driver beside this executable (camera-ingest
     /// itself carries no simulator).
     Sim,
     Dir(PathBuf),
+    /// A recording (`graspline run --record`), replayed at its recorded rate times
+    /// `[camera] replay_speed`, frame for frame as recorded.
+    Mcap(PathBuf),
     Driver(String),
 }
 
@@ -24,7 +28,7 @@ impl SourceSpec {
     pub fn is_simulated(&self) -> bool {
         match self {
             Self::Sim => true,
-            Self::Dir(_) => false,
+            Self::Dir(_) | Self::Mcap(_) => false,
             Self::Driver(cmd) => cmd
                 .split_whitespace()
                 .next()
@@ -40,11 +44,13 @@ impl FromStr for SourceSpec {
             Ok(Self::Sim)
         } else if let Some(p) = s.strip_prefix("dir:").filter(|p| !p.is_empty()) {
             Ok(Self::Dir(p.into()))
+        } else if let Some(p) = s.strip_prefix("mcap:").filter(|p| !p.is_empty()) {
+            Ok(Self::Mcap(p.into()))
         } else if let Some(c) = s.strip_prefix("driver:").filter(|c| !c.trim().is_empty()) {
             Ok(Self::Driver(c.into()))
         } else {
             Err(format!(
-                "source {s:?}: expected `sim`, `dir:PATH` or `driver:CMD`"
+                "source {s:?}: expected `sim`, `dir:PATH`, `mcap:FILE` or `driver:CMD`"
             ))
         }
     }
@@ -55,6 +61,7 @@ impl fmt::Display for SourceSpec {
         match self {
             Self::Sim => f.write_str("sim"),
             Self::Dir(p) => write!(f, "dir:{}", p.display()),
+            Self::Mcap(p) => write!(f, "mcap:{}", p.display()),
             Self::Driver(c) => write!(f, "driver:{c}"),
         }
     }
@@ -69,6 +76,10 @@ pub enum SourceError {
     EmptyDir(PathBuf),
     #[error("a driver source (and `sim`, the sim-camera driver) is not paced by camera-ingest")]
     NotTimed,
+    #[error("recording: {0}")]
+    Recording(#[from] graspline_recording::RecordingError),
+    #[error("recording {0} has no frames")]
+    EmptyRecording(PathBuf),
     /// Frames larger than the frame service carries (every reader would refuse them).
     #[error(
         "frame directory {dir}: frames of {width}x{height} are outside the frame service's \
@@ -89,7 +100,7 @@ pub struct SourceFrame<'a> {
     pub truth: FrameTruth,
 }
 
-/// A source that camera-ingest paces itself (`dir:`).
+/// A source that camera-ingest paces itself (`dir:`, `mcap:`).
 pub enum TimedSource {
     Dir {
         dir: FrameDir,
@@ -99,6 +110,76 @@ pub enum TimedSource {
         rgb: Vec<u8>,
         depth: Vec<u16>,
     },
+    /// Decoded ahead by a reader thread (a recording is one memory-mapped file: its
+    /// frames iterator borrows it, so the thread owns both).
+    Mcap {
+        frames:
+            crossbeam_channel::Receiver<Result<RecordedFrame, graspline_recording::RecordingError>>,
+        count: usize,
+        recorded_fps: f64,
+        intrinsics: CameraIntrinsics,
+        current: Option<RecordedFrame>,
+    },
+}
+
+/// Frames the reader thread of an `mcap:` source decodes ahead.
+const MCAP_READ_AHEAD: usize = 2;
+
+fn open_mcap(path: &std::path::Path) -> Result<TimedSource, SourceError> {
+    let rec = Recording::open(path)?;
+    let channels = rec.channels()?;
+    let count = channels
+        .get(graspline_recording::topic::FRAME)
+        .map_or(0, |c| c.messages as usize);
+    let headers: Vec<FrameRecord> = rec.records(graspline_recording::topic::FRAME)?;
+    let (Some(first), Some(last)) = (headers.first(), headers.last()) else {
+        return Err(SourceError::EmptyRecording(path.to_owned()));
+    };
+    let k = CameraIntrinsics::from(&first.intrinsics);
+    if !(1..=MAX_WIDTH).contains(&k.width) || !(1..=MAX_HEIGHT).contains(&k.height) {
+        return Err(SourceError::FrameSize {
+            dir: path.to_owned(),
+            width: k.width,
+            height: k.height,
+        });
+    }
+    let span_s = last.capture_time_ns.saturating_sub(first.capture_time_ns) as f64 * 1e-9;
+    // One frame, or frames without times: 30 fps.
+    let recorded_fps = if count > 1 && span_s > 0.0 {
+        (count - 1) as f64 / span_s
+    } else {
+        30.0
+    };
+    let (tx, rx) = crossbeam_channel::bounded(MCAP_READ_AHEAD);
+    std::thread::Builder::new()
+        .name("mcap-reader".into())
+        .spawn(move || {
+            let frames = match rec.frames() {
+                Ok(f) => f,
+                Err(e) => {
+                    let _ = tx.send(Err(e));
+                    return;
+                }
+            };
+            for f in frames {
+                if tx.send(f).is_err() {
+                    return;
+                }
+            }
+        })
+        .map_err(|e| {
+            SourceError::Recording(graspline_recording::RecordingError::Io {
+                path: path.to_owned(),
+                source: e,
+            })
+        })?;
+    Ok(TimedSource::Mcap {
+        frames: rx,
+        count,
+        recorded_fps,
+        intrinsics: k,
+        current: None,
+    })
 }
 
 impl TimedSource {
@@ -128,6 +209,7 @@ impl TimedSource {
                     depth: Vec::new(),
                 })
             }
+            SourceSpec::Mcap(p) => open_mcap(p),
             SourceSpec::Sim | SourceSpec::Driver(_) => Err(SourceError::NotTimed),
         }
     }
@@ -136,12 +218,23 @@ impl TimedSource {
     pub fn frames_per_pass(&self) -> usize {
         match self {
             Self::Dir { dir, .. } => dir.len(),
+            Self::Mcap { count, .. } => *count,
         }
     }
 
     pub fn intrinsics(&self) -> CameraIntrinsics {
         match self {
             Self::Dir { dir, .. } => *dir.intrinsics(),
+            Self::Mcap { intrinsics, .. } => *intrinsics,
+        }
+    }
+
+    /// The rate frames are sent at: `[camera] fps` for a directory; a recording's own rate
+    /// times `replay_speed` (at most 1000 fps).
+    pub fn fps(&self, cfg: &CameraConfig) -> f64 {
+        match self {
+            Self::Dir { .. } => cfg.fps,
+            Self::Mcap { recorded_fps, .. } => (recorded_fps * cfg.replay_speed).min(1000.0),
         }
     }
 
@@ -179,6 +272,42 @@ impl TimedSource {
                     seq: s,
                     rgb,
                     depth,
+                    truth,
+                }))
+            }
+            Self::Mcap {
+                frames,
+                intrinsics,
+                current,
+                ..
+            } => {
+                let Ok(f) = frames.recv() else {
+                    return Ok(None);
+                };
+                let f = f?;
+                if CameraIntrinsics::from(&f.record.intrinsics) != *intrinsics {
+                    return Err(SourceError::Recording(
+                        graspline_recording::RecordingError::Malformed {
+                            path: "mcap source".into(),
+                            reason: format!(
+                                "frame {} has other intrinsics than the first frame",
+                                f.record.frame_id
+                            ),
+                        },
+                    ));
+                }
+                let f = current.insert(f);
+                // A recording's truth is carried for the error report; like a directory's
+                // label it never allows oracle boxes.
+                let truth = f.record.truth.map_or(FrameTruth::NONE, |t| {
+                    let mut m = t.to_truth(0);
+                    m.simulated = 0;
+                    m
+                });
+                Ok(Some(SourceFrame {
+                    seq: f.record.source_seq,
+                    rgb: &f.rgb,
+                    depth: &f.depth,
                     truth,
                 }))
             }

@@ -34,6 +34,9 @@ pub enum Command {
     /// Per frame of a frame directory: an overlay PNG (detector boxes, truth, grasp, outcome),
     /// the box's points as a PLY coloured by the estimator's roles, and a summary.json.
     Inspect(cmd::inspect::InspectArgs),
+    /// A recording (`graspline run --record`) to a frame directory, or a frame directory to
+    /// a recording.
+    Convert(cmd::convert::ConvertArgs),
     /// The streaming pipeline: camera-ingest, detector, grasp-estimator and arm-controller
     /// as supervised processes over iceoryx2 shared memory. No arguments: the demo.
     Run(RunArgs),
@@ -54,6 +57,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(args) => cmd::bench::run(&args),
         Command::DetectEval(args) => cmd::detect_eval::run(&args),
         Command::Inspect(args) => cmd::inspect::run(&args),
+        Command::Convert(args) => cmd::convert::run(&args),
         Command::Chaos(args) => cmd::chaos::run(&args),
     }
 }

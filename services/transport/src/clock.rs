@@ -12,6 +12,15 @@ pub fn monotonic_ns() -> u64 {
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
+/// The wall clock (`CLOCK_REALTIME`) minus `CLOCK_MONOTONIC`, nanoseconds: what a
+/// recording adds to the pipeline's times so that viewers show the date and time.
+pub fn wall_minus_monotonic_ns() -> i64 {
+    let wall = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as i64);
+    wall - monotonic_ns() as i64
+}
+
 /// `later - earlier` in nanoseconds; `None` when either stamp is missing (0) or `later` is
 /// before `earlier` (the stamps are not on one clock).
 pub fn elapsed_ns(earlier_ns: u64, later_ns: u64) -> Option<u64> {

@@ -33,7 +33,7 @@ pub struct TransportConfig {
     /// Where iceoryx2 keeps its node and service records (one subdirectory per instance).
     /// Must be shared by all processes: no systemd `PrivateTmp` when it is under /tmp.
     pub root_dir: String,
-    /// Subscribers a frame service admits (detector + grasp estimator). Each one costs
+    /// Subscribers a frame service admits (detector + grasp estimator + a recorder). Each one costs
     /// `frame_bytes * (1 + frame_max_borrowed)` of shared memory per publisher.
     pub frame_subscribers: usize,
     /// Frame samples one subscriber may hold at once. The grasp estimator holds a frame
@@ -50,7 +50,7 @@ impl Default for TransportConfig {
         Self {
             instance: "graspline".into(),
             root_dir: "/tmp/graspline-iox2".into(),
-            frame_subscribers: 2,
+            frame_subscribers: 3,
             frame_max_borrowed: 3,
             frame_loans: 1,
             message_buffer: 4,

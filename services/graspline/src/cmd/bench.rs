@@ -393,6 +393,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         print_pose_interval_s: 0.0,
         arm_stdout: StdoutMode::Piped,
         arm_stops_at_frames: false,
+        record: None,
+        replay_speed: None,
     };
     eprintln!(
         "bench: {} fps for {} s ({frames_total} frames), boxes {boxes}, instance {instance}",

@@ -1,5 +1,6 @@
 pub mod bench;
 pub mod chaos;
+pub mod convert;
 pub mod detect_eval;
 pub mod eval;
 pub mod inspect;

@@ -33,8 +33,9 @@ pub enum Boxes {
 
 #[derive(Debug, Clone, Args)]
 pub struct RunArgs {
-    /// `sim` (synthetic camera), `dir:PATH` (frame directory) or `driver:CMD` (a camera
-    /// driver process; see deploy/README.md). Default: `[camera] source` or `sim`.
+    /// `sim` (synthetic camera), `dir:PATH` (frame directory), `mcap:FILE` (a recording,
+    /// replayed) or `driver:CMD` (a camera driver process; see deploy/README.md). Default:
+    /// `[camera] source` or `sim`.
     #[arg(long)]
     pub source: Option<String>,
     /// Frames per second of the sim and dir sources.
@@ -64,6 +65,18 @@ pub struct RunArgs {
     /// Seconds between pose lines on screen (0: none).
     #[arg(long, default_value_t = 1.0)]
     pub print_pose_interval_s: f64,
+    /// Record frames, detections and poses to this MCAP file (a fifth process, `recorder`;
+    /// `[recorder]` configures it). Open it in Foxglove or Rerun; replay it with
+    /// `--source mcap:FILE`.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
+    /// Record every N-th frame only (overrides `[recorder] every`).
+    #[arg(long, value_name = "N", requires = "record")]
+    pub record_every: Option<u64>,
+    /// Replay an `mcap:` source this many times faster than recorded (overrides
+    /// `[camera] replay_speed`).
+    #[arg(long)]
+    pub replay_speed: Option<f64>,
 }
 
 /// The four stages, in start order.
@@ -460,12 +473,18 @@ pub struct PipelinePlan {
     pub arm_stdout: StdoutMode,
     /// Whether the arm controller stops by itself after `frames` poses.
     pub arm_stops_at_frames: bool,
+    /// A recorder stage writing this file, recording every N-th frame when given.
+    pub record: Option<(PathBuf, Option<u64>)>,
+    /// `--replay-speed` of an `mcap:` source.
+    pub replay_speed: Option<f64>,
 }
 
 impl PipelinePlan {
     pub fn specs(&self) -> anyhow::Result<Vec<StageSpec>> {
         let mut specs = Vec::new();
-        for name in STAGES {
+        // The recorder starts first and so stops last: it keeps the last poses too.
+        let recorder = self.record.as_ref().map(|_| "recorder");
+        for name in recorder.into_iter().chain(STAGES) {
             let program = self.bin_dir.join(name);
             if !program.is_file() {
                 bail!(
@@ -498,8 +517,21 @@ impl PipelinePlan {
                     if let Some(n) = self.frames {
                         args.extend(["--frames".into(), n.to_string().into()]);
                     }
+                    if self.record.is_some() {
+                        args.extend(["--expect-subscribers".into(), "3".into()]);
+                    }
+                    if let Some(r) = self.replay_speed {
+                        args.extend(["--replay-speed".into(), r.to_string().into()]);
+                    }
                 }
                 "detector" => args.extend(["--boxes".into(), self.boxes.into()]),
+                "recorder" => {
+                    let (out, every) = self.record.as_ref().expect("only with a recording");
+                    args.extend(["--out".into(), out.clone().into_os_string()]);
+                    if let Some(n) = every {
+                        args.extend(["--every".into(), n.to_string().into()]);
+                    }
+                }
                 "arm-controller" => {
                     stdout = self.arm_stdout;
                     if let Some(p) = &self.poses_out {
@@ -624,6 +656,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         print_pose_interval_s: args.print_pose_interval_s,
         arm_stdout: StdoutMode::Inherit,
         arm_stops_at_frames: true,
+        record: args.record.clone().map(|p| (p, args.record_every)),
+        replay_speed: args.replay_speed,
     };
     eprintln!(
         "graspline run: source {source}, boxes {boxes}, instance {} (Ctrl-C stops)",

@@ -1,0 +1,270 @@
+//! `recorder`: keeps what the pipeline saw and decided, in an MCAP file.
+//!
+//! It subscribes to frames, detections and poses like any other stage and never publishes,
+//! so the pipeline runs the same with it or without it:
+//! - **It never holds the camera up.** A frame sample is copied out of shared memory into
+//!   a buffer of a fixed pool and released at once; encoding, compression and the disk are
+//!   a writer thread's business, behind a bounded queue. When the pool is empty (the disk
+//!   or the compressor is behind) the frame is not recorded and counted
+//!   (`frames_dropped`): the camera's samples are never kept waiting for the disk.
+//! - **Decimation** (`[recorder] every`): only frames whose id is a multiple of it are
+//!   kept; every detection and pose is (they are small).
+//! - **Compression** (`[recorder] compression`): zstd level 1 by default (about 2x on depth
+//!   at about 200 MB/s here), lz4 or none; see `graspline_recording::Compression`.
+//!
+//! The file's channels and frames are documented in `graspline_recording`.
+
+use std::path::Path;
+use std::time::Duration;
+
+use crossbeam_channel::{Receiver, Sender, TryRecvError, bounded};
+use graspline_recording::{Compression, RecordingWriter, WriterStats};
+use graspline_transport::{
+    CallbackProgression, FrameSubscriber, MsgSubscriber, Node, TransportError, clock, drain,
+    service, waitset,
+};
+use serde::{Deserialize, Serialize};
+use shared_types::messages::{Detections, GraspPose, Pose3, RgbdFrame};
+
+/// The `[recorder]` section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RecorderConfig {
+    /// Record every this-many-th frame (by frame id); detections and poses are all kept.
+    pub every: u64,
+    /// `zstd` (level 1), `zstd:LEVEL`, `lz4` or `none`.
+    pub compression: String,
+    /// Frames that may wait for the writer thread (each a frame-sized buffer, allocated once).
+    pub queue_frames: usize,
+}
+
+impl Default for RecorderConfig {
+    fn default() -> Self {
+        Self {
+            every: 1,
+            compression: "zstd".into(),
+            queue_frames: 8,
+        }
+    }
+}
+
+impl RecorderConfig {
+    pub fn validate(&self) -> Result<Compression, String> {
+        let mut p = Vec::new();
+        if self.every == 0 {
+            p.push("every = 0: record every N-th frame with N >= 1".to_string());
+        }
+        if !(1..=256).contains(&self.queue_frames) {
+            p.push(format!("queue_frames = {}: use 1..=256", self.queue_frames));
+        }
+        let c = self.compression.parse::<Compression>();
+        if let Err(e) = &c {
+            p.push(e.clone());
+        }
+        match (p.is_empty(), c) {
+            (true, Ok(c)) => Ok(c),
+            _ => Err(format!("[recorder] {}", p.join("; "))),
+        }
+    }
+}
+
+/// Counters written at exit.
+#[derive(Debug, Default, Clone, Serialize)]
+pub struct RecorderStats {
+    pub frames_received: u64,
+    pub frames_recorded: u64,
+    /// Left out by `every`.
+    pub frames_decimated: u64,
+    /// Not recorded because the writer was behind (its queue full).
+    pub frames_dropped: u64,
+    pub detections: u64,
+    pub poses: u64,
+    /// Detections and poses not recorded because the writer's queue was full.
+    pub messages_dropped: u64,
+    pub writer: WriterStats,
+    pub file_bytes: u64,
+    /// The first write error, after which nothing more was written.
+    pub write_error: Option<String>,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecorderError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    #[error("{0}")]
+    Config(String),
+    #[error(transparent)]
+    Recording(#[from] graspline_recording::RecordingError),
+}
+
+/// A frame copied out of shared memory.
+struct FrameBuf {
+    header: RgbdFrame,
+    rgb: Vec<u8>,
+    depth: Vec<u16>,
+}
+
+enum Item {
+    Frame(FrameBuf),
+    Detections(Detections),
+    Pose(GraspPose, u64),
+}
+
+/// The writer thread: writes items until the channel closes, hands frame buffers back.
+fn write_loop(
+    mut w: RecordingWriter,
+    items: Receiver<Item>,
+    free: Sender<FrameBuf>,
+) -> (WriterStats, Option<String>) {
+    let mut error: Option<String> = None;
+    for item in items {
+        let r = match (&error, &item) {
+            (Some(_), _) => Ok(()),
+            (None, Item::Frame(f)) => w.frame(&f.header, &f.rgb, &f.depth),
+            (None, Item::Detections(d)) => w.detections(d),
+            (None, Item::Pose(p, t)) => w.pose(p, *t),
+        };
+        if let Err(e) = r {
+            tracing::error!("recording stopped: {e}");
+            error = Some(e.to_string());
+        }
+        if let Item::Frame(f) = item {
+            let _ = free.try_send(f);
+        }
+    }
+    let stats = w.stats;
+    if error.is_none()
+        && let Err(e) = w.finish()
+    {
+        tracing::error!("finishing the recording: {e}");
+        error = Some(e.to_string());
+    }
+    (stats, error)
+}
+
+/// Records until SIGINT / SIGTERM into `out`, with the camera mount `base_from_camera`.
+pub fn run(
+    node: &Node,
+    cfg: &RecorderConfig,
+    out: &Path,
+    base_from_camera: Pose3,
+) -> Result<RecorderStats, RecorderError> {
+    let compression = cfg.validate().map_err(RecorderError::Config)?;
+    let wall_offset_ns = clock::wall_minus_monotonic_ns();
+    let writer = RecordingWriter::create(out, compression, wall_offset_ns, base_from_camera)?;
+    let frames: FrameSubscriber = node.frame_subscriber(service::FRAMES)?;
+    let detections: MsgSubscriber<Detections> = node.subscriber(service::DETECTIONS)?;
+    let poses: MsgSubscriber<GraspPose> = node.subscriber(service::POSES)?;
+    // Frames and small messages share one queue, so the file keeps their arrival order;
+    // its length bounds the frames waiting (the pool), the rest is headroom for the small.
+    let (tx, rx) = bounded::<Item>(cfg.queue_frames * 4);
+    let (free_tx, free_rx) = bounded::<FrameBuf>(cfg.queue_frames);
+    let mut allocated = 0usize;
+    let thread = std::thread::Builder::new()
+        .name("mcap-writer".into())
+        .spawn(move || write_loop(writer, rx, free_tx))
+        .map_err(|e| RecorderError::Config(format!("starting the writer thread: {e}")))?;
+    let mut stats = RecorderStats::default();
+    let ws = waitset()?;
+    let mut watchdog = graspline_node::Watchdog::from_env();
+    let _watchdog_wake = watchdog.attach(&ws)?;
+    let attach = |e: graspline_transport::iceoryx2::waitset::WaitSetAttachmentError| {
+        TransportError::WaitSet(e.to_string())
+    };
+    let _g_frames = ws.attach_notification(frames.listener()).map_err(attach)?;
+    let _g_det = ws
+        .attach_notification(detections.listener())
+        .map_err(attach)?;
+    let _g_poses = ws.attach_notification(poses.listener()).map_err(attach)?;
+    tracing::info!(out = %out.display(), every = cfg.every, compression = %cfg.compression, "recorder ready");
+    watchdog.ready();
+    let mut take = |stats: &mut RecorderStats| -> Result<(), TransportError> {
+        while let Some(s) = frames.receive()? {
+            stats.frames_received += 1;
+            let h = *s.user_header();
+            if h.frame_id % cfg.every != 0 {
+                stats.frames_decimated += 1;
+                continue;
+            }
+            let (Ok(rgb), Ok(depth)) = (h.rgb(s.payload()), h.depth(s.payload())) else {
+                // A malformed frame: the estimator reports it; nothing to keep.
+                continue;
+            };
+            let buf = match free_rx.try_recv() {
+                Ok(b) => Some(b),
+                Err(TryRecvError::Empty) if allocated < cfg.queue_frames => {
+                    allocated += 1;
+                    Some(FrameBuf {
+                        header: h,
+                        rgb: Vec::new(),
+                        depth: Vec::new(),
+                    })
+                }
+                Err(_) => None,
+            };
+            let Some(mut b) = buf else {
+                stats.frames_dropped += 1;
+                continue;
+            };
+            b.header = h;
+            b.rgb.clear();
+            b.rgb.extend_from_slice(rgb);
+            b.depth.clear();
+            b.depth.extend_from_slice(depth);
+            drop(s);
+            match tx.try_send(Item::Frame(b)) {
+                Ok(()) => stats.frames_recorded += 1,
+                Err(_) => stats.frames_dropped += 1,
+            }
+        }
+        while let Some(d) = detections.receive()? {
+            stats.detections += 1;
+            if tx.try_send(Item::Detections(d)).is_err() {
+                stats.messages_dropped += 1;
+            }
+        }
+        while let Some(p) = poses.receive()? {
+            stats.poses += 1;
+            if tx.try_send(Item::Pose(p, clock::monotonic_ns())).is_err() {
+                stats.messages_dropped += 1;
+            }
+        }
+        Ok(())
+    };
+    loop {
+        watchdog.tick();
+        let r = ws
+            .wait_and_process_once(|_| CallbackProgression::Continue)
+            .map_err(|e| TransportError::WaitSet(e.to_string()))?;
+        drain(frames.listener());
+        drain(detections.listener());
+        drain(poses.listener());
+        take(&mut stats)?;
+        if graspline_transport::stop_requested(r) {
+            break;
+        }
+    }
+    // What arrived while stopping goes in too; then the writer finishes the file.
+    std::thread::sleep(Duration::from_millis(20));
+    take(&mut stats)?;
+    // `take` borrows `tx`; its last use ends the borrow, and the writer sees the end.
+    drop(tx);
+    let (writer, error) = thread.join().unwrap_or_else(|_| {
+        (
+            WriterStats::default(),
+            Some("the writer thread panicked".into()),
+        )
+    });
+    stats.writer = writer;
+    stats.write_error = error;
+    stats.file_bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
+    tracing::info!(
+        frames = stats.frames_recorded,
+        dropped = stats.frames_dropped,
+        poses = stats.poses,
+        mb = stats.file_bytes as f64 / 1e6,
+        "recorder stopped"
+    );
+    Ok(stats)
+}

@@ -1,0 +1,65 @@
+//! `recorder`: writes the pipeline's frames, detections and poses to an MCAP file.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use graspline_grasp_estimator::RobotConfig;
+use graspline_node::{CommonArgs, ConfigFile};
+use graspline_recorder::{RecorderConfig, run};
+use graspline_transport::Node;
+use shared_types::messages::Pose3;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "recorder",
+    version,
+    about = "Records frames, detections and poses to an MCAP file (Foxglove schemas)"
+)]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// The MCAP file to write (replaced if it exists).
+    #[arg(long)]
+    out: PathBuf,
+    /// Overrides `[recorder] every`.
+    #[arg(long)]
+    every: Option<u64>,
+    /// Overrides `[recorder] compression`: zstd, zstd:LEVEL, lz4 or none.
+    #[arg(long)]
+    compression: Option<String>,
+}
+
+fn main_run(args: Args) -> anyhow::Result<()> {
+    let file = ConfigFile::load(args.common.config.as_deref())?;
+    let transport = file.transport(&args.common)?;
+    let mut cfg: RecorderConfig = file.section("recorder")?;
+    let robot: RobotConfig = file.section("robot")?;
+    if let Some(v) = args.every {
+        cfg.every = v;
+    }
+    if let Some(v) = args.compression {
+        cfg.compression = v;
+    }
+    cfg.validate().map_err(anyhow::Error::msg)?;
+    robot.validate().map_err(anyhow::Error::msg)?;
+    if args.common.check_config {
+        return Ok(());
+    }
+    let t = robot.base_from_camera;
+    let mount = Pose3 {
+        translation_m: t.translation_m.map(|v| v as f32),
+        rotation_xyzw: t.rotation_xyzw.map(|v| v as f32),
+    };
+    let node = Node::new(&transport, "recorder")?;
+    let stats = run(&node, &cfg, &args.out, mount)?;
+    args.common.write_stats(&stats)?;
+    if let Some(e) = &stats.write_error {
+        anyhow::bail!("recording {} failed: {e}", args.out.display());
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    graspline_node::run_main(|| main_run(Args::parse()))
+}

@@ -1,0 +1,157 @@
+//! `graspline run --record`: a fifth process writes what the pipeline saw and decided to an
+//! MCAP file; it reads back with an independent reader (the `mcap` crate's, through
+//! graspline-recording) with every channel's schema and count, and replaying it
+//! (`--source mcap:FILE`) gives the recorded poses again, bit for bit.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use graspline_recording::{Recording, topic};
+use graspline_tests::harness::{bin_dir, read_poses, shm_leftovers, wait_with_timeout};
+use serde_json::Value;
+
+fn graspline(instance: &str, root: &Path, cfg: &Path, args: &[&str]) -> std::process::ExitStatus {
+    let mut child = Command::new(bin_dir().join("graspline"))
+        .arg("run")
+        .args(args)
+        .args(["--boxes", "model", "--instance", instance])
+        .args(["--print-pose-interval-s", "0", "--report-interval-s", "0"])
+        .arg("--config")
+        .arg(cfg)
+        .env("GRASPLINE_IOX2_ROOT", root)
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_with_timeout(&mut child, Duration::from_secs(60))
+}
+
+/// What a pose must keep through a replay.
+fn key(p: &Value) -> String {
+    [
+        "status",
+        "position_m",
+        "chuck_axis",
+        "confidence",
+        "failure_reason",
+        "position_error_m",
+    ]
+    .iter()
+    .map(|k| p.get(*k).map_or("-".into(), Value::to_string))
+    .collect::<Vec<_>>()
+    .join(" ")
+}
+
+#[test]
+fn a_recording_reads_back_and_replays_to_the_same_poses() {
+    use graspline_assets::{Asset, locate};
+    let model = locate(Asset::DetectorModel).unwrap_or_else(|e| panic!("{e}"));
+    locate(Asset::OnnxRuntime).unwrap_or_else(|e| panic!("{e}"));
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("graspline.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "[detector]\nmodel_path = {:?}\n",
+            model.canonicalize().unwrap()
+        ),
+    )
+    .unwrap();
+    let mcap = tmp.path().join("run.mcap");
+    let (recorded, replayed) = (tmp.path().join("rec.jsonl"), tmp.path().join("rep.jsonl"));
+    let frames = 40u64;
+    let instance = format!("t-rec-{}", std::process::id());
+    let s = graspline(
+        &instance,
+        tmp.path(),
+        &cfg,
+        &[
+            "--source",
+            "sim",
+            "--fps",
+            "15",
+            "--frames",
+            &frames.to_string(),
+            "--record",
+            mcap.to_str().unwrap(),
+            "--poses-out",
+            recorded.to_str().unwrap(),
+        ],
+    );
+    assert!(s.success(), "graspline run --record: {s}");
+    assert!(shm_leftovers(&instance).is_empty());
+
+    let rec = Recording::open(&mcap).unwrap();
+    let ch = rec.channels().unwrap();
+    let count = |t: &str| ch.get(t).map_or(0, |c| c.messages);
+    let schema = |t: &str| ch.get(t).map_or("", |c| c.schema.as_str()).to_string();
+    let n = count(topic::FRAME);
+    // At 15 fps nothing should be lost; allow a busy machine one frame.
+    assert!(n + 1 >= frames, "{n} frames recorded of {frames}");
+    assert_eq!(count(topic::COLOR), n);
+    assert_eq!(count(topic::DEPTH), n);
+    assert_eq!(count(topic::CALIBRATION), 1);
+    let poses = count(topic::POSE);
+    assert!(poses + 1 >= frames, "{poses} poses recorded");
+    assert_eq!(count(topic::STAGE_TIMES), poses);
+    assert_eq!(count(topic::ANNOTATIONS), poses);
+    assert!(count(topic::DETECTIONS) + 1 >= frames);
+    for (t, s) in [
+        (topic::COLOR, "foxglove.RawImage"),
+        (topic::DEPTH, "foxglove.RawImage"),
+        (topic::CALIBRATION, "foxglove.CameraCalibration"),
+        (topic::ANNOTATIONS, "foxglove.ImageAnnotations"),
+        (topic::TF, "foxglove.FrameTransform"),
+        (topic::GRASP, "foxglove.PoseInFrame"),
+        (topic::GRASP_BASE, "foxglove.PoseInFrame"),
+        (topic::FRAME, "graspline.Frame"),
+        (topic::DETECTIONS, "graspline.Detections"),
+        (topic::POSE, "graspline.Pose"),
+        (topic::STAGE_TIMES, "graspline.StageTimes"),
+    ] {
+        assert_eq!(schema(t), s, "{t}");
+    }
+    let ok = rec
+        .poses()
+        .unwrap()
+        .iter()
+        .filter(|p| p.status == "ok")
+        .count() as u64;
+    assert_eq!(count(topic::GRASP), ok);
+
+    let instance = format!("t-rep-{}", std::process::id());
+    let mcap_source = format!("mcap:{}", mcap.display());
+    let s = graspline(
+        &instance,
+        tmp.path(),
+        &cfg,
+        &[
+            "--source",
+            &mcap_source,
+            "--poses-out",
+            replayed.to_str().unwrap(),
+        ],
+    );
+    assert!(s.success(), "graspline run --source mcap: {s}");
+    assert!(shm_leftovers(&instance).is_empty());
+    let (a, b) = (read_poses(&recorded), read_poses(&replayed));
+    assert!(
+        b.len() as u64 + 2 >= n,
+        "{} poses replayed of {n} frames",
+        b.len()
+    );
+    // Every replayed pose is one of the recorded ones, field for field (frame ids and times
+    // are the replay's own).
+    let recorded_keys: std::collections::HashSet<String> = a.iter().map(key).collect();
+    let missing: Vec<String> = b
+        .iter()
+        .map(key)
+        .filter(|k| !recorded_keys.contains(k))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "replayed poses not recorded: {missing:?}"
+    );
+    assert!(b.iter().filter(|p| p["status"] == "ok").count() as u64 + 2 >= ok);
+}
