@@ -21,8 +21,8 @@ pub const STAGES: [&str; 8] = [
     "e2e",
 ];
 
-/// What a stage's duration was for one pose, microseconds (`None`: a stamp is missing).
-fn durations(s: &StageStamps, received_ns: u64) -> [Option<u64>; 8] {
+/// What each of [`STAGES`] took for one pose, microseconds (`None`: a stamp is missing).
+pub fn durations(s: &StageStamps, received_ns: u64) -> [Option<u64>; 8] {
     let d = |a: u64, b: u64| elapsed_ns(a, b).map(|n| n / 1000);
     [
         d(s.capture_ns, s.ingest_sent_ns),

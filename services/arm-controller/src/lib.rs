@@ -29,7 +29,7 @@ use shared_types::messages::{GraspPose, PoseStatus};
 
 pub use gate::{Refusal, SafetyConfig, SafetyConfigError, SafetyGate};
 pub use graspline_node::Percentiles;
-pub use latency::{Latencies, STAGES};
+pub use latency::{Latencies, STAGES, durations};
 
 /// The `[arm]` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -37,6 +37,9 @@ pub enum Command {
     /// A recording (`graspline run --record`) to a frame directory, or a frame directory to
     /// a recording.
     Convert(cmd::convert::ConvertArgs),
+    /// Latency plots (SVG): per-stage CDFs and latency over time from a recording, or
+    /// per-stage percentiles from a `bench --json` report.
+    Plot(cmd::plot::PlotArgs),
     /// The streaming pipeline: camera-ingest, detector, grasp-estimator and arm-controller
     /// as supervised processes over iceoryx2 shared memory. No arguments: the demo.
     Run(RunArgs),
@@ -58,6 +61,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::DetectEval(args) => cmd::detect_eval::run(&args),
         Command::Inspect(args) => cmd::inspect::run(&args),
         Command::Convert(args) => cmd::convert::run(&args),
+        Command::Plot(args) => cmd::plot::run(&args),
         Command::Chaos(args) => cmd::chaos::run(&args),
     }
 }

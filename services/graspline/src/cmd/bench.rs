@@ -54,6 +54,14 @@ pub struct BenchArgs {
     #[arg(long)]
     pub bin_dir: Option<PathBuf>,
     /// Internal: run as the receiving side of a transport baseline.
+    /// Draw the latency per stage (and, with --record, its CDFs and latency over time from
+    /// the recording) as SVGs into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Run the recorder too (`graspline run --record`), and report its file size, disk
+    /// throughput, compression and dropped frames: compare with a run without.
+    #[arg(long)]
+    pub record: bool,
     #[arg(long, value_enum, hide = true)]
     pub peer: Option<PeerKind>,
     #[arg(long, hide = true)]
@@ -393,7 +401,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         print_pose_interval_s: 0.0,
         arm_stdout: StdoutMode::Piped,
         arm_stops_at_frames: false,
-        record: None,
+        record: args.record.then(|| (work.join("bench.mcap"), None)),
         replay_speed: None,
     };
     eprintln!(
@@ -547,6 +555,32 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             n => (poses_received as f64 / n as f64 * 1000.0).round() / 1000.0,
         },
     });
+    let recording = args.record.then(|| {
+        let r = stats_of(&work, "recorder");
+        let file_bytes = u(&r, "file_bytes");
+        let message_bytes = r["writer"]["message_bytes"].as_u64().unwrap_or(0);
+        let mb = |b: u64| (b as f64 / 1e6 * 10.0).round() / 10.0;
+        json!({
+            "frames_recorded": u(&r, "frames_recorded"),
+            "frames_dropped": u(&r, "frames_dropped"),
+            "messages_dropped": u(&r, "messages_dropped"),
+            "file_mb": mb(file_bytes),
+            "uncompressed_mb": mb(message_bytes),
+            "compression_ratio": match file_bytes {
+                0 => 0.0,
+                f => (message_bytes as f64 / f as f64 * 100.0).round() / 100.0,
+            },
+            "file_mb_per_minute": match stream_s > 0.0 {
+                true => (file_bytes as f64 / 1e6 / stream_s * 60.0 * 10.0).round() / 10.0,
+                false => 0.0,
+            },
+            "disk_mb_per_s": match stream_s > 0.0 {
+                true => (file_bytes as f64 / 1e6 / stream_s * 100.0).round() / 100.0,
+                false => 0.0,
+            },
+            "write_error": r.get("write_error").cloned().unwrap_or_default(),
+        })
+    });
     let pos_err: Percentiles = arm
         .get("position_error_um")
         .cloned()
@@ -591,6 +625,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "cpu_pct": cpu_pct,
         "idle_cpu_pct": idle_cpu_pct,
         "rss_mb": rss_mb,
+        "recording": recording,
         "position_error_m": {
             "count": pos_err.count,
             "p50": pos_err.p50 as f64 / 1e6,
@@ -599,6 +634,16 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     });
     std::fs::write(&json_path, serde_json::to_vec_pretty(&report)?)
         .with_context(|| format!("writing {}", json_path.display()))?;
+    if let Some(dir) = &args.plot {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let mut drawn = vec![super::plot::from_bench(&report, dir)?];
+        if args.record {
+            drawn.extend(super::plot::from_recording(&work.join("bench.mcap"), dir)?);
+        }
+        for d in drawn {
+            println!("plot: {}", d.display());
+        }
+    }
     let _ = std::fs::remove_dir_all(&work);
     println!(
         "frames sent {frames_sent}, poses received {poses_received}, skipped {}",
@@ -625,6 +670,12 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         memcpy_cold
     );
     println!("rss MB: {}", serde_json::to_string(&report["rss_mb"])?);
+    if args.record {
+        println!(
+            "recording: {}",
+            serde_json::to_string(&report["recording"])?
+        );
+    }
     println!(
         "cpu %: {} ; idle cpu %: {}",
         serde_json::to_string(&report["cpu_pct"])?,

@@ -136,7 +136,7 @@ pub fn run(args: &DetectEvalArgs) -> anyhow::Result<()> {
             format!("frames:{}", dir.display())
         }
         None => {
-            let k = CameraIntrinsics::default();
+            let k = args.scenes.intrinsics()?;
             let mut sim = Simulator::new(k);
             let source = SceneSource::new(&args.scenes, k)?;
             let empty = args.empty.unwrap_or(match args.scenes.scenario {

@@ -307,7 +307,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
             format!("frames:{}", dir.display()),
         ),
         None => {
-            let k = CameraIntrinsics::default();
+            let k = args.scenes.intrinsics()?;
             let source = SceneSource::new(&args.scenes, k)?;
             let mut sim = Simulator::new(k);
             let mut out = Vec::with_capacity(source.len());

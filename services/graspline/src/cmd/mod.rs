@@ -4,6 +4,7 @@ pub mod convert;
 pub mod detect_eval;
 pub mod eval;
 pub mod inspect;
+pub mod plot;
 pub mod reliability;
 pub mod run;
 pub mod sim;
