@@ -92,6 +92,7 @@ def main():
     ap.add_argument("--init", default=None, help="optional checkpoint to start from (fine-tuning)")
     ap.add_argument("--empty-frac", type=float, default=0.0, help="fraction of each batch drawn from drill-free frames (hard-negative fine-tuning)")
     ap.add_argument("--focus", default=None, help="with --focus-frac: train directories whose name contains this (or one of these, comma-separated): fine-tuning on a new kind of frame")
+    ap.add_argument("--exclude", default=None, help="train directories whose name contains this (or one of these, comma-separated) are left out")
     ap.add_argument("--focus-frac", type=float, default=0.0, help="fraction of each batch drawn from the --focus directories, the rest from all")
     args = ap.parse_args()
 
@@ -102,6 +103,8 @@ def main():
 
     train_dirs = sorted(glob.glob(os.path.join(args.data, "train", "*")))
     train_dirs = [d for d in train_dirs if os.path.exists(os.path.join(d, ".done"))]
+    if args.exclude:
+        train_dirs = [d for d in train_dirs if not any(x in os.path.basename(d) for x in args.exclude.split(","))]
     imgs, boxes, names = load_sets(train_dirs, args.cache)
     n = len(names)
     print(f"[{D.now()}] train frames: {n}, with drill: {int((~np.isnan(boxes[:, 0])).sum())}", flush=True)
