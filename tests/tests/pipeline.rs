@@ -268,6 +268,8 @@ fn deploy_config_parses_and_shows_the_defaults() {
     assert_eq!(robot, graspline_grasp_estimator::RobotConfig::default());
     let arm: graspline_arm_controller::ArmConfig = file.section("arm").unwrap();
     assert_eq!(arm, graspline_arm_controller::ArmConfig::default());
+    let rec: graspline_recorder::RecorderConfig = file.section("recorder").unwrap();
+    assert_eq!(rec, graspline_recorder::RecorderConfig::default());
     let det: graspline_detection::DetectorConfig = file.section("detector").unwrap();
     let defaults = graspline_detection::DetectorConfig::default();
     // Only the install location differs from the in-repository default.

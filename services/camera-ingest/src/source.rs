@@ -335,8 +335,27 @@ mod tests {
                 .unwrap()
                 .is_simulated()
         );
+        let m: SourceSpec = "mcap:run.mcap".parse().unwrap();
+        assert_eq!(m, SourceSpec::Mcap("run.mcap".into()));
+        assert!(!m.is_simulated(), "a replay never allows oracle boxes");
+        assert_eq!(m.to_string(), "mcap:run.mcap");
+        assert!("mcap:".parse::<SourceSpec>().is_err());
         assert!("dir:".parse::<SourceSpec>().is_err());
         assert!("camera".parse::<SourceSpec>().is_err());
+    }
+
+    #[test]
+    fn a_missing_or_foreign_recording_is_refused_with_its_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let junk = dir.path().join("junk.mcap");
+        std::fs::write(&junk, b"not a recording").unwrap();
+        for p in [dir.path().join("missing.mcap"), junk] {
+            let r = TimedSource::open(&SourceSpec::Mcap(p.clone()), &CameraConfig::default());
+            let Err(e) = r else {
+                panic!("{} opened", p.display())
+            };
+            assert!(e.to_string().contains("recording"), "{e}");
+        }
     }
 
     #[test]

@@ -87,7 +87,7 @@ pub enum ConfigError {
 }
 
 /// Every section of the pipeline's configuration file; anything else is a typo.
-pub const SECTIONS: [&str; 8] = [
+pub const SECTIONS: [&str; 9] = [
     "transport",
     "camera",
     "sim_camera",
@@ -96,6 +96,7 @@ pub const SECTIONS: [&str; 8] = [
     "estimator",
     "robot",
     "arm",
+    "recorder",
 ];
 
 fn in_file(path: Option<&Path>) -> String {

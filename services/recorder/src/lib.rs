@@ -36,6 +36,11 @@ pub struct RecorderConfig {
     pub compression: String,
     /// Frames that may wait for the writer thread (each a frame-sized buffer, allocated once).
     pub queue_frames: usize,
+    /// Run the recorder under `SCHED_IDLE` (both threads): it gets a core only when no
+    /// pipeline stage wants one. Without it, three processes wake on each frame on a
+    /// 2-core machine and the recorder's copy delays the detector's start (frame hop p50
+    /// 157 -> 426 us, e2e p50 +1.0 ms measured here).
+    pub idle_priority: bool,
 }
 
 impl Default for RecorderConfig {
@@ -44,6 +49,7 @@ impl Default for RecorderConfig {
             every: 1,
             compression: "zstd".into(),
             queue_frames: 8,
+            idle_priority: true,
         }
     }
 }
@@ -143,6 +149,20 @@ fn write_loop(
     (stats, error)
 }
 
+/// Puts this thread (and the threads it starts) under `SCHED_IDLE`; logs when the kernel
+/// refuses (the recorder then runs at normal priority).
+fn set_idle_priority() {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: a valid sched_param for this thread (pid 0); no memory is shared.
+    let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) };
+    if rc != 0 {
+        tracing::warn!(
+            "SCHED_IDLE refused ({}); recording at normal priority",
+            std::io::Error::last_os_error()
+        );
+    }
+}
+
 /// Records until SIGINT / SIGTERM into `out`, with the camera mount `base_from_camera`.
 pub fn run(
     node: &Node,
@@ -151,6 +171,9 @@ pub fn run(
     base_from_camera: Pose3,
 ) -> Result<RecorderStats, RecorderError> {
     let compression = cfg.validate().map_err(RecorderError::Config)?;
+    if cfg.idle_priority {
+        set_idle_priority();
+    }
     let wall_offset_ns = clock::wall_minus_monotonic_ns();
     let writer = RecordingWriter::create(out, compression, wall_offset_ns, base_from_camera)?;
     let frames: FrameSubscriber = node.frame_subscriber(service::FRAMES)?;
