@@ -155,3 +155,74 @@ fn a_recording_reads_back_and_replays_to_the_same_poses() {
     );
     assert!(b.iter().filter(|p| p["status"] == "ok").count() as u64 + 2 >= ok);
 }
+
+/// The black box (`--record-ring-s S --record-on-refusal`): frames stay in memory and reach
+/// the file only around a refused pose. Drill-free frames give nothing but refusals
+/// (`no_detection`), so their seconds are written; the counts say how many.
+#[test]
+fn the_black_box_writes_the_seconds_before_a_refusal() {
+    use graspline_assets::{Asset, locate};
+    let model = locate(Asset::DetectorModel).unwrap_or_else(|e| panic!("{e}"));
+    locate(Asset::OnnxRuntime).unwrap_or_else(|e| panic!("{e}"));
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("graspline.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "[detector]\nmodel_path = {:?}\n",
+            model.canonicalize().unwrap()
+        ),
+    )
+    .unwrap();
+    let frames_dir = tmp.path().join("empty");
+    let s = Command::new(bin_dir().join("graspline"))
+        .args([
+            "sim",
+            "--scenario",
+            "random",
+            "--seed",
+            "3",
+            "--count",
+            "12",
+            "--drill-free",
+            "1",
+        ])
+        .arg("--out")
+        .arg(&frames_dir)
+        .stderr(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(s.success());
+    let mcap = tmp.path().join("bb.mcap");
+    let instance = format!("t-bb-{}", std::process::id());
+    let source = format!("dir:{}", frames_dir.display());
+    let s = graspline(
+        &instance,
+        tmp.path(),
+        &cfg,
+        &[
+            "--source",
+            &source,
+            "--fps",
+            "15",
+            "--frames",
+            "24",
+            "--record",
+            mcap.to_str().unwrap(),
+            "--record-ring-s",
+            "0.5",
+            "--record-on-refusal",
+        ],
+    );
+    assert!(s.success(), "graspline run --record-ring-s: {s}");
+    assert!(shm_leftovers(&instance).is_empty());
+    let rec = Recording::open(&mcap).unwrap();
+    let poses = rec.poses().unwrap();
+    assert!(!poses.is_empty(), "refusals were written");
+    assert!(
+        poses.iter().all(|p| p.status != "ok"),
+        "only refusals in a drill-free scene"
+    );
+    let frames = rec.channels().unwrap()[topic::FRAME].messages;
+    assert!(frames > 0, "the frames before each refusal were written");
+}

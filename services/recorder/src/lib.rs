@@ -12,7 +12,13 @@
 //! - **Compression** (`[recorder] compression`): zstd level 1 by default (about 2x on depth
 //!   at about 200 MB/s here), lz4 or none; see `graspline_recording::Compression`.
 //!
+//! - **Black box** (`[recorder] ring_s`, see [`ring`]): only the last seconds are kept, in
+//!   memory, and written on SIGUSR1 or (`record_on_refusal`) on a refused or unconfident
+//!   pose.
+//!
 //! The file's channels and frames are documented in `graspline_recording`.
+
+mod ring;
 
 use std::path::Path;
 use std::time::Duration;
@@ -41,6 +47,16 @@ pub struct RecorderConfig {
     /// 2-core machine and the recorder's copy delays the detector's start (frame hop p50
     /// 157 -> 426 us, e2e p50 +1.0 ms measured here).
     pub idle_priority: bool,
+    /// Black-box mode: keep only the last this-many seconds in memory and write them when
+    /// asked (SIGUSR1, or a refused pose with `record_on_refusal`); 0 writes everything.
+    pub ring_s: f64,
+    /// Frames the black box holds at most (each a frame-sized buffer: 300 VGA frames are
+    /// 460 MB), whatever `ring_s` says.
+    pub ring_max_frames: usize,
+    /// In black-box mode, write the ring when a pose is refused or below
+    /// `refusal_min_confidence` (the arm's `min_confidence`).
+    pub record_on_refusal: bool,
+    pub refusal_min_confidence: f64,
 }
 
 impl Default for RecorderConfig {
@@ -50,6 +66,10 @@ impl Default for RecorderConfig {
             compression: "zstd".into(),
             queue_frames: 8,
             idle_priority: true,
+            ring_s: 0.0,
+            ring_max_frames: 300,
+            record_on_refusal: false,
+            refusal_min_confidence: 0.5,
         }
     }
 }
@@ -62,6 +82,26 @@ impl RecorderConfig {
         }
         if !(1..=256).contains(&self.queue_frames) {
             p.push(format!("queue_frames = {}: use 1..=256", self.queue_frames));
+        }
+        if !(self.ring_s.is_finite() && (0.0..=600.0).contains(&self.ring_s)) {
+            p.push(format!("ring_s = {}: seconds in [0, 600]", self.ring_s));
+        }
+        if !(1..=10_000).contains(&self.ring_max_frames) {
+            p.push(format!(
+                "ring_max_frames = {}: use 1..=10000",
+                self.ring_max_frames
+            ));
+        }
+        if self.record_on_refusal && self.ring_s == 0.0 {
+            p.push(
+                "record_on_refusal needs ring_s > 0 (without a ring every pose is recorded)".into(),
+            );
+        }
+        let m = self.refusal_min_confidence;
+        if !(m.is_finite() && (0.0..=1.0).contains(&m)) {
+            p.push(format!(
+                "refusal_min_confidence = {m}: a confidence in [0, 1]"
+            ));
         }
         let c = self.compression.parse::<Compression>();
         if let Err(e) = &c {
@@ -78,6 +118,9 @@ impl RecorderConfig {
 #[derive(Debug, Default, Clone, Serialize)]
 pub struct RecorderStats {
     pub frames_received: u64,
+    /// Frames the recorder never saw (gaps in the frame ids): it runs at idle priority, so
+    /// on a saturated machine the camera's newer frames replace ones it had not taken yet.
+    pub frames_missed: u64,
     pub frames_recorded: u64,
     /// Left out by `every`.
     pub frames_decimated: u64,
@@ -87,6 +130,8 @@ pub struct RecorderStats {
     pub poses: u64,
     /// Detections and poses not recorded because the writer's queue was full.
     pub messages_dropped: u64,
+    /// Black-box mode: times the ring was written (SIGUSR1 or a refused pose).
+    pub ring_writes: u64,
     pub writer: WriterStats,
     pub file_bytes: u64,
     /// The first write error, after which nothing more was written.
@@ -105,38 +150,73 @@ pub enum RecorderError {
 }
 
 /// A frame copied out of shared memory.
-struct FrameBuf {
+pub(crate) struct FrameBuf {
     header: RgbdFrame,
     rgb: Vec<u8>,
     depth: Vec<u16>,
 }
 
-enum Item {
+pub(crate) enum Item {
     Frame(FrameBuf),
     Detections(Detections),
     Pose(GraspPose, u64),
+    /// Write the black box now (SIGUSR1).
+    Flush,
 }
 
-/// The writer thread: writes items until the channel closes, hands frame buffers back.
+/// The writer thread: writes items until the channel closes (in black-box mode, keeps them
+/// in the ring and writes it when asked), hands frame buffers back. Returns the writer's
+/// figures, the first error and how many times the ring was written.
 fn write_loop(
     mut w: RecordingWriter,
     items: Receiver<Item>,
     free: Sender<FrameBuf>,
-) -> (WriterStats, Option<String>) {
+    cfg: &RecorderConfig,
+) -> (WriterStats, Option<String>, u64) {
     let mut error: Option<String> = None;
-    for item in items {
-        let r = match (&error, &item) {
-            (Some(_), _) => Ok(()),
+    let mut ring = (cfg.ring_s > 0.0).then(|| ring::Ring::new(cfg.ring_s, cfg.ring_max_frames));
+    let (mut evicted, mut ring_writes) = (Vec::new(), 0u64);
+    let write = |w: &mut RecordingWriter, item: Item, error: &mut Option<String>| {
+        let r = match (&*error, &item) {
+            (Some(_), _) | (_, Item::Flush) => Ok(()),
             (None, Item::Frame(f)) => w.frame(&f.header, &f.rgb, &f.depth),
             (None, Item::Detections(d)) => w.detections(d),
             (None, Item::Pose(p, t)) => w.pose(p, *t),
         };
         if let Err(e) = r {
             tracing::error!("recording stopped: {e}");
-            error = Some(e.to_string());
+            *error = Some(e.to_string());
         }
         if let Item::Frame(f) = item {
             let _ = free.try_send(f);
+        }
+    };
+    for item in items {
+        let Some(ring) = &mut ring else {
+            write(&mut w, item, &mut error);
+            continue;
+        };
+        let flush = match &item {
+            Item::Flush => true,
+            Item::Pose(p, _) => {
+                cfg.record_on_refusal && ring::worth_keeping(p, cfg.refusal_min_confidence)
+            }
+            _ => false,
+        };
+        if !matches!(item, Item::Flush) {
+            ring.push(item, &mut evicted);
+            for e in evicted.drain(..) {
+                if let Item::Frame(f) = e {
+                    let _ = free.try_send(f);
+                }
+            }
+        }
+        if flush && ring.len() > 0 {
+            tracing::info!(items = ring.len(), "writing the black box");
+            ring_writes += 1;
+            for kept in ring.drain() {
+                write(&mut w, kept, &mut error);
+            }
         }
     }
     let stats = w.stats;
@@ -146,7 +226,39 @@ fn write_loop(
         tracing::error!("finishing the recording: {e}");
         error = Some(e.to_string());
     }
-    (stats, error)
+    (stats, error, ring_writes)
+}
+
+/// Set by SIGUSR1: write the black box.
+static FLUSH_REQUESTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// SIGUSR1 writes the black box instead of ending the process (its default). iceoryx2
+/// installs handlers of its own for SIGUSR1 when it waits, so a handler would not last: the
+/// signal is blocked in this thread (and so in every thread started after) and taken by a
+/// thread of its own with `sigwait`, which sets a flag the loop reads on its next wake-up.
+fn take_sigusr1() -> std::io::Result<()> {
+    // SAFETY: a zeroed sigset_t initialised by sigemptyset; pthread_sigmask and sigwait get
+    // valid pointers to it.
+    unsafe {
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        libc::sigaddset(&mut set, libc::SIGUSR1);
+        let rc = libc::pthread_sigmask(libc::SIG_BLOCK, &set, std::ptr::null_mut());
+        if rc != 0 {
+            return Err(std::io::Error::from_raw_os_error(rc));
+        }
+        std::thread::Builder::new()
+            .name("sigusr1".into())
+            .spawn(move || {
+                loop {
+                    let mut sig = 0;
+                    if libc::sigwait(&set, &mut sig) == 0 && sig == libc::SIGUSR1 {
+                        FLUSH_REQUESTED.store(true, std::sync::atomic::Ordering::SeqCst);
+                    }
+                }
+            })?;
+    }
+    Ok(())
 }
 
 /// Puts this thread (and the threads it starts) under `SCHED_IDLE`; logs when the kernel
@@ -182,13 +294,24 @@ pub fn run(
     // Frames and small messages share one queue, so the file keeps their arrival order;
     // its length bounds the frames waiting (the pool), the rest is headroom for the small.
     let (tx, rx) = bounded::<Item>(cfg.queue_frames * 4);
-    let (free_tx, free_rx) = bounded::<FrameBuf>(cfg.queue_frames);
+    // The black box holds its frames' buffers too.
+    let pool = cfg.queue_frames
+        + if cfg.ring_s > 0.0 {
+            cfg.ring_max_frames
+        } else {
+            0
+        };
+    let (free_tx, free_rx) = bounded::<FrameBuf>(pool);
     let mut allocated = 0usize;
+    let writer_cfg = cfg.clone();
+    // Before any thread starts, so that all of them have SIGUSR1 blocked.
+    take_sigusr1().map_err(|e| RecorderError::Config(format!("SIGUSR1: {e}")))?;
     let thread = std::thread::Builder::new()
         .name("mcap-writer".into())
-        .spawn(move || write_loop(writer, rx, free_tx))
+        .spawn(move || write_loop(writer, rx, free_tx, &writer_cfg))
         .map_err(|e| RecorderError::Config(format!("starting the writer thread: {e}")))?;
     let mut stats = RecorderStats::default();
+    let mut seq = graspline_transport::SeqTracker::default();
     let ws = waitset()?;
     let mut watchdog = graspline_node::Watchdog::from_env();
     let _watchdog_wake = watchdog.attach(&ws)?;
@@ -200,12 +323,13 @@ pub fn run(
         .attach_notification(detections.listener())
         .map_err(attach)?;
     let _g_poses = ws.attach_notification(poses.listener()).map_err(attach)?;
-    tracing::info!(out = %out.display(), every = cfg.every, compression = %cfg.compression, "recorder ready");
+    tracing::info!(out = %out.display(), every = cfg.every, compression = %cfg.compression, ring_s = cfg.ring_s, "recorder ready");
     watchdog.ready();
     let mut take = |stats: &mut RecorderStats| -> Result<(), TransportError> {
         while let Some(s) = frames.receive()? {
             stats.frames_received += 1;
             let h = *s.user_header();
+            stats.frames_missed += seq.observe(h.frame_id);
             if h.frame_id % cfg.every != 0 {
                 stats.frames_decimated += 1;
                 continue;
@@ -216,7 +340,7 @@ pub fn run(
             };
             let buf = match free_rx.try_recv() {
                 Ok(b) => Some(b),
-                Err(TryRecvError::Empty) if allocated < cfg.queue_frames => {
+                Err(TryRecvError::Empty) if allocated < pool => {
                     allocated += 1;
                     Some(FrameBuf {
                         header: h,
@@ -264,6 +388,12 @@ pub fn run(
         drain(detections.listener());
         drain(poses.listener());
         take(&mut stats)?;
+        if FLUSH_REQUESTED.load(std::sync::atomic::Ordering::SeqCst)
+            && tx.try_send(Item::Flush).is_ok()
+        {
+            tracing::info!("SIGUSR1: black box requested");
+            FLUSH_REQUESTED.store(false, std::sync::atomic::Ordering::SeqCst);
+        }
         if graspline_transport::stop_requested(r) {
             break;
         }
@@ -273,17 +403,20 @@ pub fn run(
     take(&mut stats)?;
     // `take` borrows `tx`; its last use ends the borrow, and the writer sees the end.
     drop(tx);
-    let (writer, error) = thread.join().unwrap_or_else(|_| {
+    let (writer, error, ring_writes) = thread.join().unwrap_or_else(|_| {
         (
             WriterStats::default(),
             Some("the writer thread panicked".into()),
+            0,
         )
     });
     stats.writer = writer;
     stats.write_error = error;
+    stats.ring_writes = ring_writes;
     stats.file_bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
     tracing::info!(
         frames = stats.frames_recorded,
+        missed = stats.frames_missed,
         dropped = stats.frames_dropped,
         poses = stats.poses,
         mb = stats.file_bytes as f64 / 1e6,

@@ -28,6 +28,13 @@ struct Args {
     /// Overrides `[recorder] compression`: zstd, zstd:LEVEL, lz4 or none.
     #[arg(long)]
     compression: Option<String>,
+    /// Overrides `[recorder] ring_s`: keep only the last S seconds, written on SIGUSR1 (or a
+    /// refused pose with --record-on-refusal).
+    #[arg(long, value_name = "S")]
+    ring_s: Option<f64>,
+    /// Sets `[recorder] record_on_refusal`.
+    #[arg(long)]
+    record_on_refusal: bool,
 }
 
 fn main_run(args: Args) -> anyhow::Result<()> {
@@ -41,6 +48,10 @@ fn main_run(args: Args) -> anyhow::Result<()> {
     if let Some(v) = args.compression {
         cfg.compression = v;
     }
+    if let Some(v) = args.ring_s {
+        cfg.ring_s = v;
+    }
+    cfg.record_on_refusal |= args.record_on_refusal;
     cfg.validate().map_err(anyhow::Error::msg)?;
     robot.validate().map_err(anyhow::Error::msg)?;
     if args.common.check_config {

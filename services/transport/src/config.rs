@@ -178,8 +178,11 @@ mod tests {
     fn defaults_fit_a_small_dev_shm() {
         let c = TransportConfig::default();
         c.validate().unwrap();
-        // Two frame publishers (driver + ingest) for VGA stay well under a 64 MB /dev/shm.
-        assert!(2 * c.frame_segment_bytes(640, 480) < 40 << 20);
+        // Both frame publishers for VGA (ingest, sized here, and a driver's, which has one
+        // subscriber, a buffer of one and one borrowed: 3 frames) stay well under a 64 MB
+        // /dev/shm (Docker's default): 24.6 + 4.6 MB.
+        let frame = FrameLayout::for_size(640, 480).total_bytes;
+        assert!(c.frame_segment_bytes(640, 480) + 3 * frame < 40 << 20);
         assert!(c.with_instance("Bad Name").validate().is_err());
         let ic = c.with_instance("t_1").iceoryx_config().unwrap();
         assert_eq!(ic.global.prefix.as_bytes(), b"gl_t_1_");

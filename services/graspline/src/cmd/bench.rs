@@ -402,6 +402,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         arm_stdout: StdoutMode::Piped,
         arm_stops_at_frames: false,
         record: args.record.then(|| (work.join("bench.mcap"), None)),
+        record_ring: None,
         replay_speed: None,
     };
     eprintln!(

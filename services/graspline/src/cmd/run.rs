@@ -73,6 +73,12 @@ pub struct RunArgs {
     /// Record every N-th frame only (overrides `[recorder] every`).
     #[arg(long, value_name = "N", requires = "record")]
     pub record_every: Option<u64>,
+    /// Black box: keep only the last S seconds in memory, written to the file on SIGUSR1 to
+    /// the recorder or, with --record-on-refusal, on a refused or unconfident pose.
+    #[arg(long, value_name = "S", requires = "record")]
+    pub record_ring_s: Option<f64>,
+    #[arg(long, requires = "record_ring_s")]
+    pub record_on_refusal: bool,
     /// Replay an `mcap:` source this many times faster than recorded (overrides
     /// `[camera] replay_speed`).
     #[arg(long)]
@@ -475,6 +481,8 @@ pub struct PipelinePlan {
     pub arm_stops_at_frames: bool,
     /// A recorder stage writing this file, recording every N-th frame when given.
     pub record: Option<(PathBuf, Option<u64>)>,
+    /// The recorder's black box: seconds kept, and whether a refused pose writes them.
+    pub record_ring: Option<(f64, bool)>,
     /// `--replay-speed` of an `mcap:` source.
     pub replay_speed: Option<f64>,
 }
@@ -530,6 +538,12 @@ impl PipelinePlan {
                     args.extend(["--out".into(), out.clone().into_os_string()]);
                     if let Some(n) = every {
                         args.extend(["--every".into(), n.to_string().into()]);
+                    }
+                    if let Some((ring_s, on_refusal)) = self.record_ring {
+                        args.extend(["--ring-s".into(), ring_s.to_string().into()]);
+                        if on_refusal {
+                            args.push("--record-on-refusal".into());
+                        }
                     }
                 }
                 "arm-controller" => {
@@ -657,6 +671,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         arm_stdout: StdoutMode::Inherit,
         arm_stops_at_frames: true,
         record: args.record.clone().map(|p| (p, args.record_every)),
+        record_ring: args.record_ring_s.map(|s| (s, args.record_on_refusal)),
         replay_speed: args.replay_speed,
     };
     eprintln!(
