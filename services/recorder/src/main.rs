@@ -54,6 +54,19 @@ fn main_run(args: Args) -> anyhow::Result<()> {
     cfg.record_on_refusal |= args.record_on_refusal;
     cfg.validate().map_err(anyhow::Error::msg)?;
     robot.validate().map_err(anyhow::Error::msg)?;
+    // A recording that cannot be created is refused before anything starts, not found
+    // when the recorder's restarts run out.
+    let dir = match args.out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !dir.is_dir() {
+        anyhow::bail!(
+            "--out {}: the directory {} does not exist",
+            args.out.display(),
+            dir.display()
+        );
+    }
     if args.common.check_config {
         return Ok(());
     }
