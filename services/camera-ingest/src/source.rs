@@ -135,7 +135,7 @@ fn open_mcap(path: &std::path::Path) -> Result<TimedSource, SourceError> {
     let (Some(first), Some(last)) = (headers.first(), headers.last()) else {
         return Err(SourceError::EmptyRecording(path.to_owned()));
     };
-    let k = CameraIntrinsics::from(&first.intrinsics);
+    let k = first.intrinsics;
     if !(1..=MAX_WIDTH).contains(&k.width) || !(1..=MAX_HEIGHT).contains(&k.height) {
         return Err(SourceError::FrameSize {
             dir: path.to_owned(),
@@ -285,7 +285,7 @@ impl TimedSource {
                     return Ok(None);
                 };
                 let f = f?;
-                if CameraIntrinsics::from(&f.record.intrinsics) != *intrinsics {
+                if f.record.intrinsics != *intrinsics {
                     return Err(SourceError::Recording(
                         graspline_recording::RecordingError::Malformed {
                             path: "mcap source".into(),

@@ -39,8 +39,7 @@ mod writer;
 pub use encode::{BASE_FRAME, CAMERA_FRAME, GRASP_FRAME};
 pub use reader::{ChannelSummary, RecordedFrame, Recording};
 pub use records::{
-    DetectionsRecord, FrameRecord, IntrinsicsRecord, Pose3Record, PoseRecord, StageTimesRecord,
-    TruthRecord,
+    DetectionsRecord, FrameRecord, Pose3Record, PoseRecord, StageTimesRecord, TruthRecord,
 };
 pub use writer::{Compression, RecordingWriter, WriterStats};
 

@@ -16,48 +16,10 @@ pub struct FrameRecord {
     /// `CLOCK_MONOTONIC` of the pipeline that recorded it.
     pub capture_time_ns: u64,
     pub publish_time_ns: u64,
-    pub intrinsics: IntrinsicsRecord,
+    /// Serialized as the frame directory's `camera.json` fields.
+    pub intrinsics: CameraIntrinsics,
     /// Simulator ground truth or a frame directory's label; `None` for a real camera.
     pub truth: Option<TruthRecord>,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct IntrinsicsRecord {
-    pub width: u32,
-    pub height: u32,
-    pub fx: f64,
-    pub fy: f64,
-    pub cx: f64,
-    pub cy: f64,
-    pub depth_scale_m: f64,
-}
-
-impl From<&CameraIntrinsics> for IntrinsicsRecord {
-    fn from(k: &CameraIntrinsics) -> Self {
-        Self {
-            width: k.width,
-            height: k.height,
-            fx: k.fx,
-            fy: k.fy,
-            cx: k.cx,
-            cy: k.cy,
-            depth_scale_m: k.depth_scale_m,
-        }
-    }
-}
-
-impl From<&IntrinsicsRecord> for CameraIntrinsics {
-    fn from(k: &IntrinsicsRecord) -> Self {
-        Self {
-            width: k.width,
-            height: k.height,
-            fx: k.fx,
-            fy: k.fy,
-            cx: k.cx,
-            cy: k.cy,
-            depth_scale_m: k.depth_scale_m,
-        }
-    }
 }
 
 /// [`FrameTruth`] field by field (camera optical frame).
@@ -113,7 +75,7 @@ impl FrameRecord {
             source_seq: h.source_seq,
             capture_time_ns: h.capture_time_ns,
             publish_time_ns: h.publish_time_ns,
-            intrinsics: (&h.intrinsics).into(),
+            intrinsics: h.intrinsics,
             truth: TruthRecord::from_truth(&h.truth),
         }
     }
@@ -239,6 +201,19 @@ impl StageTimesRecord {
             estimator_detections_ns: s.estimator_detections_ns,
             estimator_sent_ns: s.estimator_sent_ns,
             recorder_received_ns,
+        }
+    }
+
+    /// The stamps as the pose carried them (the inverse of [`new`](Self::new)).
+    pub fn stamps(&self) -> StageStamps {
+        StageStamps {
+            capture_ns: self.capture_ns,
+            ingest_sent_ns: self.ingest_sent_ns,
+            detector_received_ns: self.detector_received_ns,
+            detector_sent_ns: self.detector_sent_ns,
+            estimator_frame_ns: self.estimator_frame_ns,
+            estimator_detections_ns: self.estimator_detections_ns,
+            estimator_sent_ns: self.estimator_sent_ns,
         }
     }
 }

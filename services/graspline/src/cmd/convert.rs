@@ -66,7 +66,7 @@ fn to_frames(input: &Path, out: &Path) -> anyhow::Result<()> {
     let mut n = 0;
     for f in rec.frames()? {
         let f = f.with_context(|| format!("reading {}", input.display()))?;
-        let k = (&f.record.intrinsics).into();
+        let k = f.record.intrinsics;
         let w = match &mut writer {
             Some(w) => w,
             None => writer.insert(

@@ -14,7 +14,6 @@ use clap::Args;
 use graspline_arm_controller::{Latencies, STAGES, durations};
 use graspline_recording::{Recording, StageTimesRecord, topic};
 use plotters::prelude::*;
-use shared_types::messages::StageStamps;
 
 #[derive(Debug, Args)]
 pub struct PlotArgs {
@@ -55,18 +54,6 @@ fn stage_samples(rec: &Recording) -> anyhow::Result<Vec<StageTimesRecord>> {
     Ok(times)
 }
 
-fn stamps(t: &StageTimesRecord) -> StageStamps {
-    StageStamps {
-        capture_ns: t.capture_ns,
-        ingest_sent_ns: t.ingest_sent_ns,
-        detector_received_ns: t.detector_received_ns,
-        detector_sent_ns: t.detector_sent_ns,
-        estimator_frame_ns: t.estimator_frame_ns,
-        estimator_detections_ns: t.estimator_detections_ns,
-        estimator_sent_ns: t.estimator_sent_ns,
-    }
-}
-
 const COLOURS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
@@ -92,7 +79,7 @@ pub fn from_recording(path: &Path, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
         .min()
         .unwrap_or(0);
     for t in &times {
-        let s = stamps(t);
+        let s = t.stamps();
         lat.record(&s, t.recorder_received_ns);
         let at_s = t.capture_ns.saturating_sub(t0) as f64 * 1e-9;
         for (i, d) in durations(&s, t.recorder_received_ns)
@@ -295,7 +282,7 @@ fn file_name(p: &Path) -> String {
 mod tests {
     use super::*;
     use graspline_recording::{Compression, RecordingWriter};
-    use shared_types::messages::{GraspPose, Pose3, PoseStatus};
+    use shared_types::messages::{GraspPose, Pose3, PoseStatus, StageStamps};
 
     #[test]
     fn a_recording_gives_the_arm_controllers_percentiles_and_two_plots() {
