@@ -252,7 +252,16 @@ impl RecordingWriter {
         monotonic_ns.saturating_add_signed(self.wall_offset_ns)
     }
 
-    fn put(&mut self, channel: u16, log_ns: u64, publish_ns: u64) -> Result<(), RecordingError> {
+    /// Encodes one message into the reused buffer with `encode` and writes it.
+    fn put(
+        &mut self,
+        channel: u16,
+        topic: &'static str,
+        (log_ns, publish_ns): (u64, u64),
+        encode: impl FnOnce(&mut Vec<u8>) -> Result<(), String>,
+    ) -> Result<(), RecordingError> {
+        self.buf.clear();
+        encode(&mut self.buf).map_err(|reason| RecordingError::Encode { topic, reason })?;
         self.seq = self.seq.wrapping_add(1);
         let header = MessageHeader {
             channel_id: channel,
@@ -266,6 +275,7 @@ impl RecordingWriter {
         Ok(())
     }
 
+    /// A Foxglove message (protobuf).
     fn put_fox<T: Encode>(
         &mut self,
         channel: u16,
@@ -274,15 +284,12 @@ impl RecordingWriter {
         publish_ns: u64,
         msg: &T,
     ) -> Result<(), RecordingError> {
-        self.buf.clear();
-        msg.encode(&mut self.buf)
-            .map_err(|e| RecordingError::Encode {
-                topic,
-                reason: e.to_string(),
-            })?;
-        self.put(channel, log_ns, publish_ns)
+        self.put(channel, topic, (log_ns, publish_ns), |b| {
+            msg.encode(b).map_err(|e| e.to_string())
+        })
     }
 
+    /// A `/graspline/*` record (JSON).
     fn put_json<T: Serialize>(
         &mut self,
         channel: u16,
@@ -291,12 +298,9 @@ impl RecordingWriter {
         publish_ns: u64,
         msg: &T,
     ) -> Result<(), RecordingError> {
-        self.buf.clear();
-        serde_json::to_writer(&mut self.buf, msg).map_err(|e| RecordingError::Encode {
-            topic,
-            reason: e.to_string(),
-        })?;
-        self.put(channel, log_ns, publish_ns)
+        self.put(channel, topic, (log_ns, publish_ns), |b| {
+            serde_json::to_writer(b, msg).map_err(|e| e.to_string())
+        })
     }
 
     /// One camera frame: its header, colour and depth planes; the calibration and the
