@@ -3,7 +3,7 @@ use std::path::PathBuf;
 use std::str::FromStr;
 
 use graspline_framedir::FrameDir;
-use graspline_recording::{FrameRecord, RecordedFrame, Recording};
+use graspline_recording::{RecordedFrame, Recording};
 use shared_types::CameraIntrinsics;
 use shared_types::messages::{FrameTruth, MAX_HEIGHT, MAX_WIDTH};
 
@@ -118,7 +118,10 @@ pub enum TimedSource {
         count: usize,
         recorded_fps: f64,
         intrinsics: CameraIntrinsics,
+        /// The frame lent out last; at open, the first one (read for the intrinsics), not
+        /// yet sent while `first_pending`.
         current: Option<RecordedFrame>,
+        first_pending: bool,
     },
 }
 
@@ -127,23 +130,12 @@ const MCAP_READ_AHEAD: usize = 2;
 
 fn open_mcap(path: &std::path::Path) -> Result<TimedSource, SourceError> {
     let rec = Recording::open(path)?;
-    let channels = rec.channels()?;
-    let count = channels
+    let count = rec
+        .channels()?
         .get(graspline_recording::topic::FRAME)
         .map_or(0, |c| c.messages as usize);
-    let headers: Vec<FrameRecord> = rec.records(graspline_recording::topic::FRAME)?;
-    let (Some(first), Some(last)) = (headers.first(), headers.last()) else {
-        return Err(SourceError::EmptyRecording(path.to_owned()));
-    };
-    let k = first.intrinsics;
-    if !(1..=MAX_WIDTH).contains(&k.width) || !(1..=MAX_HEIGHT).contains(&k.height) {
-        return Err(SourceError::FrameSize {
-            dir: path.to_owned(),
-            width: k.width,
-            height: k.height,
-        });
-    }
-    let span_s = last.capture_time_ns.saturating_sub(first.capture_time_ns) as f64 * 1e-9;
+    let (start_ns, end_ns) = rec.log_time_span_ns()?;
+    let span_s = end_ns.saturating_sub(start_ns) as f64 * 1e-9;
     // One frame, or frames without times: 30 fps.
     let recorded_fps = if count > 1 && span_s > 0.0 {
         (count - 1) as f64 / span_s
@@ -173,12 +165,26 @@ fn open_mcap(path: &std::path::Path) -> Result<TimedSource, SourceError> {
                 source: e,
             })
         })?;
+    // The first frame gives the intrinsics (the reader thread's first pass is the only one).
+    let first = match rx.recv() {
+        Ok(f) => f?,
+        Err(_) => return Err(SourceError::EmptyRecording(path.to_owned())),
+    };
+    let k = first.record.intrinsics;
+    if !(1..=MAX_WIDTH).contains(&k.width) || !(1..=MAX_HEIGHT).contains(&k.height) {
+        return Err(SourceError::FrameSize {
+            dir: path.to_owned(),
+            width: k.width,
+            height: k.height,
+        });
+    }
     Ok(TimedSource::Mcap {
         frames: rx,
         count,
         recorded_fps,
         intrinsics: k,
-        current: None,
+        current: Some(first),
+        first_pending: true,
     })
 }
 
@@ -279,12 +285,16 @@ impl TimedSource {
                 frames,
                 intrinsics,
                 current,
+                first_pending,
                 ..
             } => {
-                let Ok(f) = frames.recv() else {
-                    return Ok(None);
+                let f = match (std::mem::take(first_pending), current.take()) {
+                    (true, Some(f)) => f,
+                    _ => match frames.recv() {
+                        Ok(f) => f?,
+                        Err(_) => return Ok(None),
+                    },
                 };
-                let f = f?;
                 if f.record.intrinsics != *intrinsics {
                     return Err(SourceError::Recording(
                         graspline_recording::RecordingError::Malformed {

@@ -94,6 +94,17 @@ impl Recording {
             .collect())
     }
 
+    /// The first and last `log_time` in the file (ns), from its summary. Every message is
+    /// stamped with its frame's capture time, so this is the span of the frames.
+    pub fn log_time_span_ns(&self) -> Result<(u64, u64), RecordingError> {
+        let summary = mcap::Summary::read(&self.map)?
+            .ok_or_else(|| self.malformed("no summary: the recording was not finished"))?;
+        let s = summary
+            .stats
+            .ok_or_else(|| self.malformed("no statistics in the summary"))?;
+        Ok((s.message_start_time, s.message_end_time))
+    }
+
     /// The offset of the pipeline's monotonic clock to the wall clock the file's
     /// `log_time`s are on.
     pub fn wall_offset_ns(&self) -> Result<i64, RecordingError> {
