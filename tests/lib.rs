@@ -37,6 +37,24 @@ pub mod harness {
         dir
     }
 
+    /// A configuration file in `dir` naming the shipped detector model (absolute path); it
+    /// and ONNX Runtime missing fail the test with what to run.
+    pub fn model_config(dir: &Path) -> PathBuf {
+        use graspline_assets::{Asset, locate};
+        let model = locate(Asset::DetectorModel).unwrap_or_else(|e| panic!("{e}"));
+        locate(Asset::OnnxRuntime).unwrap_or_else(|e| panic!("{e}"));
+        let cfg = dir.join("graspline.toml");
+        std::fs::write(
+            &cfg,
+            format!(
+                "[detector]\nmodel_path = {:?}\n",
+                model.canonicalize().unwrap()
+            ),
+        )
+        .unwrap();
+        cfg
+    }
+
     pub fn wait_with_timeout(child: &mut Child, timeout: Duration) -> std::process::ExitStatus {
         let t0 = Instant::now();
         loop {

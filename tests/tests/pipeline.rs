@@ -12,7 +12,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use graspline_tests::harness::{
-    bin_dir, child_named, read_poses, shm_leftovers, wait_with_timeout,
+    bin_dir, child_named, model_config, read_poses, shm_leftovers, wait_with_timeout,
 };
 use serde_json::Value;
 
@@ -104,21 +104,10 @@ fn pipeline_poses_match_ground_truth_with_oracle_boxes() {
 /// missing fails the test with what to run.
 #[test]
 fn pipeline_with_the_detector_model() {
-    use graspline_assets::{Asset, locate};
-    let model = locate(Asset::DetectorModel).unwrap_or_else(|e| panic!("{e}"));
-    locate(Asset::OnnxRuntime).unwrap_or_else(|e| panic!("{e}"));
     let tmp = tempfile::tempdir().unwrap();
     let instance = format!("t-model-{}", std::process::id());
     let poses_path = tmp.path().join("poses.jsonl");
-    let cfg = tmp.path().join("graspline.toml");
-    std::fs::write(
-        &cfg,
-        format!(
-            "[detector]\nmodel_path = {:?}\n",
-            model.canonicalize().unwrap()
-        ),
-    )
-    .unwrap();
+    let cfg = model_config(tmp.path());
     let mut child = Command::new(bin_dir().join("graspline"))
         .args([
             "run", "--source", "sim", "--fps", "15", "--frames", "32", "--boxes", "model",

@@ -8,7 +8,9 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use graspline_recording::{Recording, topic};
-use graspline_tests::harness::{bin_dir, read_poses, shm_leftovers, wait_with_timeout};
+use graspline_tests::harness::{
+    bin_dir, model_config, read_poses, shm_leftovers, wait_with_timeout,
+};
 use serde_json::Value;
 
 fn graspline(instance: &str, root: &Path, cfg: &Path, args: &[&str]) -> std::process::ExitStatus {
@@ -45,19 +47,8 @@ fn key(p: &Value) -> String {
 
 #[test]
 fn a_recording_reads_back_and_replays_to_the_same_poses() {
-    use graspline_assets::{Asset, locate};
-    let model = locate(Asset::DetectorModel).unwrap_or_else(|e| panic!("{e}"));
-    locate(Asset::OnnxRuntime).unwrap_or_else(|e| panic!("{e}"));
     let tmp = tempfile::tempdir().unwrap();
-    let cfg = tmp.path().join("graspline.toml");
-    std::fs::write(
-        &cfg,
-        format!(
-            "[detector]\nmodel_path = {:?}\n",
-            model.canonicalize().unwrap()
-        ),
-    )
-    .unwrap();
+    let cfg = model_config(tmp.path());
     let mcap = tmp.path().join("run.mcap");
     let (recorded, replayed) = (tmp.path().join("rec.jsonl"), tmp.path().join("rep.jsonl"));
     let frames = 40u64;
@@ -161,19 +152,8 @@ fn a_recording_reads_back_and_replays_to_the_same_poses() {
 /// (`no_detection`), so their seconds are written; the counts say how many.
 #[test]
 fn the_black_box_writes_the_seconds_before_a_refusal() {
-    use graspline_assets::{Asset, locate};
-    let model = locate(Asset::DetectorModel).unwrap_or_else(|e| panic!("{e}"));
-    locate(Asset::OnnxRuntime).unwrap_or_else(|e| panic!("{e}"));
     let tmp = tempfile::tempdir().unwrap();
-    let cfg = tmp.path().join("graspline.toml");
-    std::fs::write(
-        &cfg,
-        format!(
-            "[detector]\nmodel_path = {:?}\n",
-            model.canonicalize().unwrap()
-        ),
-    )
-    .unwrap();
+    let cfg = model_config(tmp.path());
     let frames_dir = tmp.path().join("empty");
     let s = Command::new(bin_dir().join("graspline"))
         .args([
