@@ -37,8 +37,9 @@ pub enum Command {
     /// A recording (`graspline run --record`) to a frame directory, or a frame directory to
     /// a recording.
     Convert(cmd::convert::ConvertArgs),
-    /// Latency plots (SVG): per-stage CDFs and latency over time from a recording, or
-    /// per-stage percentiles from a `bench --json` report.
+    /// Plots (SVG): per-stage latency CDFs and latency over time from a recording,
+    /// per-stage percentiles from a `bench --json` report, error distributions and the
+    /// confidence reliability curve from an `eval --json` report.
     Plot(cmd::plot::PlotArgs),
     /// The streaming pipeline: camera-ingest, detector, grasp-estimator and arm-controller
     /// as supervised processes over iceoryx2 shared memory. No arguments: the demo.

@@ -52,9 +52,10 @@ pub struct EvalArgs {
     /// The detector used by --boxes detector.
     #[command(flatten)]
     pub detector: DetectorArgs,
-    /// Draw the confidence reliability diagram (PNG) here.
+    /// Draw the error distributions and the reliability curve (SVG) into this directory
+    /// (`graspline plot` draws the same from the JSON report later).
     #[arg(long)]
-    pub reliability_png: Option<PathBuf>,
+    pub plot: Option<PathBuf>,
     /// Move each edge of every box by a random amount within +-this many pixels (the same
     /// moves for the same frames on every run): how much the pose depends on the box.
     #[arg(long, default_value_t = 0.0, value_parser = non_negative_px)]
@@ -379,9 +380,18 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         println!("refused, by first rule: {}", list.join(", "));
     }
     super::reliability::print(&summary.reliability);
-    if let Some(png) = &args.reliability_png {
-        super::reliability::draw(&summary.reliability, png)?;
-        println!("wrote {}", png.display());
+    if let Some(dir) = &args.plot {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let samples: Vec<_> = patterns
+            .iter()
+            .filter_map(super::reliability::Sample::of)
+            .collect();
+        let title = format!("{scenario} / {method} / {boxes} boxes");
+        match super::eval_plot::draw(&samples, &title, dir) {
+            Ok(files) => files.iter().for_each(|f| println!("wrote {}", f.display())),
+            // A set with no grasp truth (box-only frames) still gets its report.
+            Err(e) => eprintln!("note: no plots: {e:#}"),
+        }
     }
     let report = Report {
         method,

@@ -3,6 +3,7 @@ pub mod chaos;
 pub mod convert;
 pub mod detect_eval;
 pub mod eval;
+pub mod eval_plot;
 pub mod inspect;
 pub mod plot;
 pub mod reliability;

@@ -17,7 +17,8 @@ use plotters::prelude::*;
 
 #[derive(Debug, Args)]
 pub struct PlotArgs {
-    /// A recording (`.mcap`) or a `graspline bench --json` report.
+    /// A recording (`.mcap`), a `graspline bench --json` report or a `graspline eval --json`
+    /// report (error distributions and reliability).
     pub input: PathBuf,
     /// Directory for the SVGs (and, from a recording, latency.json).
     #[arg(long)]
@@ -34,7 +35,12 @@ pub fn run(args: &PlotArgs) -> anyhow::Result<()> {
             .with_context(|| format!("reading {}", args.input.display()))?;
         let report: serde_json::Value = serde_json::from_str(&text)
             .with_context(|| format!("{} is not a bench JSON report", args.input.display()))?;
-        vec![from_bench(&report, &args.out)?]
+        if report.get("patterns").is_some() {
+            let (title, samples) = super::eval_plot::samples_of_report(&report)?;
+            super::eval_plot::draw(&samples, &title, &args.out)?
+        } else {
+            vec![from_bench(&report, &args.out)?]
+        }
     };
     for w in written {
         eprintln!("wrote {}", w.display());

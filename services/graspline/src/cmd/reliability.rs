@@ -1,9 +1,6 @@
 //! The confidence reliability table of `graspline eval`: per confidence bin, how many poses
-//! and what share of them were within 2 cm and 10 deg; and its picture.
+//! and what share of them were within 2 cm and 10 deg (`eval_plot` draws it).
 
-use std::path::Path;
-
-use anyhow::Context;
 use serde::Serialize;
 
 use super::eval::Pattern;
@@ -15,7 +12,7 @@ pub const GOOD_ORIENTATION_DEG: f64 = 10.0;
 pub const GROSS_POSITION_M: f64 = 0.05;
 pub const GROSS_ORIENTATION_DEG: f64 = 20.0;
 /// The arm controller's default `min_confidence`: the threshold the table is read at.
-fn arm_threshold() -> f64 {
+pub fn arm_threshold() -> f64 {
     graspline_arm_controller::SafetyConfig::default().min_confidence
 }
 
@@ -42,29 +39,52 @@ pub struct Reliability {
     pub at_threshold_gross: usize,
 }
 
-fn errors(p: &Pattern) -> Option<(f64, f64, f64)> {
-    Some((p.confidence?, p.position_error_m?, p.orientation_error_deg?))
+/// One pose with grasp truth: what the reliability table and the error plots are made of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    pub confidence: f64,
+    pub position_error_m: f64,
+    pub orientation_error_deg: f64,
 }
 
-fn good(pos_m: f64, ori_deg: f64) -> bool {
-    pos_m <= GOOD_POSITION_M && ori_deg <= GOOD_ORIENTATION_DEG
+impl Sample {
+    pub fn of(p: &Pattern) -> Option<Self> {
+        Some(Self {
+            confidence: p.confidence?,
+            position_error_m: p.position_error_m?,
+            orientation_error_deg: p.orientation_error_deg?,
+        })
+    }
+
+    pub fn good(&self) -> bool {
+        self.position_error_m <= GOOD_POSITION_M
+            && self.orientation_error_deg <= GOOD_ORIENTATION_DEG
+    }
+
+    pub fn gross(&self) -> bool {
+        self.position_error_m > GROSS_POSITION_M
+            || self.orientation_error_deg > GROSS_ORIENTATION_DEG
+    }
 }
 
-/// Share of `sel` (confidence, position error, orientation error) that is good.
-fn share_good(sel: &[&(f64, f64, f64)]) -> Option<f64> {
-    (!sel.is_empty())
-        .then(|| sel.iter().filter(|(_, p, o)| good(*p, *o)).count() as f64 / sel.len() as f64)
+/// Share of `sel` that is good.
+fn share_good(sel: &[&Sample]) -> Option<f64> {
+    (!sel.is_empty()).then(|| sel.iter().filter(|s| s.good()).count() as f64 / sel.len() as f64)
 }
 
 pub fn table(patterns: &[Pattern]) -> Reliability {
-    let posed: Vec<(f64, f64, f64)> = patterns.iter().filter_map(errors).collect();
+    let posed: Vec<Sample> = patterns.iter().filter_map(Sample::of).collect();
+    table_of(&posed)
+}
+
+pub fn table_of(posed: &[Sample]) -> Reliability {
     let bins = (0..BINS)
         .map(|i| {
             let (from, to) = (i as f64 / BINS as f64, (i + 1) as f64 / BINS as f64);
             let last = i + 1 == BINS;
             let sel: Vec<_> = posed
                 .iter()
-                .filter(|(c, _, _)| *c >= from && (*c < to || last))
+                .filter(|s| s.confidence >= from && (s.confidence < to || last))
                 .collect();
             let n = sel.len();
             Bin {
@@ -73,20 +93,17 @@ pub fn table(patterns: &[Pattern]) -> Reliability {
                 count: n,
                 share_good: share_good(&sel),
                 mean_confidence: (n > 0)
-                    .then(|| sel.iter().map(|(c, _, _)| c).sum::<f64>() / n as f64),
+                    .then(|| sel.iter().map(|s| s.confidence).sum::<f64>() / n as f64),
             }
         })
         .collect();
     let threshold = arm_threshold();
-    let at: Vec<_> = posed.iter().filter(|(c, _, _)| *c >= threshold).collect();
+    let at: Vec<_> = posed.iter().filter(|s| s.confidence >= threshold).collect();
     Reliability {
         bins,
         at_threshold: at.len(),
         at_threshold_share_good: share_good(&at),
-        at_threshold_gross: at
-            .iter()
-            .filter(|(_, p, o)| *p > GROSS_POSITION_M || *o > GROSS_ORIENTATION_DEG)
-            .count(),
+        at_threshold_gross: at.iter().filter(|s| s.gross()).count(),
     }
 }
 
@@ -114,49 +131,6 @@ pub fn print(r: &Reliability) {
         r.at_threshold_share_good.unwrap_or(f64::NAN),
         r.at_threshold_gross
     );
-}
-
-/// A reliability diagram: per bin, a bar of the share within 2 cm / 10 deg (blue; its
-/// width grows with the bin's share of the poses), the diagonal a calibrated confidence
-/// follows (grey), and lines at the arm's threshold and at 95 % (red). The numbers are in
-/// the JSON report.
-pub fn draw(r: &Reliability, path: &Path) -> anyhow::Result<()> {
-    const W: u32 = 400;
-    const H: u32 = 400;
-    const M: u32 = 20;
-    let mut img = image::RgbImage::from_pixel(W, H, image::Rgb([255, 255, 255]));
-    let plot = (W - 2 * M) as f64;
-    let x_px = |v: f64| M + (v.clamp(0.0, 1.0) * plot) as u32;
-    let y_px = |v: f64| H - M - (v.clamp(0.0, 1.0) * plot) as u32;
-    let total = r.bins.iter().map(|b| b.count).sum::<usize>().max(1) as f64;
-    for b in &r.bins {
-        let Some(share) = b.share_good else { continue };
-        let width = (b.to - b.from) * (0.3 + 0.7 * (b.count as f64 / total).sqrt());
-        let mid = 0.5 * (b.from + b.to);
-        for x in x_px(mid - width / 2.0)..x_px(mid + width / 2.0) {
-            for y in y_px(share)..(H - M) {
-                img.put_pixel(x, y, image::Rgb([70, 110, 200]));
-            }
-        }
-    }
-    for i in 0..=plot as u32 {
-        let v = i as f64 / plot;
-        img.put_pixel(
-            x_px(v).min(W - 1),
-            y_px(v).min(H - 1),
-            image::Rgb([120, 120, 120]),
-        );
-        img.put_pixel(
-            x_px(arm_threshold()),
-            y_px(v).min(H - 1),
-            image::Rgb([200, 60, 60]),
-        );
-        img.put_pixel(x_px(v).min(W - 1), y_px(0.95), image::Rgb([200, 60, 60]));
-        img.put_pixel(x_px(v).min(W - 1), H - M, image::Rgb([0, 0, 0]));
-        img.put_pixel(M, y_px(v).min(H - 1), image::Rgb([0, 0, 0]));
-    }
-    img.save(path)
-        .with_context(|| format!("writing {}", path.display()))
 }
 
 #[cfg(test)]
@@ -187,8 +161,5 @@ mod tests {
         assert_eq!(r.bins[2].share_good, Some(0.0));
         assert_eq!(r.at_threshold, 3);
         assert_eq!(r.at_threshold_gross, 1);
-        let dir = tempfile::tempdir().unwrap();
-        draw(&r, &dir.path().join("r.png")).unwrap();
-        assert!(dir.path().join("r.png").metadata().unwrap().len() > 100);
     }
 }
