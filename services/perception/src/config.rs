@@ -121,6 +121,10 @@ pub struct RobustConfig {
     /// the chuck more than 10 deg, the pose is not to be trusted (`stability.rs`). 0 turns
     /// the check off (it costs up to two more estimates per posed frame).
     pub box_shift_px: f64,
+    /// Run the two shifted estimates at once, one on a second thread: the same results,
+    /// about one estimate's latency less on a machine with a core to spare (the detector's
+    /// cores are idle while the estimator works).
+    pub box_shift_parallel: bool,
     /// The floor band reaches this fraction of the box height below the box ...
     pub band_below_frac: f64,
     /// ... and this fraction of the box width to either side.
@@ -207,6 +211,7 @@ impl Default for RobustConfig {
             max_band_samples: 900,
             edge_jump_rel: 0.05,
             box_shift_px: 4.0,
+            box_shift_parallel: true,
             band_below_frac: 0.5,
             band_side_frac: 0.3,
             plane_iterations: 120,

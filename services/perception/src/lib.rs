@@ -31,6 +31,7 @@ mod pca;
 mod plane;
 mod refusal;
 mod robust;
+mod shift_worker;
 mod stability;
 mod trace;
 
@@ -161,6 +162,8 @@ pub struct GraspEstimator {
     cfg: EstimatorConfig,
     paper: paper::PaperBuffers,
     robust: robust::RobustBuffers,
+    /// The box-shift check's second thread (`RobustConfig::box_shift_parallel`).
+    shift_worker: Option<shift_worker::ShiftWorker>,
 }
 
 impl GraspEstimator {
@@ -171,7 +174,19 @@ impl GraspEstimator {
             Method::Robust => paper::PaperBuffers::with_capacity(0),
         };
         let robust = robust::RobustBuffers::new(&cfg.robust);
-        Self { cfg, paper, robust }
+        let r = &cfg.robust;
+        let shift_worker = (cfg.method == Method::Robust
+            && r.box_shift_px > 0.0
+            && r.box_shift_parallel
+            && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1))
+        .then(|| shift_worker::ShiftWorker::spawn(r))
+        .flatten();
+        Self {
+            cfg,
+            paper,
+            robust,
+            shift_worker,
+        }
     }
 
     pub fn config(&self) -> &EstimatorConfig {
@@ -193,7 +208,15 @@ impl GraspEstimator {
             Method::Paper => paper::estimate(&self.cfg.paper, &mut self.paper, depth, &rect),
             Method::Robust => {
                 let mut g = robust::estimate(&self.cfg.robust, &mut self.robust, depth, &rect)?;
-                stability::check(&self.cfg.robust, &mut self.robust, depth, &bbox, &mut g);
+                let worker = self.shift_worker.as_ref();
+                stability::check(
+                    &self.cfg.robust,
+                    &mut self.robust,
+                    worker,
+                    depth,
+                    &bbox,
+                    &mut g,
+                );
                 Ok(g)
             }
         }

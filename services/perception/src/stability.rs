@@ -7,8 +7,9 @@
 //! floor beyond a table edge). Its confidence is then capped: on the development set such
 //! poses were within 2 cm / 10 deg less than half the time.
 
-use crate::cloud;
+use crate::cloud::{self, PixelRect};
 use crate::robust::{self, RobustBuffers};
+use crate::shift_worker::{Answer, ShiftWorker};
 use crate::{DepthImage, GraspEstimate, PixelBox, RobustConfig};
 
 /// A shifted estimate further than this from the pose makes it unstable.
@@ -20,11 +21,14 @@ const MAX_TURN_DEG: f64 = 10.0;
 /// 56 of 75 of those that held; 15 of the 18 grossly wrong poses were among the unstable.
 pub(crate) const UNSTABLE_MAX_CONFIDENCE: f64 = 0.4;
 
-/// Re-estimates `g` from shifted boxes and caps its confidence if it does not hold. The
-/// buffers are left holding the last shifted estimate.
+/// Re-estimates `g` from shifted boxes and caps its confidence if it does not hold. With a
+/// worker (`RobustConfig::box_shift_parallel`) the grown box is estimated on its thread
+/// while this one does the shrunk box; both always run, and the verdict is the sequential
+/// one's. `buf` is left holding the shrunk box's estimate.
 pub(crate) fn check(
     cfg: &RobustConfig,
     buf: &mut RobustBuffers,
+    worker: Option<&ShiftWorker>,
     depth: &DepthImage,
     bbox: &PixelBox,
     g: &mut GraspEstimate,
@@ -33,26 +37,36 @@ pub(crate) fn check(
     if s <= 0.0 {
         return;
     }
-    let stable = [s, -s].into_iter().all(|d| {
+    let rect = |d: f32| {
         let shifted = PixelBox {
             x0: bbox.x0 - d,
             y0: bbox.y0 - d,
             x1: bbox.x1 + d,
             y1: bbox.y1 + d,
         };
-        // A box too small to shrink, or grown past the image, is no evidence either way.
-        let Ok(rect) = cloud::clip_box(&shifted, depth.intrinsics) else {
-            return true;
-        };
-        match robust::estimate(cfg, buf, depth, &rect) {
-            Ok(h) => {
-                (h.position_m - g.position_m).norm() <= MAX_MOVE_M
-                    && h.chuck_axis.angle(&g.chuck_axis).to_degrees() <= MAX_TURN_DEG
-            }
-            Err(_) => false,
-        }
-    });
-    if !stable {
+        cloud::clip_box(&shifted, depth.intrinsics).ok()
+    };
+    let holds = |a: Answer| {
+        a.is_some_and(|(p, axis)| {
+            (p - g.position_m).norm() <= MAX_MOVE_M
+                && axis.angle(&g.chuck_axis).to_degrees() <= MAX_TURN_DEG
+        })
+    };
+    let here = |buf: &mut RobustBuffers, r: &PixelRect| {
+        robust::estimate(cfg, buf, depth, r)
+            .ok()
+            .map(|h| (h.position_m, h.chuck_axis))
+    };
+    // A box too small to shrink, or grown past the image, is no evidence either way.
+    let (grown, shrunk) = (rect(s), rect(-s));
+    let pending = grown.and_then(|r| worker.and_then(|w| w.start(depth, r)));
+    let shrunk_holds = shrunk.is_none_or(|r| holds(here(buf, &r)));
+    let grown_holds = match (pending, grown) {
+        (Some(p), _) => holds(p.wait()),
+        (None, Some(r)) => holds(here(buf, &r)),
+        (None, None) => true,
+    };
+    if !(grown_holds && shrunk_holds) {
         g.confidence = g.confidence.min(UNSTABLE_MAX_CONFIDENCE);
         if let Some(e) = &mut g.evidence {
             e.box_shift_stable = false;

@@ -65,3 +65,34 @@ fn poses_that_move_with_the_box_are_not_confident() {
 
 const MAX_GROSS_CHECKED: usize = 1;
 const MIN_GROSS_CAUGHT: usize = 3;
+
+/// The box-shift check's two estimates on a second thread (`box_shift_parallel`, the
+/// default) give what they give one after the other: the same pose, confidence and
+/// evidence, or the same refusal, on every scene, unstable ones included.
+#[test]
+fn the_box_shift_check_on_two_threads_is_the_check_on_one() {
+    let scenes = sim_scenes::scenes(dev_scenes());
+    let sequential = EstimatorConfig {
+        robust: RobustConfig {
+            box_shift_parallel: false,
+            ..RobustConfig::default()
+        },
+        ..EstimatorConfig::default()
+    };
+    let mut one = graspline_perception::GraspEstimator::new(sequential);
+    let mut two = graspline_perception::GraspEstimator::new(EstimatorConfig::default());
+    let mut unstable = 0;
+    for i in 0..20 {
+        let (a, ..) = sim_scenes::estimate_scene(&scenes, i, &mut one);
+        let (b, ..) = sim_scenes::estimate_scene(&scenes, i, &mut two);
+        match (&a, &b) {
+            (Ok(a), Ok(b)) => {
+                assert_eq!(a, b, "scene {i}");
+                unstable += usize::from(a.evidence.is_some_and(|e| !e.box_shift_stable));
+            }
+            (Err(a), Err(b)) => assert_eq!(a.reason(), b.reason(), "scene {i}"),
+            _ => panic!("scene {i}: {a:?} on one thread, {b:?} on two"),
+        }
+    }
+    assert!(unstable > 0, "no scene tested the unstable path");
+}
