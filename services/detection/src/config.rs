@@ -71,6 +71,10 @@ pub struct DetectorConfig {
     /// Whether idle intra-op threads spin-wait for work. Off by default: spinning shaves a
     /// little latency but burns the cores the rest of the pipeline needs between frames.
     pub intra_op_spinning: bool,
+    /// With `intra_op_spinning`: the threads stop spinning when a run ends (ONNX Runtime's
+    /// `session.force_spinning_stop`), so they spin inside an inference, between its
+    /// operators, but not through the gap to the next frame.
+    pub spin_stops_after_run: bool,
     /// Upper bound on detections kept before NMS (highest scores first), which bounds NMS time
     /// when a badly thresholded model returns thousands of boxes.
     pub max_candidates: usize,
@@ -93,6 +97,7 @@ impl Default for DetectorConfig {
             drill_class_id: Some(0),
             intra_op_threads: 2,
             intra_op_spinning: false,
+            spin_stops_after_run: false,
             max_candidates: 1000,
         }
     }

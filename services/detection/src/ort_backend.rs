@@ -56,6 +56,10 @@ impl OrtDetector {
             .and_then(|b| Ok(b.with_intra_threads(cfg.intra_op_threads.max(1))?))
             .and_then(|b| Ok(b.with_inter_threads(1)?))
             .and_then(|b| Ok(b.with_intra_op_spinning(cfg.intra_op_spinning)?))
+            .and_then(|b| match cfg.spin_stops_after_run {
+                true => Ok(b.with_config_entry("session.force_spinning_stop", "1")?),
+                false => Ok(b),
+            })
             .map_err(LoadError::Runtime)?
             .commit_from_file(&cfg.model_path)
             .map_err(|source| LoadError::ModelInvalid {
