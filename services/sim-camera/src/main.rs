@@ -31,11 +31,12 @@ struct Args {
     /// Overrides `[sim_camera] seed`.
     #[arg(long)]
     seed: Option<u64>,
-    /// Overrides `[sim_camera] width` (e.g. 848 or 1280; at most 1280).
-    #[arg(long)]
+    /// Overrides `[sim_camera] width` (e.g. 848 or 1280; at most 1280). `graspline run
+    /// --width` reaches it through camera-ingest as $GRASPLINE_SIM_WIDTH.
+    #[arg(long, env = "GRASPLINE_SIM_WIDTH")]
     width: Option<u32>,
-    /// Overrides `[sim_camera] height` (at most 720).
-    #[arg(long)]
+    /// Overrides `[sim_camera] height` (at most 720; $GRASPLINE_SIM_HEIGHT).
+    #[arg(long, env = "GRASPLINE_SIM_HEIGHT")]
     height: Option<u32>,
     /// The clock of `capture_time_ns`: `realtime` plays a driver that breaks the protocol
     /// (tests and `graspline chaos`).

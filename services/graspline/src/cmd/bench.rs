@@ -37,6 +37,8 @@ pub enum PeerKind {
 pub struct BenchArgs {
     #[arg(long, default_value_t = 30.0)]
     pub fps: f64,
+    #[command(flatten)]
+    pub size: run::SimSizeArgs,
     /// Seconds of streaming through the pipeline.
     #[arg(long, default_value_t = 60.0)]
     pub seconds: f64,
@@ -382,7 +384,14 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&work)?;
     let frames_total = (args.fps * args.seconds).round() as u64;
 
-    let k = shared_types::CameraIntrinsics::default();
+    let sim_size = args.size.resolve("sim")?;
+    // The frames of the baselines and the back-to-back run: the camera's size, the paper set.
+    let sim_opts = SimOptions {
+        width: sim_size.map_or(640, |z| z.width),
+        height: sim_size.map_or(480, |z| z.height),
+        ..SimOptions::default()
+    };
+    let k = sim_opts.intrinsics();
     let frame_bytes = FrameLayout::for_size(k.width, k.height).total_bytes;
     let (memcpy_warm, memcpy_cold) = memcpy_frame_us(frame_bytes);
 
@@ -404,6 +413,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         record: args.record.then(|| (work.join("bench.mcap"), None)),
         record_ring: None,
         replay_speed: None,
+        sim_size,
     };
     eprintln!(
         "bench: {} fps for {} s ({frames_total} frames), boxes {boxes}, instance {instance}",
@@ -501,7 +511,15 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         m
     };
-    let cpu_pct = cpu(&stream_start, &stream_end);
+    let mut cpu_pct = cpu(&stream_start, &stream_end);
+    // The pipeline's four stages together (issue 16 holds them to 60 % of one core); the
+    // recorder, when running, is its own line.
+    let four: f64 = cpu_pct
+        .iter()
+        .filter(|(n, _)| n.as_str() != "recorder")
+        .map(|(_, v)| v)
+        .sum();
+    cpu_pct.insert("total_four_stages".into(), (four * 10.0).round() / 10.0);
     let mut idle_cpu_pct = cpu(&idle_start, &idle_end);
     idle_cpu_pct.remove("camera-ingest");
     let mut rss_mb: BTreeMap<String, f64> = final_samples
@@ -591,9 +609,26 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     // 2. The transport baselines, same frames, same rate, nothing else running.
     let base_s = args.baseline_seconds.unwrap_or(args.seconds.min(10.0));
     eprintln!("bench: transport baselines, {base_s} s each");
-    let sim = SimFrames::render(&SimOptions::default())?;
+    let sim = SimFrames::render(&sim_opts)?;
     let iox = iox_baseline(&sim, args.fps, base_s, &work)?;
     let uds = uds_baseline(&sim, args.fps, base_s, &work)?;
+    // 3. The same model on the same frames back to back, in this process: the floor the
+    // detect stage is held to (issue 16's cadence penalty).
+    let back_to_back = match boxes {
+        "model" => Some(detect_back_to_back(&file, &sim)?),
+        _ => None,
+    };
+    let detect_p50 = stages.get("detect").map_or(0, |p| p.p50);
+    let cadence = back_to_back.as_ref().map(|b| {
+        json!({
+            "back_to_back_us": out(b),
+            "pipeline_detect_p50_us": detect_p50,
+            "penalty": match b.p50 {
+                0 => 0.0,
+                p => (detect_p50 as f64 / p as f64 * 100.0).round() / 100.0,
+            },
+        })
+    });
 
     let e2e = stages.get("e2e").copied().unwrap_or_default();
     let stages_out: BTreeMap<&String, PercentilesOut> = stages
@@ -602,7 +637,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         .map(|(k, v)| (k, out(v)))
         .collect();
     let report = json!({
+        "cpu": cpu_model(),
         "fps": args.fps,
+        "image_px": [k.width, k.height],
         "seconds": args.seconds,
         "boxes": boxes,
         "frame_bytes": frame_bytes,
@@ -627,6 +664,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "idle_cpu_pct": idle_cpu_pct,
         "rss_mb": rss_mb,
         "recording": recording,
+        "detect_cadence": cadence,
         "position_error_m": {
             "count": pos_err.count,
             "p50": pos_err.p50 as f64 / 1e6,
@@ -659,7 +697,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         e2e.p50, e2e.p90, e2e.p99, e2e.p999, e2e.max
     );
     println!(
-        "transport hop (1.5 MB frame) p50 us: iceoryx2 {} vs UDS copy {} ({:.1}x); memcpy {:.0} us warm / {:.0} us cold",
+        "transport hop ({:.1} MB frame) p50 us: iceoryx2 {} vs UDS copy {} ({:.1}x); memcpy {:.0} us warm / {:.0} us cold",
+        frame_bytes as f64 / 1e6,
         iox.p50,
         uds.p50,
         if iox.p50 > 0 {
@@ -670,6 +709,12 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         memcpy_warm,
         memcpy_cold
     );
+    if let Some(c) = &report.get("detect_cadence").filter(|c| !c.is_null()) {
+        println!(
+            "detect stage p50 {} us in the pipeline vs {} us back to back: cadence penalty {}x",
+            c["pipeline_detect_p50_us"], c["back_to_back_us"]["p50"], c["penalty"]
+        );
+    }
     println!("rss MB: {}", serde_json::to_string(&report["rss_mb"])?);
     if args.record {
         println!(
@@ -682,8 +727,42 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         serde_json::to_string(&report["cpu_pct"])?,
         serde_json::to_string(&report["idle_cpu_pct"])?
     );
+    let c = &report["cpu"];
+    println!(
+        "cpu: {} ({} cores; {})",
+        c["model"].as_str().unwrap_or("?"),
+        c["cores"],
+        c["simd"]
+            .as_array()
+            .map(|v| v
+                .iter()
+                .filter_map(Value::as_str)
+                .collect::<Vec<_>>()
+                .join(" "))
+            .unwrap_or_default()
+    );
     println!("wrote {}", json_path.display());
     Ok(())
+}
+
+/// The configured detector (`[detector]`) on `frames`, one inference straight after another.
+fn detect_back_to_back(file: &ConfigFile, frames: &SimFrames) -> anyhow::Result<Percentiles> {
+    use graspline_detection::{Detector, DetectorConfig, OrtDetector, RgbView};
+    let cfg: DetectorConfig = file.section("detector")?;
+    let mut det = OrtDetector::new(cfg).context("loading the detector for the back-to-back run")?;
+    let k = frames.intrinsics;
+    let mut h = hist();
+    for i in 0..220 {
+        let f = &frames.frames[i % frames.frames.len()];
+        let view = RgbView::packed(&f.rgb, k.width, k.height);
+        let t = Instant::now();
+        std::hint::black_box(det.detect(&view)?);
+        // The first 20 load the caches and ORT's arena.
+        if i >= 20 {
+            h.record(t.elapsed().as_micros().max(1) as u64)?;
+        }
+    }
+    Ok(pct(&h))
 }
 
 /// The CPU this ran on and its SIMD flags, for every figure (`/proc/cpuinfo`): the detector

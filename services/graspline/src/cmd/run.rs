@@ -41,6 +41,8 @@ pub struct RunArgs {
     /// Frames per second of the sim and dir sources.
     #[arg(long)]
     pub fps: Option<f64>,
+    #[command(flatten)]
+    pub size: SimSizeArgs,
     /// Stop after this many frames (default: until Ctrl-C).
     #[arg(long)]
     pub frames: Option<u64>,
@@ -99,6 +101,8 @@ pub struct StageSpec {
     pub name: &'static str,
     pub program: PathBuf,
     pub args: Vec<OsString>,
+    /// Set in its environment (and so in a driver process it starts).
+    pub env: Vec<(&'static str, String)>,
     /// Its stdout goes to ours (the arm controller's table and poses); others are silent.
     pub stdout: StdoutMode,
 }
@@ -184,6 +188,7 @@ impl Supervisor {
     fn spawn(spec: &StageSpec) -> anyhow::Result<Child> {
         let mut c = Command::new(&spec.program);
         c.args(&spec.args)
+            .envs(spec.env.iter().map(|(k, v)| (k, v)))
             .stdin(Stdio::null())
             .stdout(match spec.stdout {
                 StdoutMode::Inherit => Stdio::inherit(),
@@ -485,6 +490,50 @@ pub struct PipelinePlan {
     pub record_ring: Option<(f64, bool)>,
     /// `--replay-speed` of an `mcap:` source.
     pub replay_speed: Option<f64>,
+    /// The synthetic camera's image size (`--width`, `--height`), over `[sim_camera]`.
+    pub sim_size: Option<SimSize>,
+}
+
+/// `--width` / `--height` of the synthetic camera: a real camera's modes (RealSense D4xx
+/// streams 848x480 at 90 fps, 1280x720 at 30 fps) up to the frame message's maximum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::Args)]
+pub struct SimSizeArgs {
+    /// Image width of the synthetic camera (16..=1280; default `[sim_camera] width`, 640).
+    #[arg(long, requires = "height")]
+    pub width: Option<u32>,
+    /// Image height of the synthetic camera (16..=720).
+    #[arg(long, requires = "width")]
+    pub height: Option<u32>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SimSize {
+    pub width: u32,
+    pub height: u32,
+}
+
+impl SimSizeArgs {
+    /// The size asked for, checked against the frame message's maximum and the source.
+    pub fn resolve(&self, source: &str) -> anyhow::Result<Option<SimSize>> {
+        let (Some(width), Some(height)) = (self.width, self.height) else {
+            return Ok(None);
+        };
+        let (mw, mh) = (
+            shared_types::messages::MAX_WIDTH,
+            shared_types::messages::MAX_HEIGHT,
+        );
+        if !((16..=mw).contains(&width) && (16..=mh).contains(&height)) {
+            bail!(
+                "--width {width} --height {height}: 16..={mw} x 16..={mh} (the frame messages' maximum)"
+            );
+        }
+        if source != "sim" {
+            bail!(
+                "--width/--height size the synthetic camera: only with --source sim (a recording, frame directory or driver has its own size)"
+            );
+        }
+        Ok(Some(SimSize { width, height }))
+    }
 }
 
 impl PipelinePlan {
@@ -516,8 +565,13 @@ impl PipelinePlan {
                 ]);
             }
             let mut stdout = StdoutMode::Null;
+            let mut env = Vec::new();
             match name {
                 "camera-ingest" => {
+                    if let Some(z) = self.sim_size {
+                        env.push(("GRASPLINE_SIM_WIDTH", z.width.to_string()));
+                        env.push(("GRASPLINE_SIM_HEIGHT", z.height.to_string()));
+                    }
                     args.extend(["--source".into(), self.source.clone().into()]);
                     if let Some(f) = self.fps {
                         args.extend(["--fps".into(), f.to_string().into()]);
@@ -568,6 +622,7 @@ impl PipelinePlan {
                 name,
                 program,
                 args,
+                env,
                 stdout,
             });
         }
@@ -582,6 +637,7 @@ pub fn check_configs(specs: &[StageSpec]) -> anyhow::Result<()> {
     for spec in specs {
         let out = Command::new(&spec.program)
             .args(&spec.args)
+            .envs(spec.env.iter().map(|(k, v)| (k, v)))
             .arg("--check-config")
             .env("RUST_LOG", "error")
             .env("NO_COLOR", "1")
@@ -673,6 +729,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         record: args.record.clone().map(|p| (p, args.record_every)),
         record_ring: args.record_ring_s.map(|s| (s, args.record_on_refusal)),
         replay_speed: args.replay_speed,
+        sim_size: args.size.resolve(&source)?,
     };
     eprintln!(
         "graspline run: source {source}, boxes {boxes}, instance {} (Ctrl-C stops)",
