@@ -206,3 +206,89 @@ fn the_black_box_writes_the_seconds_before_a_refusal() {
     let frames = rec.channels().unwrap()[topic::FRAME].messages;
     assert!(frames > 0, "the frames before each refusal were written");
 }
+
+/// `graspline run --view`: while the pipeline runs, a plain Foxglove WebSocket client (the
+/// protocol Foxglove Studio speaks) sees the recording's channels and receives the poses it
+/// subscribes to, live, without any file.
+#[test]
+fn a_live_view_serves_the_poses_to_a_foxglove_client() {
+    use tungstenite::client::IntoClientRequest;
+    use tungstenite::{Message, WebSocket};
+
+    let tmp = tempfile::tempdir().unwrap();
+    let instance = format!("t-view-{}", std::process::id());
+    // A free port now; the recorder binds it a moment later.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let addr = format!("127.0.0.1:{port}");
+    let mut child = Command::new(bin_dir().join("graspline"))
+        .args(["run", "--source", "sim", "--fps", "15", "--frames", "120"])
+        .args([
+            "--boxes",
+            "oracle",
+            "--instance",
+            &instance,
+            "--view",
+            &addr,
+        ])
+        .args(["--print-pose-interval-s", "0", "--report-interval-s", "0"])
+        .env("GRASPLINE_IOX2_ROOT", tmp.path())
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let connect = || -> Option<WebSocket<std::net::TcpStream>> {
+        let stream = std::net::TcpStream::connect(&addr).ok()?;
+        stream
+            .set_read_timeout(Some(Duration::from_secs(10)))
+            .unwrap();
+        let mut req = format!("ws://{addr}").into_client_request().unwrap();
+        req.headers_mut()
+            .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+        tungstenite::client(req, stream).ok().map(|(ws, _)| ws)
+    };
+    let t0 = std::time::Instant::now();
+    let mut ws = loop {
+        if let Some(ws) = connect() {
+            break ws;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "no live view on {addr}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let mut pose_channel = None;
+    while pose_channel.is_none() {
+        let Message::Text(t) = ws.read().expect("advertisements") else {
+            continue;
+        };
+        let v: Value = serde_json::from_str(&t).unwrap();
+        if v["op"] == "advertise" {
+            pose_channel = v["channels"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| c["topic"] == topic::POSE)
+                .map(|c| c["id"].clone());
+        }
+    }
+    let sub = serde_json::json!({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": pose_channel}]});
+    ws.send(Message::Text(sub.to_string().into())).unwrap();
+    let mut frames = Vec::new();
+    while frames.len() < 5 {
+        if let Message::Binary(b) = ws.read().expect("poses while the pipeline runs") {
+            assert_eq!(b[0], 1, "message data");
+            let rec: Value = serde_json::from_slice(&b[13..]).unwrap();
+            frames.push(rec["frame_id"].as_u64().unwrap());
+        }
+    }
+    assert!(frames.windows(2).all(|w| w[0] < w[1]), "{frames:?}");
+    drop(ws);
+    let status = wait_with_timeout(&mut child, Duration::from_secs(40));
+    assert!(status.success(), "graspline run --view: {status}");
+    assert!(shm_leftovers(&instance).is_empty());
+}

@@ -16,6 +16,10 @@
 //!   memory, and written on SIGUSR1 or (`record_on_refusal`) on a refused or unconfident
 //!   pose.
 //!
+//! - **Live view** (`--view ADDR`): the same channels served over the Foxglove WebSocket
+//!   protocol on a loopback address, beside the file or instead of it; every recorded item
+//!   goes to it as it comes (the black box's ring is the file's).
+//!
 //! The file's channels and frames are documented in `graspline_recording`.
 
 mod ring;
@@ -164,36 +168,56 @@ pub(crate) enum Item {
     Flush,
 }
 
+/// Where the recorder writes: a file, a live view, or both.
+pub struct Outputs<'a> {
+    pub file: Option<&'a Path>,
+    pub view: Option<std::net::SocketAddr>,
+}
+
+/// Writes `item` to `w` unless an earlier write failed; the first failure is kept.
+fn write_item(w: &mut RecordingWriter, item: &Item, error: &mut Option<String>) {
+    let r = match (&*error, item) {
+        (Some(_), _) | (_, Item::Flush) => Ok(()),
+        (None, Item::Frame(f)) => w.frame(&f.header, &f.rgb, &f.depth),
+        (None, Item::Detections(d)) => w.detections(d),
+        (None, Item::Pose(p, t)) => w.pose(p, *t),
+    };
+    if let Err(e) = r {
+        tracing::error!("recording stopped: {e}");
+        *error = Some(e.to_string());
+    }
+}
+
 /// The writer thread: writes items until the channel closes (in black-box mode, keeps them
-/// in the ring and writes it when asked), hands frame buffers back. Returns the writer's
-/// figures, the first error and how many times the ring was written.
+/// in the ring and writes it when asked), hands frame buffers back; a live view gets every
+/// item at once. Returns the file writer's figures, the first error and how many times the
+/// ring was written.
 fn write_loop(
-    mut w: RecordingWriter,
+    mut file: Option<RecordingWriter>,
+    mut live: Option<RecordingWriter>,
     items: Receiver<Item>,
     free: Sender<FrameBuf>,
     cfg: &RecorderConfig,
 ) -> (WriterStats, Option<String>, u64) {
     let mut error: Option<String> = None;
+    // A viewer that cannot be served is logged, not a reason to stop the file.
+    let mut live_error: Option<String> = None;
     let mut ring = (cfg.ring_s > 0.0).then(|| ring::Ring::new(cfg.ring_s, cfg.ring_max_frames));
     let (mut evicted, mut ring_writes) = (Vec::new(), 0u64);
-    let write = |w: &mut RecordingWriter, item: Item, error: &mut Option<String>| {
-        let r = match (&*error, &item) {
-            (Some(_), _) | (_, Item::Flush) => Ok(()),
-            (None, Item::Frame(f)) => w.frame(&f.header, &f.rgb, &f.depth),
-            (None, Item::Detections(d)) => w.detections(d),
-            (None, Item::Pose(p, t)) => w.pose(p, *t),
-        };
-        if let Err(e) = r {
-            tracing::error!("recording stopped: {e}");
-            *error = Some(e.to_string());
+    let write = |w: &mut Option<RecordingWriter>, item: Item, error: &mut Option<String>| {
+        if let Some(w) = w {
+            write_item(w, &item, error);
         }
         if let Item::Frame(f) = item {
             let _ = free.try_send(f);
         }
     };
     for item in items {
+        if let Some(l) = &mut live {
+            write_item(l, &item, &mut live_error);
+        }
         let Some(ring) = &mut ring else {
-            write(&mut w, item, &mut error);
+            write(&mut file, item, &mut error);
             continue;
         };
         let flush = match &item {
@@ -215,10 +239,16 @@ fn write_loop(
             tracing::info!(items = ring.len(), "writing the black box");
             ring_writes += 1;
             for kept in ring.drain() {
-                write(&mut w, kept, &mut error);
+                write(&mut file, kept, &mut error);
             }
         }
     }
+    if let Some(l) = live {
+        let _ = l.finish();
+    }
+    let Some(w) = file else {
+        return (WriterStats::default(), None, ring_writes);
+    };
     let stats = w.stats;
     if error.is_none()
         && let Err(e) = w.finish()
@@ -279,15 +309,31 @@ fn set_idle_priority() {
 pub fn run(
     node: &Node,
     cfg: &RecorderConfig,
-    out: &Path,
+    out: Outputs,
     base_from_camera: Pose3,
 ) -> Result<RecorderStats, RecorderError> {
     let compression = cfg.validate().map_err(RecorderError::Config)?;
+    if out.file.is_none() && out.view.is_none() {
+        return Err(RecorderError::Config(
+            "nothing to write to: give --out FILE.mcap, --view ADDR or both".into(),
+        ));
+    }
+    // Before the view's server starts its threads, so that they run at idle priority too.
     if cfg.idle_priority {
         set_idle_priority();
     }
     let wall_offset_ns = clock::wall_minus_monotonic_ns();
-    let writer = RecordingWriter::create(out, compression, wall_offset_ns, base_from_camera)?;
+    let writer = out
+        .file
+        .map(|f| RecordingWriter::create(f, compression, wall_offset_ns, base_from_camera))
+        .transpose()?;
+    let live = out
+        .view
+        .map(|a| RecordingWriter::live(a, wall_offset_ns, base_from_camera))
+        .transpose()?;
+    if let Some(l) = &live {
+        tracing::info!(url = %l.path().display(), "live view: connect Foxglove to this URL");
+    }
     let frames: FrameSubscriber = node.frame_subscriber(service::FRAMES)?;
     let detections: MsgSubscriber<Detections> = node.subscriber(service::DETECTIONS)?;
     let poses: MsgSubscriber<GraspPose> = node.subscriber(service::POSES)?;
@@ -308,7 +354,7 @@ pub fn run(
     take_sigusr1().map_err(|e| RecorderError::Config(format!("SIGUSR1: {e}")))?;
     let thread = std::thread::Builder::new()
         .name("mcap-writer".into())
-        .spawn(move || write_loop(writer, rx, free_tx, &writer_cfg))
+        .spawn(move || write_loop(writer, live, rx, free_tx, &writer_cfg))
         .map_err(|e| RecorderError::Config(format!("starting the writer thread: {e}")))?;
     let mut stats = RecorderStats::default();
     let mut seq = graspline_transport::SeqTracker::default();
@@ -323,7 +369,10 @@ pub fn run(
         .attach_notification(detections.listener())
         .map_err(attach)?;
     let _g_poses = ws.attach_notification(poses.listener()).map_err(attach)?;
-    tracing::info!(out = %out.display(), every = cfg.every, compression = %cfg.compression, ring_s = cfg.ring_s, "recorder ready");
+    let shown = out
+        .file
+        .map_or_else(String::new, |f| f.display().to_string());
+    tracing::info!(out = %shown, every = cfg.every, compression = %cfg.compression, ring_s = cfg.ring_s, "recorder ready");
     watchdog.ready();
     let mut take = |stats: &mut RecorderStats| -> Result<(), TransportError> {
         while let Some(s) = frames.receive()? {
@@ -413,7 +462,10 @@ pub fn run(
     stats.writer = writer;
     stats.write_error = error;
     stats.ring_writes = ring_writes;
-    stats.file_bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
+    stats.file_bytes = out
+        .file
+        .and_then(|f| std::fs::metadata(f).ok())
+        .map_or(0, |m| m.len());
     tracing::info!(
         frames = stats.frames_recorded,
         missed = stats.frames_missed,

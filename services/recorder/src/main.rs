@@ -20,8 +20,12 @@ struct Args {
     #[command(flatten)]
     common: CommonArgs,
     /// The MCAP file to write (replaced if it exists).
-    #[arg(long)]
-    out: PathBuf,
+    #[arg(long, required_unless_present = "view")]
+    out: Option<PathBuf>,
+    /// Serve the same channels live over the Foxglove WebSocket protocol on this loopback
+    /// address (e.g. 127.0.0.1:8765), with or without --out.
+    #[arg(long, value_name = "ADDR")]
+    view: Option<std::net::SocketAddr>,
     /// Overrides `[recorder] every`.
     #[arg(long)]
     every: Option<u64>,
@@ -56,15 +60,24 @@ fn main_run(args: Args) -> anyhow::Result<()> {
     robot.validate().map_err(anyhow::Error::msg)?;
     // A recording that cannot be created is refused before anything starts, not found
     // when the recorder's restarts run out.
-    let dir = match args.out.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if !dir.is_dir() {
+    if let Some(out) = &args.out {
+        let dir = match out.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        if !dir.is_dir() {
+            anyhow::bail!(
+                "--out {}: the directory {} does not exist",
+                out.display(),
+                dir.display()
+            );
+        }
+    }
+    if let Some(a) = args.view
+        && !a.ip().is_loopback()
+    {
         anyhow::bail!(
-            "--out {}: the directory {} does not exist",
-            args.out.display(),
-            dir.display()
+            "--view {a}: the live view serves on a loopback address only (127.0.0.1:PORT); reach it from elsewhere through an SSH tunnel"
         );
     }
     if args.common.check_config {
@@ -76,10 +89,15 @@ fn main_run(args: Args) -> anyhow::Result<()> {
         rotation_xyzw: t.rotation_xyzw.map(|v| v as f32),
     };
     let node = Node::new(&transport, "recorder")?;
-    let stats = run(&node, &cfg, &args.out, mount)?;
+    let out = graspline_recorder::Outputs {
+        file: args.out.as_deref(),
+        view: args.view,
+    };
+    let stats = run(&node, &cfg, out, mount)?;
     args.common.write_stats(&stats)?;
     if let Some(e) = &stats.write_error {
-        anyhow::bail!("recording {} failed: {e}", args.out.display());
+        let f = args.out.as_deref().unwrap_or(std::path::Path::new("-"));
+        anyhow::bail!("recording {} failed: {e}", f.display());
     }
     Ok(())
 }

@@ -26,12 +26,15 @@
 //! as the pipeline saw them.
 //!
 //! The message types and their schemas are Foxglove's (`foxglove` crate, without its
-//! default features: no WebSocket server, no tokio); the file is written with the `mcap`
-//! crate's own writer, which lets the recorder set both times of every message and choose
-//! the compression. [`RecordingWriter`] writes, [`Recording`] reads back (replay,
-//! `graspline convert`).
+//! default features); the file is written with the `mcap` crate's own writer, which lets the
+//! recorder set both times of every message and choose the compression. [`RecordingWriter`]
+//! writes, [`Recording`] reads back (replay, `graspline convert`). With the `live` feature
+//! (the recorder's), [`RecordingWriter::live`] serves the same channels to Foxglove over its
+//! WebSocket protocol instead of a file (`foxglove`'s `live_visualization`: tokio threads).
 
 mod encode;
+#[cfg(feature = "live")]
+mod live;
 mod reader;
 mod records;
 mod writer;
@@ -76,4 +79,6 @@ pub enum RecordingError {
         path: std::path::PathBuf,
         reason: String,
     },
+    #[error("live view: {0}")]
+    Live(String),
 }

@@ -75,9 +75,41 @@ struct Channels {
     stage_times: u16,
 }
 
-/// Writes a recording; [`finish`](Self::finish) must be called for the file's index.
+/// Where the messages go.
+enum Target {
+    File(Box<mcap::Writer<BufWriter<File>>>),
+    #[cfg(feature = "live")]
+    Live(crate::live::LiveTarget),
+}
+
+impl Target {
+    /// Adds a channel; its id is what `write` takes.
+    fn add_channel(
+        &mut self,
+        topic: &str,
+        (schema, schema_encoding, schema_data): (&str, &str, &[u8]),
+        message_encoding: &str,
+    ) -> Result<u16, RecordingError> {
+        match self {
+            Self::File(w) => {
+                let id = w.add_schema(schema, schema_encoding, schema_data)?;
+                Ok(w.add_channel(id, topic, message_encoding, &BTreeMap::new())?)
+            }
+            #[cfg(feature = "live")]
+            Self::Live(l) => l.add_channel(
+                topic,
+                foxglove::Schema::new(schema, schema_encoding, schema_data.to_vec()),
+                message_encoding,
+            ),
+        }
+    }
+}
+
+/// Writes a recording, to a file ([`create`](Self::create); [`finish`](Self::finish) must
+/// be called for the file's index) or, with the `live` feature, to Foxglove clients over
+/// WebSocket ([`live`](Self::live)).
 pub struct RecordingWriter {
-    w: mcap::Writer<BufWriter<File>>,
+    target: Target,
     path: PathBuf,
     ch: Channels,
     seq: u32,
@@ -113,7 +145,7 @@ impl RecordingWriter {
             Compression::Lz4 => (Some(mcap::Compression::Lz4), 0),
             Compression::Zstd { level } => (Some(mcap::Compression::Zstd), level),
         };
-        let mut w = mcap::WriteOptions::new()
+        let w = mcap::WriteOptions::new()
             .compression(c)
             .compression_level(level)
             // One thread: the recorder process has one writer thread and leaves the other
@@ -123,14 +155,41 @@ impl RecordingWriter {
             .profile("")
             .library(concat!("graspline ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(1 << 20, file))?;
-        let fox = |w: &mut mcap::Writer<_>, t: &str, s: Option<foxglove::Schema>, enc: String| {
+        Self::new(
+            Target::File(Box::new(w)),
+            path.to_owned(),
+            wall_offset_ns,
+            base_from_camera,
+        )
+    }
+
+    /// Serves the recording's channels live on `addr` (a loopback address; port 0 picks
+    /// one, [`path`](Self::path) says which) over the Foxglove WebSocket protocol.
+    #[cfg(feature = "live")]
+    pub fn live(
+        addr: std::net::SocketAddr,
+        wall_offset_ns: i64,
+        base_from_camera: Pose3,
+    ) -> Result<Self, RecordingError> {
+        let l = crate::live::LiveTarget::start(addr)?;
+        let url = PathBuf::from(format!("ws://{}", l.addr()));
+        Self::new(Target::Live(l), url, wall_offset_ns, base_from_camera)
+    }
+
+    fn new(
+        mut target: Target,
+        path: PathBuf,
+        wall_offset_ns: i64,
+        base_from_camera: Pose3,
+    ) -> Result<Self, RecordingError> {
+        let w = &mut target;
+        let fox = |w: &mut Target, t: &str, s: Option<foxglove::Schema>, enc: String| {
             let s = s.expect("well-known types have a schema");
-            let id = w.add_schema(&s.name, &s.encoding, &s.data)?;
-            w.add_channel(id, t, &enc, &BTreeMap::new())
+            w.add_channel(t, (&s.name, &s.encoding, &s.data), &enc)
         };
-        let json = |w: &mut mcap::Writer<_>, t: &str, name: &str, fields: &[(&str, &str)]| {
-            let id = w.add_schema(name, "jsonschema", schema_json(name, fields).as_bytes())?;
-            w.add_channel(id, t, "json", &BTreeMap::new())
+        let json = |w: &mut Target, t: &str, name: &str, fields: &[(&str, &str)]| {
+            let schema = schema_json(name, fields);
+            w.add_channel(t, (name, "jsonschema", schema.as_bytes()), "json")
         };
         let raw = (RawImage::get_schema(), RawImage::get_message_encoding());
         let pose = (
@@ -138,30 +197,30 @@ impl RecordingWriter {
             PoseInFrame::get_message_encoding(),
         );
         let ch = Channels {
-            colour: fox(&mut w, topic::COLOR, raw.0.clone(), raw.1.clone())?,
-            depth: fox(&mut w, topic::DEPTH, raw.0, raw.1)?,
+            colour: fox(w, topic::COLOR, raw.0.clone(), raw.1.clone())?,
+            depth: fox(w, topic::DEPTH, raw.0, raw.1)?,
             calibration: fox(
-                &mut w,
+                w,
                 topic::CALIBRATION,
                 CameraCalibration::get_schema(),
                 CameraCalibration::get_message_encoding(),
             )?,
             annotations: fox(
-                &mut w,
+                w,
                 topic::ANNOTATIONS,
                 ImageAnnotations::get_schema(),
                 ImageAnnotations::get_message_encoding(),
             )?,
             tf: fox(
-                &mut w,
+                w,
                 topic::TF,
                 FrameTransform::get_schema(),
                 FrameTransform::get_message_encoding(),
             )?,
-            grasp: fox(&mut w, topic::GRASP, pose.0.clone(), pose.1.clone())?,
-            grasp_base: fox(&mut w, topic::GRASP_BASE, pose.0, pose.1)?,
+            grasp: fox(w, topic::GRASP, pose.0.clone(), pose.1.clone())?,
+            grasp_base: fox(w, topic::GRASP_BASE, pose.0, pose.1)?,
             frame: json(
-                &mut w,
+                w,
                 topic::FRAME,
                 "graspline.Frame",
                 &[
@@ -174,7 +233,7 @@ impl RecordingWriter {
                 ],
             )?,
             detections: json(
-                &mut w,
+                w,
                 topic::DETECTIONS,
                 "graspline.Detections",
                 &[
@@ -186,7 +245,7 @@ impl RecordingWriter {
                 ],
             )?,
             pose: json(
-                &mut w,
+                w,
                 topic::POSE,
                 "graspline.Pose",
                 &[
@@ -204,7 +263,7 @@ impl RecordingWriter {
                 ],
             )?,
             stage_times: json(
-                &mut w,
+                w,
                 topic::STAGE_TIMES,
                 "graspline.StageTimes",
                 &[
@@ -226,13 +285,17 @@ impl RecordingWriter {
             ("camera_frame".to_string(), CAMERA_FRAME.to_string()),
             ("base_frame".to_string(), BASE_FRAME.to_string()),
         ]);
-        w.write_metadata(&mcap::records::Metadata {
-            name: "graspline".into(),
-            metadata: meta,
-        })?;
+        // Only a file has metadata (without the `live` feature, only files exist).
+        #[allow(irrefutable_let_patterns)]
+        if let Target::File(w) = &mut target {
+            w.write_metadata(&mcap::records::Metadata {
+                name: "graspline".into(),
+                metadata: meta,
+            })?;
+        }
         Ok(Self {
-            w,
-            path: path.to_owned(),
+            target,
+            path,
             ch,
             seq: 0,
             buf: Vec::new(),
@@ -260,6 +323,12 @@ impl RecordingWriter {
         (log_ns, publish_ns): (u64, u64),
         encode: impl FnOnce(&mut Vec<u8>) -> Result<(), String>,
     ) -> Result<(), RecordingError> {
+        #[cfg(feature = "live")]
+        if let Target::Live(l) = &self.target
+            && !l.wanted(channel)
+        {
+            return Ok(());
+        }
         self.buf.clear();
         encode(&mut self.buf).map_err(|reason| RecordingError::Encode { topic, reason })?;
         self.seq = self.seq.wrapping_add(1);
@@ -269,7 +338,11 @@ impl RecordingWriter {
             log_time: self.wall(log_ns),
             publish_time: self.wall(publish_ns),
         };
-        self.w.write_to_known_channel(&header, &self.buf)?;
+        match &mut self.target {
+            Target::File(w) => w.write_to_known_channel(&header, &self.buf)?,
+            #[cfg(feature = "live")]
+            Target::Live(l) => l.write(channel, header.log_time, &self.buf),
+        }
         self.stats.messages += 1;
         self.stats.message_bytes += self.buf.len() as u64;
         Ok(())
@@ -410,9 +483,15 @@ impl RecordingWriter {
         Ok(())
     }
 
-    /// Writes the summary and index and flushes the file.
+    /// Writes the summary and index and flushes the file (stops a live view's server).
     pub fn finish(mut self) -> Result<WriterStats, RecordingError> {
-        self.w.finish()?;
+        match &mut self.target {
+            Target::File(w) => {
+                w.finish()?;
+            }
+            #[cfg(feature = "live")]
+            Target::Live(l) => l.stop(),
+        }
         Ok(self.stats)
     }
 }

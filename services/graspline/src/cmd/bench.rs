@@ -412,6 +412,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         arm_stops_at_frames: false,
         record: args.record.then(|| (work.join("bench.mcap"), None)),
         record_ring: None,
+        view: None,
         replay_speed: None,
         sim_size,
     };

@@ -81,6 +81,11 @@ pub struct RunArgs {
     pub record_ring_s: Option<f64>,
     #[arg(long, requires = "record_ring_s")]
     pub record_on_refusal: bool,
+    /// Serve the recording's channels live over the Foxglove WebSocket protocol (Foxglove:
+    /// Open connection → Foxglove WebSocket → ws://127.0.0.1:8765), loopback only, with or
+    /// without --record. Off by default.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    pub view: Option<std::net::SocketAddr>,
     /// Replay an `mcap:` source this many times faster than recorded (overrides
     /// `[camera] replay_speed`).
     #[arg(long)]
@@ -488,6 +493,8 @@ pub struct PipelinePlan {
     pub record: Option<(PathBuf, Option<u64>)>,
     /// The recorder's black box: seconds kept, and whether a refused pose writes them.
     pub record_ring: Option<(f64, bool)>,
+    /// The recorder's live view (`--view`).
+    pub view: Option<std::net::SocketAddr>,
     /// `--replay-speed` of an `mcap:` source.
     pub replay_speed: Option<f64>,
     /// The synthetic camera's image size (`--width`, `--height`), over `[sim_camera]`.
@@ -540,7 +547,7 @@ impl PipelinePlan {
     pub fn specs(&self) -> anyhow::Result<Vec<StageSpec>> {
         let mut specs = Vec::new();
         // The recorder starts first and so stops last: it keeps the last poses too.
-        let recorder = self.record.as_ref().map(|_| "recorder");
+        let recorder = (self.record.is_some() || self.view.is_some()).then_some("recorder");
         for name in recorder.into_iter().chain(STAGES) {
             let program = self.bin_dir.join(name);
             if !program.is_file() {
@@ -579,7 +586,7 @@ impl PipelinePlan {
                     if let Some(n) = self.frames {
                         args.extend(["--frames".into(), n.to_string().into()]);
                     }
-                    if self.record.is_some() {
+                    if recorder.is_some() {
                         args.extend(["--expect-subscribers".into(), "3".into()]);
                     }
                     if let Some(r) = self.replay_speed {
@@ -588,10 +595,14 @@ impl PipelinePlan {
                 }
                 "detector" => args.extend(["--boxes".into(), self.boxes.into()]),
                 "recorder" => {
-                    let (out, every) = self.record.as_ref().expect("only with a recording");
-                    args.extend(["--out".into(), out.clone().into_os_string()]);
-                    if let Some(n) = every {
-                        args.extend(["--every".into(), n.to_string().into()]);
+                    if let Some((out, every)) = &self.record {
+                        args.extend(["--out".into(), out.clone().into_os_string()]);
+                        if let Some(n) = every {
+                            args.extend(["--every".into(), n.to_string().into()]);
+                        }
+                    }
+                    if let Some(a) = self.view {
+                        args.extend(["--view".into(), a.to_string().into()]);
                     }
                     if let Some((ring_s, on_refusal)) = self.record_ring {
                         args.extend(["--ring-s".into(), ring_s.to_string().into()]);
@@ -728,6 +739,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         arm_stops_at_frames: true,
         record: args.record.clone().map(|p| (p, args.record_every)),
         record_ring: args.record_ring_s.map(|s| (s, args.record_on_refusal)),
+        view: args.view,
         replay_speed: args.replay_speed,
         sim_size: args.size.resolve(&source)?,
     };
