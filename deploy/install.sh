@@ -11,7 +11,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 bin_dir=target/release
-model=services/detection/models/drill_detector.onnx
+model=services/detection/models/drill_detector_int8.onnx
+float_model=services/detection/models/drill_detector.onnx
 start=1
 while [[ $# -gt 0 ]]; do
     case "$1" in
@@ -48,9 +49,13 @@ for b in "${bins[@]}"; do
     install -m 0755 "$bin_dir/$b" "$prefix/bin/$b"
 done
 if [[ -f "$model" ]]; then
-    install -m 0644 "$model" "$prefix/models/drill_detector.onnx"
+    install -m 0644 "$model" "$prefix/models/drill_detector_int8.onnx"
 else
-    echo "install.sh: note: no model at $model; copy one to /opt/graspline/models/drill_detector.onnx" >&2
+    echo "install.sh: note: no model at $model; copy one to /opt/graspline/models/drill_detector_int8.onnx" >&2
+fi
+# The float model it was made from, for comparison ([detector] model_path).
+if [[ -f "$float_model" ]]; then
+    install -m 0644 "$float_model" "$prefix/models/drill_detector.onnx"
 fi
 ort=third_party/onnxruntime/libonnxruntime.so.1.32.0
 if [[ -f "$ort" ]]; then

@@ -1,5 +1,6 @@
 //! Detector step on one 640x480 rendered frame: pre-processing + inference + post-processing,
-//! ONNX Runtime with 2 intra-op threads (the robot's budget). Uses the committed model, or the
+//! ONNX Runtime with 2 intra-op threads (the robot's budget). Uses the committed models (the
+//! INT8 default and the float one it was made from), or the
 //! Graspline-signature test fixture (a constant graph, so only pre/post-processing and runtime
 //! overhead are measured) while no model is committed.
 
@@ -12,18 +13,24 @@ use graspline_detection::preprocess::Preprocessor;
 use graspline_detection::{AdapterKind, Detector, DetectorConfig, OrtDetector, RgbView};
 use graspline_sim::Simulator;
 
-fn model_path() -> (PathBuf, &'static str) {
+fn model_paths() -> Vec<(PathBuf, &'static str)> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../services/detection");
-    let model = root.join("models/drill_detector.onnx");
-    if model.is_file() {
-        (model, "model")
-    } else {
+    let models: Vec<_> = [
+        ("models/drill_detector_int8.onnx", "int8 model"),
+        ("models/drill_detector.onnx", "float model"),
+    ]
+    .into_iter()
+    .map(|(p, what)| (root.join(p), what))
+    .filter(|(p, _)| p.is_file())
+    .collect();
+    if models.is_empty() {
         eprintln!(
-            "note: {} not found; benchmarking the Graspline fixture (pre/post-processing and runtime overhead only)",
-            model.display()
+            "note: no model under {}; benchmarking the Graspline fixture (pre/post-processing and runtime overhead only)",
+            root.display()
         );
-        (root.join("fixtures/graspline.onnx"), "fixture")
+        return vec![(root.join("fixtures/graspline.onnx"), "fixture")];
     }
+    models
 }
 
 fn detector(c: &mut Criterion) {
@@ -39,20 +46,21 @@ fn detector(c: &mut Criterion) {
         b.iter(|| pre.fill(&view, &lb, &mut tensor))
     });
 
-    let (path, what) = model_path();
-    let mut cfg = DetectorConfig::new(&path, AdapterKind::Graspline);
-    cfg.intra_op_threads = 2;
-    let mut det = match OrtDetector::new(cfg) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("note: detector benchmark skipped: {e}");
-            return;
-        }
-    };
-    c.bench_function(
-        &format!("detect 640x480 ({what}, 2 intra-op threads): pre + inference + post"),
-        |b| b.iter(|| det.detect(&view).expect("detect").len()),
-    );
+    for (path, what) in model_paths() {
+        let mut cfg = DetectorConfig::new(&path, AdapterKind::Graspline);
+        cfg.intra_op_threads = 2;
+        let mut det = match OrtDetector::new(cfg) {
+            Ok(d) => d,
+            Err(e) => {
+                eprintln!("note: detector benchmark skipped: {e}");
+                return;
+            }
+        };
+        c.bench_function(
+            &format!("detect 640x480 ({what}, 2 intra-op threads): pre + inference + post"),
+            |b| b.iter(|| det.detect(&view).expect("detect").len()),
+        );
+    }
 }
 
 criterion_group!(benches, detector);

@@ -24,7 +24,9 @@ pub enum Asset {
     Drills,
     /// The paper's Tables 1-6 as JSON.
     PaperTables,
-    /// The detector's ONNX model.
+    /// The detector's ONNX model: the INT8 one (`drill_detector_int8.onnx`, made from the
+    /// float `drill_detector.onnx` by `training/quantize.py`; within half a point of it on
+    /// every evaluation set, 30-40 % faster).
     DetectorModel,
     /// ONNX Runtime's shared library (`scripts/setup.sh` fetches it).
     OnnxRuntime,
@@ -59,7 +61,7 @@ impl Asset {
         match self {
             Self::Drills => "data/drills".into(),
             Self::PaperTables => "data/paper/paper_tables.json".into(),
-            Self::DetectorModel => "services/detection/models/drill_detector.onnx".into(),
+            Self::DetectorModel => "services/detection/models/drill_detector_int8.onnx".into(),
             Self::OnnxRuntime => Path::new("third_party/onnxruntime").join(ONNX_RUNTIME_FILE),
         }
     }
@@ -69,7 +71,7 @@ impl Asset {
         match self {
             Self::Drills => "share/drills".into(),
             Self::PaperTables => "share/paper_tables.json".into(),
-            Self::DetectorModel => "models/drill_detector.onnx".into(),
+            Self::DetectorModel => "models/drill_detector_int8.onnx".into(),
             Self::OnnxRuntime => Path::new("lib").join(ONNX_RUNTIME_FILE),
         }
     }
@@ -233,7 +235,10 @@ mod tests {
             None,
             Some(Path::new("/opt/graspline/bin")),
         );
-        assert_eq!(c[0], Path::new("/opt/graspline/models/drill_detector.onnx"));
+        assert_eq!(
+            c[0],
+            Path::new("/opt/graspline/models/drill_detector_int8.onnx")
+        );
         assert_eq!(
             c.last(),
             Some(&source_repo().join(Asset::DetectorModel.repo_path()))

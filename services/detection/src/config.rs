@@ -42,7 +42,7 @@ impl AdapterKind {
 #[serde(default, deny_unknown_fields)]
 pub struct DetectorConfig {
     /// The `.onnx` file. Default: the shipped model (`$GRASPLINE_DETECTOR_MODEL`, else the
-    /// installed or the repository's `drill_detector.onnx`).
+    /// installed or the repository's `drill_detector_int8.onnx`).
     pub model_path: PathBuf,
     pub adapter: AdapterKind,
     /// The ONNX Runtime shared library. Unset: `$ORT_DYLIB_PATH`, else the copy that

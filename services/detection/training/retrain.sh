@@ -9,6 +9,7 @@
 #      + close-up fine-tune                  (-> out/detector/close/last.pt, 1000 iters, 50 % from
 #        household_close_* and household_photos_*)
 #   4. ONNX export + onnxruntime check     (export.py -> services/detection/models/drill_detector.onnx)
+#      + static INT8 quantisation           (quantize.py -> services/detection/models/drill_detector_int8.onnx)
 #   5. evaluation + latency at 2 threads   (evaluate.py -> out/detector/eval.json)
 #
 # Usage (from anywhere):  services/detection/training/retrain.sh
@@ -45,6 +46,7 @@ PY="$ROOT/.venv/bin/python"
   --lr 5e-4 --warmup 50 --focus household_close,household_photos --focus-frac 0.5 --empty-frac 0.05 \
   --eval-every 500 --seed 3 --threads 1
 "$PY" "$HERE/export.py" --ckpt "$CLOSE/last.pt" --onnx "$ONNX" --data "$DATA"
+"$PY" "$HERE/quantize.py" --onnx "$ONNX" --out "${ONNX%.onnx}_int8.onnx" --data "$DATA/train"
 # accuracy at 1 thread, the speed check at 2 intra-op threads
 "$PY" "$HERE/evaluate.py" --onnx "$ONNX" --threads 2 --json "$CLOSE/eval.json" \
   --set "paper=$DATA/eval/paper_all" \

@@ -70,7 +70,7 @@ pub struct DetectEvalArgs {
 /// Which model to load and how; shared with `eval --boxes detector`.
 #[derive(Debug, Args)]
 pub struct DetectorArgs {
-    /// The ONNX model (default: the shipped services/detection/models/drill_detector.onnx).
+    /// The ONNX model (default: the shipped services/detection/models/drill_detector_int8.onnx).
     #[arg(long)]
     pub model: Option<PathBuf>,
     #[arg(long, value_enum, default_value = "graspline")]

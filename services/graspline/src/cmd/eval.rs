@@ -26,7 +26,7 @@ pub enum BoxSource {
     /// The ground-truth box of the visible drill: isolates the point-cloud stage.
     Oracle,
     /// The project's trained detector's top-scored box (--model, default the committed
-    /// services/detection/models/drill_detector.onnx); a frame without one is a miss.
+    /// services/detection/models/drill_detector_int8.onnx); a frame without one is a miss.
     Detector,
 }
 
