@@ -69,7 +69,7 @@ pub(crate) fn fit_plane(
     tau_m: f64,
     grids: &Grids,
 ) -> MirrorFit {
-    let sample = Sample::new(fs, pts, pts.len().div_ceil(SAMPLE));
+    let full = Sample::new(fs, pts, pts.len().div_ceil(SAMPLE));
     // Offsets are along the first direction's normal, so that the grids share them.
     let n0 = Vector2::new(-d.y, d.x);
     let mut best = MirrorFit {
@@ -83,14 +83,22 @@ pub(crate) fn fit_plane(
         let a0 = centre.dir.y.atan2(centre.dir.x);
         let na = (half_deg / step_deg).round() as i32;
         let no = (half_m / step_m).round() as i32;
-        let scale = (every * sample.stride) as f64;
+        // Every `every`-th point of the sample, itself a sample: contiguous for `reflect`.
+        let sparse;
+        let sample = if every <= 1 {
+            &full
+        } else {
+            sparse = Sample::new(fs, pts, every * full.stride);
+            &sparse
+        };
+        let scale = sample.stride as f64;
         best.score = f64::NEG_INFINITY;
         for i in -na..=na {
             let th = a0 + (i as f64 * step_deg).to_radians();
             let dir = Vector2::new(th.cos(), th.sin());
             for j in -no..=no {
                 let offset_m = centre.offset_m + j as f64 * step_m;
-                let (score, hits) = agreement(&sample, fs, every, g + n0 * offset_m, dir, tau_m);
+                let (score, hits) = agreement(sample, fs, g + n0 * offset_m, dir, tau_m);
                 if score * scale > best.score {
                     best = MirrorFit {
                         dir,
@@ -105,14 +113,13 @@ pub(crate) fn fit_plane(
     best
 }
 
-/// Agreement of every `every`-th point of `sample` with the vertical plane through `c`
+/// Agreement of the points of `sample` with the vertical plane through `c`
 /// along `d`: reflections that land within `tau_m` of the observed surface score up to 1,
 /// those in space the camera sees through -1, those hidden behind a surface nothing.
 /// Also returns how many agreed.
 fn agreement(
     sample: &Sample,
     fs: &FreeSpace,
-    every: usize,
     c: Vector2<f64>,
     d: Vector2<f64>,
     tau_m: f64,
@@ -122,7 +129,7 @@ fn agreement(
     let (inv_tau2, free) = (1.0 / (tau * tau), tau + fs.tol_m as f32);
     let (mut score, mut hits) = (0.0f32, 0usize);
     let off = SELF_MIRROR_M..=MAX_HALF_WIDTH_M;
-    sample.reflect(fs, every, c, d, off, |z, raw| {
+    sample.reflect(fs, c, d, off, |z, raw| {
         if raw == 0 {
             return;
         }

@@ -58,7 +58,7 @@ impl FreeSpace<'_> {
             let d = Vector2::new(th.cos(), th.sin());
             let mut violations = 0.0f32;
             // A point on the plane is its own reflection and proves nothing.
-            sample.reflect(self, 1, g, d, tol..=f32::INFINITY, |z, raw| {
+            sample.reflect(self, g, d, tol..=f32::INFINITY, |z, raw| {
                 violations += match raw {
                     0 => no_return,
                     _ if raw as f32 * self.k.depth_scale_m as f32
@@ -81,51 +81,66 @@ impl FreeSpace<'_> {
 /// At most this many points take part in a reflection test.
 pub(crate) const MAX_SAMPLE: usize = 1024;
 
-/// Points in plane (x, y) and camera coordinates, in f32: reflection tests run tens of
-/// thousands of times per frame.
+/// Points in plane (x, y) and camera coordinates, in f32 and one array per coordinate:
+/// reflection tests run tens of thousands of times per frame, and [`Sample::reflect`]'s
+/// arithmetic runs in SIMD lanes only over contiguous coordinates.
 pub(crate) struct Sample {
-    plane: [[f32; 2]; MAX_SAMPLE],
-    camera: [[f32; 3]; MAX_SAMPLE],
+    px: [f32; MAX_SAMPLE],
+    py: [f32; MAX_SAMPLE],
+    cx: [f32; MAX_SAMPLE],
+    cy: [f32; MAX_SAMPLE],
+    cz: [f32; MAX_SAMPLE],
     len: usize,
     /// Of the input points, every `stride`-th is here.
     pub stride: usize,
 }
+
+/// A reflection that missed the image or the offset range, in [`Sample::reflect`]'s
+/// pixel indices.
+const MISSED: u32 = u32::MAX;
 
 impl Sample {
     /// Every `stride`-th of `pts` (raised so that at most [`MAX_SAMPLE`] are kept).
     pub fn new(fs: &FreeSpace, pts: &[PlanePt], stride: usize) -> Self {
         let stride = stride.max(pts.len().div_ceil(MAX_SAMPLE)).max(1);
         let mut s = Self {
-            plane: [[0.0; 2]; MAX_SAMPLE],
-            camera: [[0.0; 3]; MAX_SAMPLE],
+            px: [0.0; MAX_SAMPLE],
+            py: [0.0; MAX_SAMPLE],
+            cx: [0.0; MAX_SAMPLE],
+            cy: [0.0; MAX_SAMPLE],
+            cz: [0.0; MAX_SAMPLE],
             len: 0,
             stride,
         };
         for p in pts.iter().step_by(stride) {
             let c = fs.basis.point(&p.cast::<f64>()).cast::<f32>();
-            s.plane[s.len] = [p.x, p.y];
-            s.camera[s.len] = [c.x, c.y, c.z];
+            let i = s.len;
+            (s.px[i], s.py[i]) = (p.x, p.y);
+            (s.cx[i], s.cy[i], s.cz[i]) = (c.x, c.y, c.z);
             s.len += 1;
         }
         s
     }
 
-    /// Reflects every `every`-th point whose distance from the vertical plane through `c`
-    /// along `d` is in `off_m`, and calls `visit(reflection's depth, raw depth at its
-    /// pixel)` for those that land in the image in front of the camera.
+    /// Reflects every point whose distance from the vertical plane through `c` along `d`
+    /// is in `off_m`, and calls `visit(reflection's depth, raw depth at its pixel)` for
+    /// those that land in the image in front of the camera, in the sample's order.
+    ///
+    /// Two passes: the first, branch-free, projects every reflection to a pixel index (or
+    /// [`MISSED`]) and vectorises; the second looks the depth up. Interleaved, the
+    /// unpredictable range and image checks cost more than the arithmetic.
     #[inline]
     pub fn reflect(
         &self,
         fs: &FreeSpace,
-        every: usize,
         c: Vector2<f64>,
         d: Vector2<f64>,
         off_m: std::ops::RangeInclusive<f32>,
         mut visit: impl FnMut(f32, u16),
     ) {
         let k = fs.k;
-        let (fx, fy, cx, cy) = (k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32);
-        let (w, h) = (k.width as usize, k.height as usize);
+        let (fx, fy, kx, ky) = (k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32);
+        let (w, h) = (k.width, k.height);
         let n = Vector2::new(-d.y, d.x);
         // A reflection moves a point along the plane's normal, in the camera frame too.
         let nc = fs
@@ -135,29 +150,40 @@ impl Sample {
         let (n, c) = (n.cast::<f32>(), c.cast::<f32>());
         let (lo, hi) = (*off_m.start(), *off_m.end());
         let (wf, hf) = (w as f32, h as f32);
-        // An index loop: `step_by` over zipped slices does not optimise to one.
-        let mut i = 0;
-        while i < self.len {
-            let (q, p) = (self.plane[i], self.camera[i]);
-            i += every.max(1);
-            let o = (q[0] - c.x) * n.x + (q[1] - c.y) * n.y;
-            let a = o.abs();
-            if a < lo || a > hi {
-                continue;
+        // In chunks, so that the passes' buffers stay small and in L1.
+        const CHUNK: usize = 64;
+        let (mut zs, mut pixel) = ([0.0f32; CHUNK], [MISSED; CHUNK]);
+        for from in (0..self.len).step_by(CHUNK) {
+            let to = (from + CHUNK).min(self.len);
+            let (px, py) = (&self.px[from..to], &self.py[from..to]);
+            let (cx, cy, cz) = (&self.cx[from..to], &self.cy[from..to], &self.cz[from..to]);
+            for i in 0..to - from {
+                let o = (px[i] - c.x) * n.x + (py[i] - c.y) * n.y;
+                let a = o.abs();
+                let z = cz[i] - 2.0 * o * nc.z;
+                // Rounded by truncation after the bounds check: `f32::round` is a library
+                // call on baseline x86-64.
+                let inv_z = 1.0 / z;
+                let u = fx * (cx[i] - 2.0 * o * nc.x) * inv_z + kx + 0.5;
+                let v = fy * (cy[i] - 2.0 * o * nc.y) * inv_z + ky + 0.5;
+                let hit = !(a < lo || a > hi)
+                    & (z >= MIN_MIRROR_DEPTH_M)
+                    & (u >= 0.0)
+                    & (v >= 0.0)
+                    & (u < wf)
+                    & (v < hf);
+                zs[i] = z;
+                pixel[i] = if hit {
+                    (v as u32) * w + u as u32
+                } else {
+                    MISSED
+                };
             }
-            let z = p[2] - 2.0 * o * nc.z;
-            if z < MIN_MIRROR_DEPTH_M {
-                continue;
+            for (&z, &p) in zs[..to - from].iter().zip(&pixel[..to - from]) {
+                if p != MISSED {
+                    visit(z, fs.depth[p as usize]);
+                }
             }
-            // Rounded by truncation after the bounds check: `f32::round` is a library call
-            // on baseline x86-64 and would cost a third of the loop.
-            let inv_z = 1.0 / z;
-            let u = fx * (p[0] - 2.0 * o * nc.x) * inv_z + cx + 0.5;
-            let v = fy * (p[1] - 2.0 * o * nc.y) * inv_z + cy + 0.5;
-            if !(u >= 0.0 && v >= 0.0 && u < wf && v < hf) {
-                continue;
-            }
-            visit(z, fs.depth[v as usize * w + u as usize]);
         }
     }
 }
