@@ -227,7 +227,9 @@ fn ransac(
     // Score hypotheses on a sparse subset, gathered once (walking every point for each
     // hypothesis cost more than the scoring); refinement uses everything.
     let score_step = (active / 340).max(1);
-    let mut subset = [(Vector3::<f32>::zeros(), 0.0f64); SCORE_SAMPLE];
+    // One array per coordinate, in f64 as `Plane::height` computes: the scoring loop then
+    // runs in SIMD lanes.
+    let mut subset = [[0.0f64; SCORE_SAMPLE]; 4];
     let mut m = 0;
     for (p, _) in points
         .iter()
@@ -238,10 +240,12 @@ fn ransac(
         if m == SCORE_SAMPLE {
             break;
         }
-        subset[m] = (*p, params.tol(p));
+        let q = p.cast::<f64>();
+        (subset[0][m], subset[1][m], subset[2][m]) = (q.x, q.y, q.z);
+        subset[3][m] = params.tol(p);
         m += 1;
     }
-    let subset = &subset[..m];
+    let [xs, ys, zs, tols] = subset.each_ref().map(|a| &a[..m]);
     let mut best: Option<(Plane, usize)> = None;
     let hint = hint.start.min(n)..hint.end.min(n);
     let use_hint = mask[hint.clone()].iter().filter(|m| **m).count() >= MIN_HINT;
@@ -271,10 +275,13 @@ fn ransac(
         if -pl.normal.y < params.min_up_cos {
             continue;
         }
-        let score = subset
-            .iter()
-            .filter(|(p, tol)| pl.height(p).abs() < *tol)
-            .count();
+        // `Plane::height`, term by term in nalgebra's order.
+        let (n, off) = (pl.normal, pl.offset_m);
+        let mut score = 0usize;
+        for i in 0..m {
+            let h = n.x * xs[i] + n.y * ys[i] + n.z * zs[i] + off;
+            score += (h.abs() < tols[i]) as usize;
+        }
         if best.is_none_or(|(_, s)| score > s) {
             best = Some((pl, score));
         }

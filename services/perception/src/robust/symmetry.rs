@@ -51,7 +51,7 @@ impl FreeSpace<'_> {
         let sample = Sample::new(self, pts, (pts.len() / sample.max(1)).max(1));
         let scale = sample.stride as f64;
         let (tol, tol_per_m2) = (self.tol_m as f32, self.tol_per_m2 as f32);
-        let no_return = self.no_return as f32;
+        let (no_return, depth_scale) = (self.no_return as f32, self.k.depth_scale_m as f32);
         let mut best = (Vector2::x(), f64::INFINITY);
         for i in 0..steps {
             let th = start + i as f64 * step;
@@ -61,11 +61,7 @@ impl FreeSpace<'_> {
             sample.reflect(self, g, d, tol..=f32::INFINITY, |z, raw| {
                 violations += match raw {
                     0 => no_return,
-                    _ if raw as f32 * self.k.depth_scale_m as f32
-                        > z + tol + tol_per_m2 * z * z =>
-                    {
-                        1.0
-                    }
+                    _ if raw as f32 * depth_scale > z + tol + tol_per_m2 * z * z => 1.0,
                     _ => 0.0,
                 };
             });
