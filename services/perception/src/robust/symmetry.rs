@@ -169,8 +169,13 @@ impl Sample {
                     & (u < wf)
                     & (v < hf);
                 zs[i] = z;
+                // `as` saturates, which does not vectorise; a miss converts zeros instead.
+                let (u, v) = if hit { (u, v) } else { (0.0, 0.0) };
+                // SAFETY: finite and in [0, w) x [0, h) (a NaN fails the checks), or zero.
+                let (ui, vi) =
+                    unsafe { (u.to_int_unchecked::<i32>(), v.to_int_unchecked::<i32>()) };
                 pixel[i] = if hit {
-                    (v as u32) * w + u as u32
+                    vi as u32 * w + ui as u32
                 } else {
                     MISSED
                 };
