@@ -125,6 +125,12 @@ pub struct RobustConfig {
     /// about one estimate's latency less on a machine with a core to spare (the detector's
     /// cores are idle while the estimator works).
     pub box_shift_parallel: bool,
+    /// Where the part fit refuses the drill's component, fit again without the pieces of it
+    /// that stand on the floor apart from the drill in space: clutter set against the drill
+    /// (`robust/touching.rs`). On held-out household scenes (seed 1000, 500 frames, labelled
+    /// boxes) 62.8 -> 72.0 % posed, 171 -> 192 poses at confidence >= 0.5. Poses found
+    /// without it are unchanged; false is the method as before.
+    pub split_touching: bool,
     /// The floor band reaches this fraction of the box height below the box ...
     pub band_below_frac: f64,
     /// ... and this fraction of the box width to either side.
@@ -212,6 +218,7 @@ impl Default for RobustConfig {
             edge_jump_rel: 0.05,
             box_shift_px: 4.0,
             box_shift_parallel: true,
+            split_touching: true,
             band_below_frac: 0.5,
             band_side_frac: 0.3,
             plane_iterations: 120,

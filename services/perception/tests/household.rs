@@ -19,7 +19,8 @@ fn dev_scenes() -> RandomOptions {
 
 /// Leaving depth-edge pixels out of the box samples (`RobustConfig::edge_jump_rel`): the
 /// flying pixels at the drill's silhouette no longer widen its profile. On these 40 scenes:
-/// 19 posed within 2 cm / 10 deg with edge pixels left out, 9 with every pixel kept.
+/// 22 posed within 2 cm / 10 deg with edge pixels left out, 13 with every pixel kept (19 and
+/// 9 before clutter against the drill was split off).
 #[test]
 fn depth_edge_pixels_are_left_out_on_active_stereo_frames() {
     let with = good_of(dev_scenes(), SCENES, EstimatorConfig::default());
@@ -35,9 +36,37 @@ fn depth_edge_pixels_are_left_out_on_active_stereo_frames() {
 const MIN_GOOD: usize = 17;
 const MIN_GAIN: usize = 6;
 
+/// Clutter set against the drill (`RobustConfig::split_touching`): where the part fit
+/// refuses the component the floor grid joined, the fit again on the drill's piece in
+/// space poses more of these scenes, and no more of them confidently wrong. On these 40
+/// scenes: 22 within 2 cm / 10 deg with it, 19 without, 1 confident gross error each.
+#[test]
+fn clutter_against_the_drill_is_split_off() {
+    let off = EstimatorConfig {
+        robust: RobustConfig {
+            split_touching: false,
+            ..RobustConfig::default()
+        },
+        ..EstimatorConfig::default()
+    };
+    let with = good_of(dev_scenes(), SCENES, EstimatorConfig::default());
+    let without = good_of(dev_scenes(), SCENES, off.clone());
+    let (_, gross_with) = confident_of(dev_scenes(), SCENES, EstimatorConfig::default());
+    let (_, gross_without) = confident_of(dev_scenes(), SCENES, off);
+    eprintln!(
+        "household seed 0: {with} good with the split ({gross_with} confident gross), \
+         {without} without ({gross_without})"
+    );
+    assert!(with > without, "{with} with, {without} without");
+    assert!(
+        gross_with <= gross_without,
+        "{gross_with} with, {gross_without} without"
+    );
+}
+
 /// A pose that moves or is refused when the box grows or shrinks by 4 px is not confident
-/// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 21 poses at
-/// confidence >= 0.5 with the check, 1 of them grossly off (> 5 cm or 20 deg); 29 without
+/// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 23 poses at
+/// confidence >= 0.5 with the check, 1 of them grossly off (> 5 cm or 20 deg); 33 without
 /// it, 4 gross.
 #[test]
 fn poses_that_move_with_the_box_are_not_confident() {

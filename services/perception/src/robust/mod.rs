@@ -48,6 +48,7 @@ mod standing;
 mod standing_grip;
 mod stats;
 mod symmetry;
+mod touching;
 pub(crate) mod trace;
 mod tuning;
 
@@ -68,7 +69,7 @@ use tuning::{
     FREE_SPACE_EXTRA_TOL_M, FREE_SPACE_TOL_GAIN, FRONT_GAP_M, HIDDEN_DIV, MAX_GRIP_BEHIND_BOX_M,
     MAX_GRIP_OFFSET_M, MIN_OBJECT_DIV, MIN_OBJECT_POINTS, MIN_PART_CONTRAST, MIN_PLANE_INLIERS,
     MIN_SLICE_ROWS, NEAR_QUANTILE_DIV, POINTS_FULL_MULT, RETRY_DIV, STEEP_INLIER_GAIN,
-    STEEP_MAX_BELOW_DIV, STEEP_RETRY_BELOW_FRAC,
+    STEEP_MAX_BELOW_DIV, STEEP_RETRY_BELOW_FRAC, TOUCH_MERGE_M, TOUCH_VOXEL_M,
 };
 
 /// A point in support-plane coordinates: x lateral, y forward (away from the camera), z
@@ -124,6 +125,9 @@ pub(crate) struct RobustBuffers {
     heights: Vec<f32>,
     central_fwd: Vec<f32>,
     segmenter: Segmenter,
+    /// The middle-of-box flags of `objects` once the drill's component is chosen.
+    drill_central: Vec<bool>,
+    touching: touching::TouchSplit,
     standing: standing::StandingBuffers,
 }
 
@@ -144,6 +148,8 @@ impl RobustBuffers {
             heights: Vec::with_capacity(n),
             central_fwd: Vec::with_capacity(n),
             segmenter: Segmenter::new(n),
+            drill_central: Vec::with_capacity(n),
+            touching: touching::TouchSplit::new(n),
             standing: standing::StandingBuffers {
                 profile: Box::new(Profile::new()),
                 grip: Box::new(Profile::new()),
@@ -167,7 +173,16 @@ pub(crate) fn estimate(
     let support = support_plane(cfg, buf, depth, rect)?;
     drill_cloud(cfg, buf, &support.basis)?;
     let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
-    let parts = fit_parts(cfg, buf, depth, &support, samples.stride, cue)?;
+    let parts = match fit_parts(cfg, buf, depth, &support, samples.stride, cue) {
+        Ok(parts) => parts,
+        // Clutter against the drill: the fit again without the pieces standing apart from
+        // it in space ([`touching`]).
+        Err(e) if cfg.split_touching && without_touching(cfg, buf) => {
+            let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
+            fit_parts(cfg, buf, depth, &support, samples.stride, cue).map_err(|l| e.then(l))?
+        }
+        Err(e) => return Err(e),
+    };
     let grasp = grasp_in_camera(&support.basis, &parts.fit)?;
     grip_at_box_depth(buf, &grasp.position)?;
     let range_m = grasp.position.coords.norm();
@@ -416,7 +431,23 @@ fn drill_cloud(
             rule: Refusal::DrillNotFrontmost,
         });
     }
+    buf.drill_central.clear();
+    buf.drill_central
+        .extend_from_slice(&buf.segmenter.kept_central);
     Ok(())
+}
+
+/// Stage 3 again, for the fallback: removes from the drill's component the pieces that
+/// stand on the floor apart from it in space; whether any went (and enough are left).
+fn without_touching(cfg: &RobustConfig, buf: &mut RobustBuffers) -> bool {
+    let params = touching::SplitParams {
+        cell_m: TOUCH_VOXEL_M,
+        floating_m: cfg.floating_m as f32,
+        merge_cells: (TOUCH_MERGE_M / TOUCH_VOXEL_M).ceil() as i32,
+    };
+    buf.touching
+        .split(&mut buf.objects, &buf.drill_central, &params)
+        && buf.objects.len() >= cfg.min_points
 }
 
 fn merge_cells(cfg: &RobustConfig) -> i32 {

@@ -33,6 +33,8 @@ pub(crate) struct Segmenter {
     low: Vec<f32>,
     extent: Vec<[i32; 4]>,
     cell_of: Vec<u32>,
+    /// The middle-of-box flags of the points the last [`Self::keep_drill`] kept, in order.
+    pub kept_central: Vec<bool>,
 }
 
 impl Segmenter {
@@ -45,6 +47,7 @@ impl Segmenter {
             low: Vec::with_capacity(GRID * GRID),
             extent: Vec::with_capacity(GRID * GRID),
             cell_of: Vec::with_capacity(max_points),
+            kept_central: Vec::with_capacity(max_points),
         }
     }
 
@@ -101,6 +104,7 @@ impl Segmenter {
         }
         let Some(best) = (0..n_labels).max_by_key(|&l| (self.votes[l], self.sizes[l])) else {
             points.clear();
+            self.kept_central.clear();
             return 0;
         };
         // Reuse `votes` as the keep flag.
@@ -115,10 +119,12 @@ impl Segmenter {
             self.votes[l] = keep as u32;
         }
         let mut k = 0;
+        self.kept_central.clear();
         for i in 0..points.len() {
             let c = self.cell_of[i];
             if c != NONE && self.votes[self.cells[c as usize].label as usize] == 1 {
                 points[k] = points[i];
+                self.kept_central.push(central[i]);
                 k += 1;
             }
         }

@@ -65,6 +65,19 @@ pub(crate) const FLOOR_FRAC_SPAN: f64 = 0.3;
 pub(crate) const POINTS_FULL_MULT: f64 = 4.0;
 pub(crate) const CONTRAST_SPAN: f64 = 0.7;
 
+/// Voxel side of the fallback that takes clutter standing against the drill off its
+/// component ([`super::touching`]): finer than the floor grid, since props are set
+/// -5..10 mm from the drill. Chosen on household seed 0 (development, 200 frames, labelled
+/// boxes) among 15 / 7.5 / 5 mm: 67.5 / 72.0 / 74.0 % posed against 63.5 % without the
+/// fallback, the poses at confidence >= 0.5 from 67 to 70 / 76 / 78, the ones more than
+/// 5 cm or 20 deg off at 3 throughout (a grid of 64 cells then, cropping to 32 cm at 5 mm;
+/// it spans the component's bounds since).
+pub(crate) const TOUCH_VOXEL_M: f32 = 0.005;
+/// ... and the pieces lifted off the floor within this of the drill's piece stay with it.
+/// With the 5 mm voxels, on the same set: 0 / 3 / 6 / 9 cm gave 74.5 / 73.5 / 73.0 / 71.5 %
+/// posed, 78 / 79 / 75 / 74 poses at confidence >= 0.5 (differences of a few frames).
+pub(crate) const TOUCH_MERGE_M: f32 = 0.03;
+
 /// How far in front of the kept component a point counts as another object before it.
 pub(crate) const FRONT_GAP_M: f32 = 0.03;
 

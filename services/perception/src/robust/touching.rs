@@ -1,0 +1,240 @@
+//! Clutter standing against the drill: the floor grid of [`super::segment`] joins every
+//! object whose footprint touches the drill's, so a can beside the battery or a box in
+//! front of it widens the drill's profile until no grip band stands out. In the space
+//! above the support, most such neighbours are still apart from the drill (a can's top is
+//! below the body that overhangs it; a prop set 5 mm off the battery leaves a gap a voxel
+//! grid sees). The drill's component is split into its 3-D connected pieces; the piece
+//! the middle of the box sees most is the drill, pieces lifted off the floor near it (a
+//! chuck face seen end-on, the body above a hidden grip) stay with it, and the other
+//! pieces standing on the floor are the clutter and go.
+//!
+//! Only a fallback ([`super::estimate`] tries it where the part fit refused the whole
+//! component): a drill whose own visible surface breaks into pieces on the floor (a
+//! lying drill's battery and body with the grip hidden) keeps its first reading.
+
+use super::PlanePt;
+
+const NONE: u32 = u32::MAX;
+
+/// Reused voxel storage.
+#[derive(Debug)]
+pub(crate) struct TouchSplit {
+    /// Per voxel: `NONE` if empty, else its component label (`OCCUPIED` before labelling).
+    voxels: Vec<u32>,
+    /// Voxels along lateral, forward, height.
+    dims: [usize; 3],
+    voxel_of: Vec<u32>,
+    stack: Vec<u32>,
+    votes: Vec<u32>,
+    sizes: Vec<u32>,
+    low: Vec<f32>,
+    extent: Vec<[i32; 4]>,
+}
+
+const OCCUPIED: u32 = u32::MAX - 1;
+/// A grid past this (2 MB; 80 x 80 x 80 voxels, 40 cm each way at 5 mm) is not a drill's
+/// component: no split.
+const MAX_VOXELS: usize = 1 << 19;
+
+/// What the split needs to know of the grid.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SplitParams {
+    /// Voxel side, metres.
+    pub cell_m: f32,
+    /// A piece whose lowest point is above this is lifted off the floor.
+    pub floating_m: f32,
+    /// Lifted pieces within this many cells of the drill's piece join it.
+    pub merge_cells: i32,
+}
+
+impl TouchSplit {
+    /// Storage for up to `max_points` points, reserved once: the fallback allocates nothing.
+    pub fn new(max_points: usize) -> Self {
+        Self {
+            voxels: Vec::with_capacity(MAX_VOXELS),
+            dims: [0; 3],
+            voxel_of: Vec::with_capacity(max_points),
+            stack: Vec::with_capacity(max_points),
+            votes: Vec::with_capacity(max_points),
+            sizes: Vec::with_capacity(max_points),
+            low: Vec::with_capacity(max_points),
+            extent: Vec::with_capacity(max_points),
+        }
+    }
+
+    /// Keeps in `points` only the drill's piece and the lifted pieces near it; `central[i]`
+    /// says whether point i's pixel is in the middle of the box. Returns whether anything
+    /// was removed. Leaves `points` as they were when the drill's piece does not reach the
+    /// floor (the grip's foot hidden: what stands on the floor may be the drill's own).
+    pub fn split(&mut self, points: &mut Vec<PlanePt>, central: &[bool], p: &SplitParams) -> bool {
+        // The grid spans the points' bounds (a standing drill: ~60 x 60 x 50 voxels).
+        let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        for q in points.iter() {
+            for a in 0..3 {
+                lo[a] = lo[a].min(q[a]);
+                hi[a] = hi[a].max(q[a]);
+            }
+        }
+        let dim = |a: usize| ((hi[a] - lo[a]) / p.cell_m) as usize + 1;
+        let dims = [dim(0), dim(1), dim(2)];
+        if points.is_empty() || dims.iter().product::<usize>() > MAX_VOXELS {
+            return false;
+        }
+        self.dims = dims;
+        self.voxels.clear();
+        self.voxels.resize(dims[0] * dims[1] * dims[2], NONE);
+        self.voxel_of.clear();
+        for q in points.iter() {
+            // Non-negative by construction: truncation is `floor`.
+            let g = |a: usize| (((q[a] - lo[a]) / p.cell_m) as usize).min(dims[a] - 1);
+            let v = (g(2) * dims[1] + g(1)) * dims[0] + g(0);
+            self.voxels[v] = OCCUPIED;
+            self.voxel_of.push(v as u32);
+        }
+        let n = self.label();
+        if n < 2 {
+            return false;
+        }
+        self.votes.clear();
+        self.votes.resize(n, 0);
+        self.sizes.clear();
+        self.sizes.resize(n, 0);
+        self.low.clear();
+        self.low.resize(n, f32::INFINITY);
+        self.extent.clear();
+        self.extent
+            .resize(n, [i32::MAX, i32::MAX, i32::MIN, i32::MIN]);
+        for ((&v, &c), q) in self.voxel_of.iter().zip(central).zip(points.iter()) {
+            let l = self.voxels[v as usize] as usize;
+            self.sizes[l] += 1;
+            self.votes[l] += c as u32;
+            self.low[l] = self.low[l].min(q.z);
+            let v = v as usize;
+            let (x, y) = ((v % dims[0]) as i32, (v / dims[0] % dims[1]) as i32);
+            let e = &mut self.extent[l];
+            *e = [e[0].min(x), e[1].min(y), e[2].max(x), e[3].max(y)];
+        }
+        let Some(best) = (0..n).max_by_key(|&l| (self.votes[l], self.sizes[l])) else {
+            return false;
+        };
+        if self.low[best] > p.floating_m {
+            return false;
+        }
+        let main = self.extent[best];
+        for l in 0..n {
+            let e = self.extent[l];
+            let gap = (e[0] - main[2])
+                .max(main[0] - e[2])
+                .max(e[1] - main[3])
+                .max(main[1] - e[3]);
+            let keep = l == best || (self.low[l] > p.floating_m && gap <= p.merge_cells);
+            self.votes[l] = keep as u32;
+        }
+        let before = points.len();
+        let mut k = 0;
+        for i in 0..before {
+            let v = self.voxel_of[i];
+            if self.votes[self.voxels[v as usize] as usize] == 1 {
+                points[k] = points[i];
+                k += 1;
+            }
+        }
+        points.truncate(k);
+        k < before
+    }
+
+    /// Flood fill over occupied 26-neighbours; returns the number of components.
+    fn label(&mut self) -> usize {
+        let [gx, gy, gz] = self.dims.map(|d| d as i32);
+        let mut next = 0u32;
+        for start in 0..self.voxels.len() {
+            if self.voxels[start] != OCCUPIED {
+                continue;
+            }
+            self.voxels[start] = next;
+            self.stack.clear();
+            self.stack.push(start as u32);
+            while let Some(v) = self.stack.pop() {
+                let v = v as i32;
+                let (x, y, z) = (v % gx, v / gx % gy, v / (gx * gy));
+                for dz in -1..=1 {
+                    for dy in -1..=1 {
+                        for dx in -1..=1 {
+                            let (nx, ny, nz) = (x + dx, y + dy, z + dz);
+                            if nx < 0 || ny < 0 || nz < 0 || nx >= gx || ny >= gy || nz >= gz {
+                                continue;
+                            }
+                            let ni = ((nz * gy + ny) * gx + nx) as usize;
+                            if self.voxels[ni] == OCCUPIED {
+                                self.voxels[ni] = next;
+                                self.stack.push(ni as u32);
+                            }
+                        }
+                    }
+                }
+            }
+            next += 1;
+        }
+        next as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> SplitParams {
+        SplitParams {
+            cell_m: 0.015,
+            floating_m: 0.05,
+            merge_cells: 6,
+        }
+    }
+
+    /// A column (the drill) from the floor to 25 cm, a can 3.5 cm beside it to 10 cm (its
+    /// footprint cells touch the column's on a 1.5 cm grid once noise spreads them), and
+    /// a piece lifted 12 cm off the floor 4 cm in front (a chuck face).
+    fn scene() -> (Vec<PlanePt>, Vec<bool>) {
+        let (mut pts, mut central) = (Vec::new(), Vec::new());
+        for k in 0..50 {
+            let z = 0.005 * k as f32;
+            for i in 0..4 {
+                pts.push(PlanePt::new(0.01 * i as f32, 1.0, z));
+                central.push(true);
+            }
+            if z < 0.10 {
+                for i in 0..4 {
+                    pts.push(PlanePt::new(0.065 + 0.01 * i as f32, 1.0, z));
+                    central.push(false);
+                }
+            }
+            if (0.12..0.16).contains(&z) {
+                pts.push(PlanePt::new(0.01, 0.955, z));
+                central.push(true);
+            }
+        }
+        (pts, central)
+    }
+
+    #[test]
+    fn removes_a_touching_can_and_keeps_a_lifted_piece() {
+        let (mut pts, central) = scene();
+        let lifted = pts.iter().filter(|p| p.y < 0.99).count();
+        assert!(TouchSplit::new(1000).split(&mut pts, &central, &params()));
+        assert!(pts.iter().all(|p| p.x < 0.04), "the can is gone");
+        assert_eq!(pts.iter().filter(|p| p.y < 0.99).count(), lifted);
+        assert_eq!(pts.len(), 200 + lifted);
+    }
+
+    #[test]
+    fn keeps_everything_when_the_drill_piece_is_lifted() {
+        let (pts, mut central) = scene();
+        // Only the lifted piece in the middle of the box.
+        for (c, p) in central.iter_mut().zip(&pts) {
+            *c = p.y < 0.99;
+        }
+        let mut kept = pts.clone();
+        assert!(!TouchSplit::new(1000).split(&mut kept, &central, &params()));
+        assert_eq!(kept, pts);
+    }
+}
