@@ -31,9 +31,10 @@ FEATURES = [
     "lying_joined",
     "lying_hidden_grip",
     "near_min_range",
+    "ln_lying_body",
 ]
 # Coefficients that must not be negative: evidence for a good pose.
-NON_NEGATIVE = {"ln_floor", "ln_points", "ln_parts", "ln_axis", "sign_margin"}
+NON_NEGATIVE = {"ln_floor", "ln_points", "ln_parts", "ln_axis", "sign_margin", "ln_lying_body"}
 NEAR_RANGE_M = 0.2
 RIDGE = 1e-3
 
@@ -52,6 +53,7 @@ def features(ev):
         1.0 if path == "lying_joined" else 0.0,
         1.0 if path == "lying_hidden_grip" else 0.0,
         min(max((NEAR_RANGE_M - ev["beyond_min_range_m"]) / NEAR_RANGE_M, 0.0), 1.0),
+        ln(ev.get("lying_body", 1.0)),
     ]
 
 

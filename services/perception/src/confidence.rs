@@ -2,13 +2,14 @@
 //! 2 cm and 10 deg (floor-plane angle) of the truth, from its [`Evidence`].
 //!
 //! A logistic regression on the logs of the evidence terms, the sign margin, which fit
-//! produced the pose and how near the camera's minimum range it is; no evidence term may
+//! produced the pose, how near the camera's minimum range it is and, for a lying drill,
+//! how much of its body the chuck direction rests on; no evidence term may
 //! lower it (the axis term, collinear with the others on random scenes alone, counts since
 //! the household set, where clutter often leaves the axis ill-supported, joined the fit).
 //! The coefficients were fitted by
 //! `services/perception/calibration/fit_confidence.py` on the development set only (random
 //! scenes, seeds 0-9, 500 frames each, 20 % lying, every drill, the detector's boxes; and
-//! household scenes, seeds 0-1, 500 frames each, labelled boxes: 5,324 poses) and are
+//! household scenes, seeds 0-1, 500 frames each, labelled boxes: 5,482 poses) and are
 //! checked on the held-out set (random seeds 1000-1009, household seed 1000) by
 //! `graspline eval`'s reliability table; see the crate README's "Tuning discipline".
 
@@ -32,22 +33,24 @@ struct Coefficients {
     lying_hidden_grip: f64,
     /// Per unit of `near_min_range` (0 from 20 cm beyond the minimum range, 1 at it).
     near_min_range: f64,
+    ln_lying_body: f64,
 }
 
 /// `fit_confidence.py /tmp/cal/dev_detector_{0..9}.json /tmp/cal/dev_household_{0,1}.json`
 /// (random seeds 0-9, `--count 500 --lying 0.2 --boxes detector`; household seeds 0-1,
 /// `--count 500 --boxes oracle`).
 const FITTED: Coefficients = Coefficients {
-    bias: 3.001450973258284,
-    ln_floor: 0.48873210463417144,
-    ln_points: 0.3511790830927389,
-    ln_parts: 2.0251022683591517,
-    ln_axis: 0.5039074520216992,
-    sign_margin: 0.6905830964908403,
-    lying: -2.0272299327854086,
-    lying_joined: -0.6928848173980031,
-    lying_hidden_grip: -1.67958834766287,
-    near_min_range: -0.12228359952389602,
+    bias: 3.0260714761023064,
+    ln_floor: 0.5395462155692963,
+    ln_points: 0.10575622371727926,
+    ln_parts: 2.0042699957923182,
+    ln_axis: 0.6252243504836528,
+    sign_margin: 0.6689262593365541,
+    lying: -1.897516131664058,
+    lying_joined: -0.43817292164565685,
+    lying_hidden_grip: -1.2224537106899895,
+    near_min_range: -0.070073133516115,
+    ln_lying_body: 1.544998924255435,
 };
 
 /// The calibrated confidence of a pose with evidence `e`, in (0, 1).
@@ -67,6 +70,7 @@ pub(crate) fn calibrated(e: &Evidence) -> f64 {
         + c.ln_axis * ln(e.axis)
         + c.sign_margin * e.sign_margin
         + c.near_min_range * ((NEAR_RANGE_M - e.beyond_min_range_m) / NEAR_RANGE_M).clamp(0.0, 1.0)
+        + c.ln_lying_body * ln(e.lying_body)
         + path;
     let p = 1.0 / (1.0 + (-z).exp());
     // NaN evidence (it cannot arise from clamped terms) must not read as confident.
@@ -87,6 +91,7 @@ mod tests {
             sign_margin: all,
             path,
             beyond_min_range_m: 0.5,
+            lying_body: all,
         }
     }
 
@@ -99,5 +104,15 @@ mod tests {
         assert!(weak < 0.5, "{weak}");
         assert!(lying < strong && lying > weak, "{lying}");
         assert_eq!(calibrated(&evidence(FitPath::Standing, f64::NAN)), 0.0);
+    }
+
+    #[test]
+    fn a_lying_drill_with_little_body_seen_is_less_confident() {
+        let full = calibrated(&evidence(FitPath::Lying, 1.0));
+        let short = calibrated(&Evidence {
+            lying_body: 0.5,
+            ..evidence(FitPath::Lying, 1.0)
+        });
+        assert!(short < full - 0.05, "{short} vs {full}");
     }
 }

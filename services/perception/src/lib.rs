@@ -143,10 +143,18 @@ pub struct Evidence {
     /// `RobustConfig::box_shift_px` (true when that check is off); see `stability.rs`.
     #[serde(default = "stable_default")]
     pub box_shift_stable: bool,
+    /// Lying fits: the round sections of the body that the chuck direction rests on, over
+    /// a body seen in full (at most 1); 1 for a standing drill.
+    #[serde(default = "full_default")]
+    pub lying_body: f64,
 }
 
 fn stable_default() -> bool {
     true
+}
+
+fn full_default() -> f64 {
+    1.0
 }
 
 impl GraspEstimate {

@@ -18,8 +18,8 @@ use super::stats::median;
 use super::tuning::MIN_PART_CONTRAST;
 use super::tuning::{
     LIKE_LENGTHS, LYING_COARSE_STEP_RAD, LYING_COARSE_STEPS, LYING_FINE_STEP_RAD, LYING_FINE_STEPS,
-    LYING_GRIP_HEIGHT_M, LYING_MIN_BODY_POINTS, SIDE_HANDLE_RISE_M, SPARSE_CORE_DIV,
-    VISIBLE_HALF_BIAS_AT_45_M, VISIBLE_HALF_BIAS_MAX_M,
+    LYING_FULL_BODY_SECTIONS, LYING_GRIP_HEIGHT_M, LYING_MIN_BODY_POINTS, SIDE_HANDLE_RISE_M,
+    SPARSE_CORE_DIV, VISIBLE_HALF_BIAS_AT_45_M, VISIBLE_HALF_BIAS_MAX_M,
 };
 use super::{PartFit, PlanePt, centroid_xy};
 use crate::{EstimateError, Refusal};
@@ -78,7 +78,7 @@ pub(crate) fn fit(
             rule: Refusal::LyingTooFewBodyPoints,
         });
     }
-    let d = refined_on_body(body, d, view, cam, chuck_length_m);
+    let (d, sections) = refined_on_body(body, d, view, cam, chuck_length_m);
     let (band, body_above) = profile_along(pts, core, centre, d, slice_m, jump_m, profile)?;
     let grip = grip_centre(profile, &band, body_above, centre, d)?;
     collect_body(pts, centre, d, &band, body_above, body);
@@ -97,6 +97,7 @@ pub(crate) fn fit(
         axis_evidence: 0.5 + 0.5 * margin,
         sign_margin: margin,
         path: crate::FitPath::Lying,
+        lying_body: body_support(sections),
     })
 }
 
@@ -264,17 +265,24 @@ pub(super) fn fill_across(
 }
 
 /// `d` refined on the circular cross-sections of the lying drill's body, through the
-/// body's centroid (`d` itself where they do not refine it).
+/// body's centroid (`d` itself where they do not refine it), and how many round sections
+/// the body showed.
 pub(super) fn refined_on_body(
     body: &[PlanePt],
     d: Vector2<f64>,
     view: Vector2<f64>,
     cam: &CameraGeometry,
     chuck_length_m: f64,
-) -> Vector2<f64> {
+) -> (Vector2<f64>, usize) {
     let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / body.len() as f64;
     let fit = refine(body, centroid_xy(body), d, h_ref, chuck_length_m, view, cam);
-    if fit.refined { fit.dir } else { d }
+    (if fit.refined { fit.dir } else { d }, fit.sections)
+}
+
+/// The share of a body seen in full that `sections` round sections are (0..1): a short
+/// run of sections leaves the direction loose.
+pub(super) fn body_support(sections: usize) -> f64 {
+    (sections as f64 / LYING_FULL_BODY_SECTIONS as f64).min(1.0)
 }
 
 #[inline]

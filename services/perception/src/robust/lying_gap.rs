@@ -10,7 +10,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::axis::CameraGeometry;
-use super::lying::{fill_across, refined_on_body, rel};
+use super::lying::{body_support, fill_across, refined_on_body, rel};
 use super::lying_sign::chuck_sign;
 use super::profile::{MAX_SLICES, Profile};
 use super::tuning::{
@@ -117,7 +117,7 @@ pub(crate) fn fit(
 
     // The direction refined on the body's sections, as for a lying drill in full view.
     let view = centre.try_normalize(1e-9).unwrap_or(Vector2::y());
-    let d = refined_on_body(body, s.d, view, cam, chuck_length_m);
+    let (d, sections) = refined_on_body(body, s.d, view, cam, chuck_length_m);
     // The gap is widest within a few degrees of the strips' normal (at most 8° off on the
     // simulated drills); sections that turn the line further followed something else.
     if d.dot(&s.d).abs() < MAX_TURN_COS {
@@ -158,6 +158,7 @@ pub(crate) fn fit(
         axis_evidence: 0.5 + 0.5 * margin,
         sign_margin: margin,
         path: crate::FitPath::LyingHiddenGrip,
+        lying_body: body_support(sections),
     })
 }
 

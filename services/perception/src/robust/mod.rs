@@ -106,6 +106,8 @@ pub(crate) struct PartFit {
     /// 0..1 how clearly the chuck end was told from the other.
     pub sign_margin: f64,
     pub path: FitPath,
+    /// 0..1 how much of a lying drill's body the direction rests on (1 when standing).
+    pub lying_body: f64,
 }
 
 /// Reused storage of the robust method.
@@ -643,6 +645,7 @@ fn evidence(
         axis: fit.axis_evidence,
         sign_margin: fit.sign_margin,
         path: fit.path,
+        lying_body: fit.lying_body,
         beyond_min_range_m: range_m - cfg.min_range_m,
         box_shift_stable: true,
     }

@@ -111,6 +111,7 @@ pub(crate) fn fit(
             * (0.5 + 0.5 * line.agreement),
         sign_margin: line.sign_margin,
         path: crate::FitPath::Standing,
+        lying_body: 1.0,
     })
 }
 

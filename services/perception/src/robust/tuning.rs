@@ -413,6 +413,14 @@ pub(crate) const LYING_FINE_STEP_RAD: f64 = 1f64.to_radians();
 /// The body beyond the grip band needs this many points for its sections.
 pub(crate) const LYING_MIN_BODY_POINTS: usize = 20;
 
+/// Round 1 cm sections of a lying drill's body that count as a body seen in full (the
+/// confidence's `Evidence::lying_body` is their number over this, at most 1). Chosen on
+/// the development set (random seed 0, `--lying 1`, 300 frames, labelled boxes): poses
+/// whose direction rested on 17 or more sections were within 2 cm / 10 deg 90 % of the
+/// time, on 14-16 81 %, on 8-13 44-59 % (most of the lying poses 20-30 deg off, the
+/// Gazebo drill's short body seen end-on among them).
+pub(crate) const LYING_FULL_BODY_SECTIONS: usize = 16;
+
 /// Only the grip's near half is seen, the more so the lower the view: the visible points'
 /// centre lies toward the camera from the true one by this over the tangent of the
 /// elevation, at most `VISIBLE_HALF_BIAS_MAX_M` (fitted on the simulated drills: 5 mm at
