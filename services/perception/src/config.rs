@@ -125,11 +125,13 @@ pub struct RobustConfig {
     /// about one estimate's latency less on a machine with a core to spare (the detector's
     /// cores are idle while the estimator works).
     pub box_shift_parallel: bool,
-    /// Where the part fit refuses the drill's component, fit again without the pieces of it
-    /// that stand on the floor apart from the drill in space: clutter set against the drill
-    /// (`robust/touching.rs`). On held-out household scenes (seed 1000, 500 frames, labelled
-    /// boxes) 62.8 -> 72.0 % posed, 171 -> 192 poses at confidence >= 0.5. Poses found
-    /// without it are unchanged; false is the method as before.
+    /// Clutter set against the drill (`robust/touching.rs`): fit again without the pieces
+    /// of the drill's component that stand on the floor apart from the drill in space,
+    /// where the part fit refuses the component, and where a standing fit held but those
+    /// pieces hold at least 5 % of its points (they pull the grip centre toward them). On
+    /// held-out household scenes (seed 1000, 500 frames, labelled boxes) the first took
+    /// 62.8 -> 72.0 % posed, 171 -> 192 poses at confidence >= 0.5; the second, see the
+    /// README. False is the method without either.
     pub split_touching: bool,
     /// The floor band reaches this fraction of the box height below the box ...
     pub band_below_frac: f64,

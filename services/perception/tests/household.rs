@@ -64,8 +64,35 @@ fn clutter_against_the_drill_is_split_off() {
     );
 }
 
+/// A standing fit can hold with clutter still attached: a can against the back of the grip
+/// pulls the grip centre toward it. Three development scenes of seed 0 where that fit held
+/// 2.4-5.5 cm off (49.6, 54.6, 24.3 mm); split, each is within 2 cm (2.0, 3.5, 3.3 mm).
+#[test]
+fn a_standing_fit_with_clutter_attached_is_split_too() {
+    let off = EstimatorConfig {
+        robust: RobustConfig {
+            split_touching: false,
+            ..RobustConfig::default()
+        },
+        ..EstimatorConfig::default()
+    };
+    let scenes = sim_scenes::scenes(dev_scenes());
+    let mut with = graspline_perception::GraspEstimator::new(EstimatorConfig::default());
+    let mut without = graspline_perception::GraspEstimator::new(off);
+    for i in [89, 293, 342] {
+        let error_m = |est: &mut graspline_perception::GraspEstimator| {
+            let (r, truth, _) = sim_scenes::estimate_scene(&scenes, i, est);
+            let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
+            (g.position_m - nalgebra::Point3::from(truth.position_m)).norm()
+        };
+        let (a, b) = (error_m(&mut with), error_m(&mut without));
+        eprintln!("scene {i}: {:.1} mm split, {:.1} mm not", a * 1e3, b * 1e3);
+        assert!(a <= 0.02 && b > 0.02, "scene {i}: {a} m split, {b} m not");
+    }
+}
+
 /// A pose that moves or is refused when the box grows or shrinks by 4 px is not confident
-/// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 23 poses at
+/// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 24 poses at
 /// confidence >= 0.5 with the check, 1 of them grossly off (> 5 cm or 20 deg); 33 without
 /// it, 4 gross.
 #[test]

@@ -69,7 +69,7 @@ use tuning::{
     FREE_SPACE_EXTRA_TOL_M, FREE_SPACE_TOL_GAIN, FRONT_GAP_M, HIDDEN_DIV, MAX_GRIP_BEHIND_BOX_M,
     MAX_GRIP_OFFSET_M, MIN_OBJECT_DIV, MIN_OBJECT_POINTS, MIN_PART_CONTRAST, MIN_PLANE_INLIERS,
     MIN_SLICE_ROWS, NEAR_QUANTILE_DIV, POINTS_FULL_MULT, RETRY_DIV, STEEP_INLIER_GAIN,
-    STEEP_MAX_BELOW_DIV, STEEP_RETRY_BELOW_FRAC, TOUCH_MERGE_M, TOUCH_VOXEL_M,
+    STEEP_MAX_BELOW_DIV, STEEP_RETRY_BELOW_FRAC, TOUCH_MERGE_M, TOUCH_MIN_SHARE, TOUCH_VOXEL_M,
 };
 
 /// A point in support-plane coordinates: x lateral, y forward (away from the camera), z
@@ -175,20 +175,37 @@ pub(crate) fn estimate(
     let support = support_plane(cfg, buf, depth, rect)?;
     drill_cloud(cfg, buf, &support.basis)?;
     let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
-    let parts = match fit_parts(cfg, buf, depth, &support, samples.stride, cue) {
-        Ok(parts) => parts,
-        // Clutter against the drill: the fit again without the pieces standing apart from
-        // it in space ([`touching`]).
-        Err(e) if cfg.split_touching && without_touching(cfg, buf) => {
+    // Clutter against the drill: the fit again without the pieces standing apart from it
+    // in space ([`touching`]), where the part fit refused the component, or where a
+    // standing fit held but a sizeable piece stands apart (its grip centre pulled toward
+    // the clutter). A lying drill is left as it is: its body and battery may lie apart
+    // on the floor, the grip between them hidden.
+    let n_found = buf.objects.len();
+    let (parts, n_objects) = match fit_parts(cfg, buf, depth, &support, samples.stride, cue) {
+        Ok(parts)
+            if cfg.split_touching
+                && parts.fit.path == FitPath::Standing
+                && without_touching(cfg, buf, TOUCH_MIN_SHARE) =>
+        {
             let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
-            fit_parts(cfg, buf, depth, &support, samples.stride, cue).map_err(|l| e.then(l))?
+            match fit_parts(cfg, buf, depth, &support, samples.stride, cue) {
+                Ok(apart) => (apart, buf.objects.len()),
+                Err(_) => (parts, n_found),
+            }
+        }
+        Ok(parts) => (parts, n_found),
+        Err(e) if cfg.split_touching && without_touching(cfg, buf, 0.0) => {
+            let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
+            let parts =
+                fit_parts(cfg, buf, depth, &support, samples.stride, cue).map_err(|l| e.then(l))?;
+            (parts, buf.objects.len())
         }
         Err(e) => return Err(e),
     };
     let grasp = grasp_in_camera(&support.basis, &parts.fit)?;
     grip_at_box_depth(buf, &grasp.position)?;
     let range_m = grasp.position.coords.norm();
-    let evidence = evidence(cfg, &support, buf.objects.len(), &parts.fit, range_m);
+    let evidence = evidence(cfg, &support, n_objects, &parts.fit, range_m);
     Ok(GraspEstimate {
         camera_from_grasp: grasp.camera_from_grasp,
         position_m: grasp.position,
@@ -440,12 +457,14 @@ fn drill_cloud(
 }
 
 /// Stage 3 again, for the fallback: removes from the drill's component the pieces that
-/// stand on the floor apart from it in space; whether any went (and enough are left).
-fn without_touching(cfg: &RobustConfig, buf: &mut RobustBuffers) -> bool {
+/// stand on the floor apart from it in space; whether any went, at least `min_share` of the
+/// component (and enough are left). Below that share nothing is removed.
+fn without_touching(cfg: &RobustConfig, buf: &mut RobustBuffers, min_share: f32) -> bool {
     let params = touching::SplitParams {
         cell_m: TOUCH_VOXEL_M,
         floating_m: cfg.floating_m as f32,
         merge_cells: (TOUCH_MERGE_M / TOUCH_VOXEL_M).ceil() as i32,
+        min_share,
     };
     buf.touching
         .split(&mut buf.objects, &buf.drill_central, &params)

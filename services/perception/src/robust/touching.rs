@@ -8,9 +8,11 @@
 //! chuck face seen end-on, the body above a hidden grip) stay with it, and the other
 //! pieces standing on the floor are the clutter and go.
 //!
-//! Only a fallback ([`super::estimate`] tries it where the part fit refused the whole
-//! component): a drill whose own visible surface breaks into pieces on the floor (a
-//! lying drill's battery and body with the grip hidden) keeps its first reading.
+//! [`super::estimate`] tries it where the part fit refused the whole component, and where a
+//! standing fit held but the pieces that would go hold at least `TOUCH_MIN_SHARE` of the
+//! points (the grip centre pulled toward the clutter; the specks beside any drill stay).
+//! A lying fit is never split: a drill whose own visible surface breaks into pieces on
+//! the floor (its battery and body with the grip hidden) keeps its first reading.
 
 use super::PlanePt;
 
@@ -45,6 +47,8 @@ pub(crate) struct SplitParams {
     pub floating_m: f32,
     /// Lifted pieces within this many cells of the drill's piece join it.
     pub merge_cells: i32,
+    /// Nothing is removed unless the pieces that go hold at least this share of the points.
+    pub min_share: f32,
 }
 
 impl TouchSplit {
@@ -75,7 +79,8 @@ impl TouchSplit {
                 hi[a] = hi[a].max(q[a]);
             }
         }
-        let dim = |a: usize| ((hi[a] - lo[a]) / p.cell_m) as usize + 1;
+        // One empty voxel of padding on every side: the flood fill needs no bounds checks.
+        let dim = |a: usize| ((hi[a] - lo[a]) / p.cell_m) as usize + 3;
         let dims = [dim(0), dim(1), dim(2)];
         if points.is_empty() || dims.iter().product::<usize>() > MAX_VOXELS {
             return false;
@@ -86,7 +91,7 @@ impl TouchSplit {
         self.voxel_of.clear();
         for q in points.iter() {
             // Non-negative by construction: truncation is `floor`.
-            let g = |a: usize| (((q[a] - lo[a]) / p.cell_m) as usize).min(dims[a] - 1);
+            let g = |a: usize| (((q[a] - lo[a]) / p.cell_m) as usize).min(dims[a] - 3) + 1;
             let v = (g(2) * dims[1] + g(1)) * dims[0] + g(0);
             self.voxels[v] = OCCUPIED;
             self.voxel_of.push(v as u32);
@@ -131,6 +136,13 @@ impl TouchSplit {
             self.votes[l] = keep as u32;
         }
         let before = points.len();
+        let gone: usize = (0..n)
+            .filter(|&l| self.votes[l] == 0)
+            .map(|l| self.sizes[l] as usize)
+            .sum();
+        if gone == 0 || (gone as f32) < p.min_share * before as f32 {
+            return false;
+        }
         let mut k = 0;
         for i in 0..before {
             let v = self.voxel_of[i];
@@ -143,11 +155,25 @@ impl TouchSplit {
         k < before
     }
 
-    /// Flood fill over occupied 26-neighbours; returns the number of components.
+    /// Flood fill over occupied 26-neighbours, started from the occupied voxels only (the
+    /// grid is mostly empty); returns the number of components.
     fn label(&mut self) -> usize {
-        let [gx, gy, gz] = self.dims.map(|d| d as i32);
+        let [gx, gy, _] = self.dims.map(|d| d as isize);
+        let mut steps = [0isize; 26];
+        let mut k = 0;
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if (dx, dy, dz) != (0, 0, 0) {
+                        steps[k] = (dz * gy + dy) * gx + dx;
+                        k += 1;
+                    }
+                }
+            }
+        }
         let mut next = 0u32;
-        for start in 0..self.voxels.len() {
+        for i in 0..self.voxel_of.len() {
+            let start = self.voxel_of[i] as usize;
             if self.voxels[start] != OCCUPIED {
                 continue;
             }
@@ -155,21 +181,12 @@ impl TouchSplit {
             self.stack.clear();
             self.stack.push(start as u32);
             while let Some(v) = self.stack.pop() {
-                let v = v as i32;
-                let (x, y, z) = (v % gx, v / gx % gy, v / (gx * gy));
-                for dz in -1..=1 {
-                    for dy in -1..=1 {
-                        for dx in -1..=1 {
-                            let (nx, ny, nz) = (x + dx, y + dy, z + dz);
-                            if nx < 0 || ny < 0 || nz < 0 || nx >= gx || ny >= gy || nz >= gz {
-                                continue;
-                            }
-                            let ni = ((nz * gy + ny) * gx + nx) as usize;
-                            if self.voxels[ni] == OCCUPIED {
-                                self.voxels[ni] = next;
-                                self.stack.push(ni as u32);
-                            }
-                        }
+                for s in steps {
+                    // In the grid: occupied voxels are never on its padded border.
+                    let ni = (v as isize + s) as usize;
+                    if self.voxels[ni] == OCCUPIED {
+                        self.voxels[ni] = next;
+                        self.stack.push(ni as u32);
                     }
                 }
             }
@@ -188,6 +205,7 @@ mod tests {
             cell_m: 0.015,
             floating_m: 0.05,
             merge_cells: 6,
+            min_share: 0.0,
         }
     }
 
@@ -236,5 +254,25 @@ mod tests {
         let mut kept = pts.clone();
         assert!(!TouchSplit::new(1000).split(&mut kept, &central, &params()));
         assert_eq!(kept, pts);
+    }
+
+    #[test]
+    fn keeps_everything_when_what_would_go_is_too_small_a_share() {
+        let (pts, central) = scene();
+        let can = pts.iter().filter(|p| p.x >= 0.04).count();
+        let share = can as f32 / pts.len() as f32;
+        let mut kept = pts.clone();
+        let p = SplitParams {
+            min_share: share + 0.01,
+            ..params()
+        };
+        assert!(!TouchSplit::new(1000).split(&mut kept, &central, &p));
+        assert_eq!(kept, pts);
+        let p = SplitParams {
+            min_share: share - 0.01,
+            ..params()
+        };
+        assert!(TouchSplit::new(1000).split(&mut kept, &central, &p));
+        assert_eq!(kept.len(), pts.len() - can);
     }
 }

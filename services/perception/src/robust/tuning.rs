@@ -77,6 +77,16 @@ pub(crate) const TOUCH_VOXEL_M: f32 = 0.005;
 /// With the 5 mm voxels, on the same set: 0 / 3 / 6 / 9 cm gave 74.5 / 73.5 / 73.0 / 71.5 %
 /// posed, 78 / 79 / 75 / 74 poses at confidence >= 0.5 (differences of a few frames).
 pub(crate) const TOUCH_MERGE_M: f32 = 0.03;
+/// A standing fit that succeeded is tried again without the pieces apart from the drill
+/// only where they hold at least this share of its component: clutter set against the
+/// grip pulls the grip centre toward it by centimetres, while the specks a depth camera
+/// leaves on the floor beside any drill only jitter it. Chosen on development sets
+/// (labelled boxes): with any piece, the paper set's worst orientation went from 1.93 to
+/// 2.86 deg and 35 of its 80 poses moved; at 5 %, 3 moved (all nearer the truth), and
+/// household seed 0 (500 frames) kept its gain (poses at confidence >= 0.5 201 -> 204,
+/// within 2 cm / 10 deg 0.811 -> 0.853, more than 5 cm or 20 deg off 9 -> 6); at 15 %,
+/// 198 / 0.848 / 6.
+pub(crate) const TOUCH_MIN_SHARE: f32 = 0.05;
 
 /// How far in front of the kept component a point counts as another object before it.
 pub(crate) const FRONT_GAP_M: f32 = 0.03;
