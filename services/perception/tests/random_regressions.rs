@@ -132,3 +132,37 @@ fn once_far_wrong_now_right_or_refused() {
         }
     }
 }
+
+/// Lying drills whose direction the body's sections left 18-106 deg off (19.5, 105.6 and
+/// 18.1 deg; random seed 0, `--lying 1`): they rested on fewer than 12 round sections, and
+/// the long axis of the body's footprint (`LYING_FEW_SECTIONS`) puts them within 3.2 deg.
+#[test]
+fn lying_bodies_seen_short_take_their_footprint_axis() {
+    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    let scenes = scenario::RandomScenes::new(scenario::RandomOptions {
+        seed: 0,
+        lying_probability: 1.0,
+        ..Default::default()
+    })
+    .expect("random scenes (the mesh drills ship in data/drills)");
+    for index in [105, 151, 232] {
+        let scene = scenes.scene(index).expect("scene");
+        let f = Simulator::new(scene.intrinsics).render(&scene);
+        let truth = f.truth.drill.as_ref().expect("a drill in view");
+        assert_eq!(truth.name, "b", "frame {index} is another scene now");
+        let [x0, y0, x1, y1] = truth.bbox_xyxy.map(|v| v as f32);
+        let depth = DepthImage {
+            depth: &f.image.depth,
+            intrinsics: &scene.intrinsics,
+        };
+        let g = est
+            .estimate(&depth, PixelBox { x0, y0, x1, y1 })
+            .unwrap_or_else(|e| panic!("frame {index} refused: {e}"));
+        let ori = metrics::orientation_error_deg(
+            &g.chuck_axis,
+            &Vector3::from(truth.grasp.expect("simulated truth has a grasp").chuck_axis),
+            &Vector3::from(f.truth.floor_normal),
+        );
+        assert!(ori < 5.0, "frame {index}: {ori:.1} deg off");
+    }
+}

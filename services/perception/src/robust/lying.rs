@@ -5,7 +5,9 @@
 //! battery and short at the grip: the direction that shows that band most clearly is the
 //! chuck's (across it the profile has no narrow middle). The body's cross-sections across
 //! the chuck are circles lying or standing, so the same circle fits as for a standing
-//! drill then refine the direction. The chuck's end of the body is told from the motor
+//! drill then refine the direction; where they are few (a short body seen), the long axis
+//! of the body's footprint does, since a raked grip leaves the band's direction off the
+//! chuck by its rake. The chuck's end of the body is told from the motor
 //! housing's back by [`super::lying_sign`]; the grip centre seen from low is moved back by
 //! the half of the grip the camera cannot see.
 
@@ -17,9 +19,10 @@ use super::profile::{Band, CoreSearch, MAX_SLICES, Profile, find_band_in};
 use super::stats::median;
 use super::tuning::MIN_PART_CONTRAST;
 use super::tuning::{
-    LIKE_LENGTHS, LYING_COARSE_STEP_RAD, LYING_COARSE_STEPS, LYING_FINE_STEP_RAD, LYING_FINE_STEPS,
-    LYING_FULL_BODY_SECTIONS, LYING_GRIP_HEIGHT_M, LYING_MIN_BODY_POINTS, SIDE_HANDLE_RISE_M,
-    SPARSE_CORE_DIV, VISIBLE_HALF_BIAS_AT_45_M, VISIBLE_HALF_BIAS_MAX_M,
+    LIKE_LENGTHS, LYING_BODY_MIN_ELONGATION, LYING_COARSE_STEP_RAD, LYING_COARSE_STEPS,
+    LYING_FEW_SECTIONS, LYING_FINE_STEP_RAD, LYING_FINE_STEPS, LYING_FULL_BODY_SECTIONS,
+    LYING_GRIP_HEIGHT_M, LYING_MIN_BODY_POINTS, SIDE_HANDLE_RISE_M, SPARSE_CORE_DIV,
+    VISIBLE_HALF_BIAS_AT_45_M, VISIBLE_HALF_BIAS_MAX_M,
 };
 use super::{PartFit, PlanePt, centroid_xy};
 use crate::{EstimateError, Refusal};
@@ -276,7 +279,31 @@ pub(super) fn refined_on_body(
 ) -> (Vector2<f64>, usize) {
     let h_ref = body.iter().map(|p| p.z as f64).sum::<f64>() / body.len() as f64;
     let fit = refine(body, centroid_xy(body), d, h_ref, chuck_length_m, view, cam);
+    if (!fit.refined || fit.sections < LYING_FEW_SECTIONS)
+        && let Some(long) = footprint_long_axis(body)
+    {
+        return (if long.dot(&d) < 0.0 { -long } else { long }, fit.sections);
+    }
     (if fit.refined { fit.dir } else { d }, fit.sections)
+}
+
+/// The long principal axis of the body's footprint on the floor, where it is at least
+/// `LYING_BODY_MIN_ELONGATION` times longer than wide (standard deviations).
+fn footprint_long_axis(body: &[PlanePt]) -> Option<Vector2<f64>> {
+    let c = centroid_xy(body);
+    let cov = body.iter().fold(nalgebra::Matrix2::zeros(), |m, p| {
+        let q = Vector2::new(p.x as f64 - c.x, p.y as f64 - c.y);
+        m + q * q.transpose()
+    });
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let (major, minor) = if eig.eigenvalues[0] >= eig.eigenvalues[1] {
+        (0, 1)
+    } else {
+        (1, 0)
+    };
+    let (l1, l2) = (eig.eigenvalues[major], eig.eigenvalues[minor].max(1e-12));
+    (l1 > LYING_BODY_MIN_ELONGATION.powi(2) * l2)
+        .then(|| eig.eigenvectors.column(major).into_owned().normalize())
 }
 
 /// The share of a body seen in full that `sections` round sections are (0..1): a short

@@ -431,6 +431,20 @@ pub(crate) const LYING_MIN_BODY_POINTS: usize = 20;
 /// Gazebo drill's short body seen end-on among them).
 pub(crate) const LYING_FULL_BODY_SECTIONS: usize = 16;
 
+/// A lying drill's direction starts across its clearest grip band, which for a raked grip
+/// (the Gazebo drill's, 20 deg off square to the chuck) is off by the rake; the body's
+/// sections then turn it onto the chuck. Where they could not (no refinement) or rested on
+/// fewer than this many round sections, the long axis of the body's footprint is taken
+/// instead if the footprint is at least `LYING_BODY_MIN_ELONGATION` times longer than wide
+/// (principal axes). Measured on development sets (labelled boxes, `--lying 1`, 300 frames
+/// each): random seed 0 orientation p95 16.8 -> 12.3 deg, Gazebo poses over 20 deg off 7 ->
+/// 2, confident gross 5 -> 2; seed 11 p95 11.9 -> 11.5 deg, gross 1 -> 0; household seed 0
+/// (500) one lying pose next to clutter 0.3 -> 21 deg (gross 6 -> 7); random seed 0 (500,
+/// `--lying 0.2`) two poses moved, both nearer. Elongation 2.5 / 3 / 4 on random seed 0:
+/// p95 12.3 / 12.3 / 13.7 deg, gross 2 / 2 / 4; the section count was not varied.
+pub(crate) const LYING_FEW_SECTIONS: usize = 12;
+pub(crate) const LYING_BODY_MIN_ELONGATION: f64 = 3.0;
+
 /// Only the grip's near half is seen, the more so the lower the view: the visible points'
 /// centre lies toward the camera from the true one by this over the tangent of the
 /// elevation, at most `VISIBLE_HALF_BIAS_MAX_M` (fitted on the simulated drills: 5 mm at
