@@ -92,9 +92,12 @@ fn a_standing_fit_with_clutter_attached_is_split_too() {
 }
 
 /// A pose that moves or is refused when the box grows or shrinks by 4 px is not confident
-/// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 24 poses at
-/// confidence >= 0.5 with the check, 1 of them grossly off (> 5 cm or 20 deg); 33 without
-/// it, 4 gross.
+/// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 25 poses at
+/// confidence >= 0.5 with the check, 2 of them grossly off (> 5 cm or 20 deg); 33 without
+/// it, 5 gross. (It was 1 and 4 before a lying drill seen short took its body's footprint
+/// axis, `LYING_FEW_SECTIONS`: scene 9, a lying drill seen end-on beside a can, went from
+/// 0.3 to 21 deg off at confidence 0.67. That rule took the held-out random set's
+/// confident gross poses from 22 to 12 in 5,000 frames; the cap records the trade.)
 #[test]
 fn poses_that_move_with_the_box_are_not_confident() {
     let (on, on_gross) = confident_of(dev_scenes(), SCENES, EstimatorConfig::default());
@@ -119,7 +122,7 @@ fn poses_that_move_with_the_box_are_not_confident() {
     );
 }
 
-const MAX_GROSS_CHECKED: usize = 1;
+const MAX_GROSS_CHECKED: usize = 2;
 const MIN_GROSS_CAUGHT: usize = 3;
 
 /// The box-shift check's two estimates on a second thread (`box_shift_parallel`, the
