@@ -3,7 +3,7 @@
 //! depth has flying pixels at edges. Labelled boxes.
 mod sim_scenes;
 
-use graspline_perception::{EstimatorConfig, RobustConfig};
+use graspline_perception::{EstimatorConfig, GraspEstimator, RobustConfig, metrics};
 use graspline_sim::scenario::RandomOptions;
 use sim_scenes::{confident_of, good_of};
 
@@ -36,19 +36,24 @@ fn depth_edge_pixels_are_left_out_on_active_stereo_frames() {
 const MIN_GOOD: usize = 17;
 const MIN_GAIN: usize = 6;
 
+/// The estimator without the touching-clutter split.
+fn without_split() -> EstimatorConfig {
+    EstimatorConfig {
+        robust: RobustConfig {
+            split_touching: false,
+            ..RobustConfig::default()
+        },
+        ..EstimatorConfig::default()
+    }
+}
+
 /// Clutter set against the drill (`RobustConfig::split_touching`): where the part fit
 /// refuses the component the floor grid joined, the fit again on the drill's piece in
 /// space poses more of these scenes, and no more of them confidently wrong. On these 40
 /// scenes: 22 within 2 cm / 10 deg with it, 19 without, 1 confident gross error each.
 #[test]
 fn clutter_against_the_drill_is_split_off() {
-    let off = EstimatorConfig {
-        robust: RobustConfig {
-            split_touching: false,
-            ..RobustConfig::default()
-        },
-        ..EstimatorConfig::default()
-    };
+    let off = without_split();
     let with = good_of(dev_scenes(), SCENES, EstimatorConfig::default());
     let without = good_of(dev_scenes(), SCENES, off.clone());
     let (_, gross_with) = confident_of(dev_scenes(), SCENES, EstimatorConfig::default());
@@ -69,21 +74,15 @@ fn clutter_against_the_drill_is_split_off() {
 /// 2.4-5.5 cm off (49.6, 54.6, 24.3 mm); split, each is within 2 cm (2.0, 3.5, 3.3 mm).
 #[test]
 fn a_standing_fit_with_clutter_attached_is_split_too() {
-    let off = EstimatorConfig {
-        robust: RobustConfig {
-            split_touching: false,
-            ..RobustConfig::default()
-        },
-        ..EstimatorConfig::default()
-    };
+    let off = without_split();
     let scenes = sim_scenes::scenes(dev_scenes());
-    let mut with = graspline_perception::GraspEstimator::new(EstimatorConfig::default());
-    let mut without = graspline_perception::GraspEstimator::new(off);
+    let mut with = GraspEstimator::new(EstimatorConfig::default());
+    let mut without = GraspEstimator::new(off);
     for i in [89, 293, 342] {
-        let error_m = |est: &mut graspline_perception::GraspEstimator| {
+        let error_m = |est: &mut GraspEstimator| {
             let (r, truth, _) = sim_scenes::estimate_scene(&scenes, i, est);
             let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
-            (g.position_m - nalgebra::Point3::from(truth.position_m)).norm()
+            metrics::position_error_m(&g.position_m, &nalgebra::Point3::from(truth.position_m))
         };
         let (a, b) = (error_m(&mut with), error_m(&mut without));
         eprintln!("scene {i}: {:.1} mm split, {:.1} mm not", a * 1e3, b * 1e3);
@@ -138,8 +137,8 @@ fn the_box_shift_check_on_two_threads_is_the_check_on_one() {
         },
         ..EstimatorConfig::default()
     };
-    let mut one = graspline_perception::GraspEstimator::new(sequential);
-    let mut two = graspline_perception::GraspEstimator::new(EstimatorConfig::default());
+    let mut one = GraspEstimator::new(sequential);
+    let mut two = GraspEstimator::new(EstimatorConfig::default());
     let mut unstable = 0;
     for i in 0..20 {
         let (a, ..) = sim_scenes::estimate_scene(&scenes, i, &mut one);

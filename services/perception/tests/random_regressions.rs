@@ -2,7 +2,7 @@
 //! be right, or refused as undetermined; never a confident wrong pose.
 
 use graspline_perception::metrics;
-use graspline_perception::{DepthImage, EstimatorConfig, GraspEstimator, PixelBox};
+use graspline_perception::{DepthImage, EstimateError, EstimatorConfig, GraspEstimator, PixelBox};
 use graspline_sim::{Simulator, scenario};
 use nalgebra::Vector3;
 
@@ -97,37 +97,48 @@ const CASES: [Case; 9] = [
     },
 ];
 
+/// Scene `index` of `opts` rendered and estimated from its labelled box: the pose's
+/// floor-plane orientation error in degrees, or the refusal. Checks the scene still holds
+/// drill `drill`.
+fn orientation_error_deg(
+    est: &mut GraspEstimator,
+    opts: scenario::RandomOptions,
+    index: usize,
+    drill: &str,
+) -> Result<f64, EstimateError> {
+    let what = format!("seed {} frame {index}", opts.seed);
+    let scenes = scenario::RandomScenes::new(opts)
+        .expect("random scenes (the mesh drills ship in data/drills)");
+    let scene = scenes.scene(index).expect("scene");
+    let f = Simulator::new(scene.intrinsics).render(&scene);
+    let truth = f.truth.drill.as_ref().expect("a drill in view");
+    assert_eq!(truth.name, drill, "{what} is another scene now");
+    let [x0, y0, x1, y1] = truth.bbox_xyxy.map(|v| v as f32);
+    let depth = DepthImage {
+        depth: &f.image.depth,
+        intrinsics: &scene.intrinsics,
+    };
+    let g = est.estimate(&depth, PixelBox { x0, y0, x1, y1 })?;
+    Ok(metrics::orientation_error_deg(
+        &g.chuck_axis,
+        &Vector3::from(truth.grasp.expect("simulated truth has a grasp").chuck_axis),
+        &Vector3::from(f.truth.floor_normal),
+    ))
+}
+
 #[test]
 fn once_far_wrong_now_right_or_refused() {
     let mut est = GraspEstimator::new(EstimatorConfig::default());
     for c in CASES {
         let what = format!("seed {} frame {}", c.seed, c.index);
-        let scenes = scenario::RandomScenes::new(scenario::RandomOptions {
+        let opts = scenario::RandomOptions {
             seed: c.seed,
             ..Default::default()
-        })
-        .expect("random scenes (the mesh drills ship in data/drills)");
-        let scene = scenes.scene(c.index).expect("scene");
-        let f = Simulator::new(scene.intrinsics).render(&scene);
-        let truth = f.truth.drill.as_ref().expect("a drill in view");
-        assert_eq!(truth.name, c.drill, "{what} is another scene now");
-        let [x0, y0, x1, y1] = truth.bbox_xyxy.map(|v| v as f32);
-        let depth = DepthImage {
-            depth: &f.image.depth,
-            intrinsics: &scene.intrinsics,
         };
-        let r = est.estimate(&depth, PixelBox { x0, y0, x1, y1 });
-        match r {
+        match orientation_error_deg(&mut est, opts, c.index, c.drill) {
             // A chain of refusals reports its first rule's reason.
             Err(e) if c.may_refuse && e.reason() == "orientation_undetermined" => {}
-            Ok(g) => {
-                let ori = metrics::orientation_error_deg(
-                    &g.chuck_axis,
-                    &Vector3::from(truth.grasp.expect("simulated truth has a grasp").chuck_axis),
-                    &Vector3::from(f.truth.floor_normal),
-                );
-                assert!(ori < c.ori_deg, "{what}: {ori:.1} deg off");
-            }
+            Ok(ori) => assert!(ori < c.ori_deg, "{what}: {ori:.1} deg off"),
             Err(e) => panic!("{what}: refused: {e}"),
         }
     }
@@ -139,30 +150,14 @@ fn once_far_wrong_now_right_or_refused() {
 #[test]
 fn lying_bodies_seen_short_take_their_footprint_axis() {
     let mut est = GraspEstimator::new(EstimatorConfig::default());
-    let scenes = scenario::RandomScenes::new(scenario::RandomOptions {
-        seed: 0,
-        lying_probability: 1.0,
-        ..Default::default()
-    })
-    .expect("random scenes (the mesh drills ship in data/drills)");
     for index in [105, 151, 232] {
-        let scene = scenes.scene(index).expect("scene");
-        let f = Simulator::new(scene.intrinsics).render(&scene);
-        let truth = f.truth.drill.as_ref().expect("a drill in view");
-        assert_eq!(truth.name, "b", "frame {index} is another scene now");
-        let [x0, y0, x1, y1] = truth.bbox_xyxy.map(|v| v as f32);
-        let depth = DepthImage {
-            depth: &f.image.depth,
-            intrinsics: &scene.intrinsics,
+        let opts = scenario::RandomOptions {
+            seed: 0,
+            lying_probability: 1.0,
+            ..Default::default()
         };
-        let g = est
-            .estimate(&depth, PixelBox { x0, y0, x1, y1 })
+        let ori = orientation_error_deg(&mut est, opts, index, "b")
             .unwrap_or_else(|e| panic!("frame {index} refused: {e}"));
-        let ori = metrics::orientation_error_deg(
-            &g.chuck_axis,
-            &Vector3::from(truth.grasp.expect("simulated truth has a grasp").chuck_axis),
-            &Vector3::from(f.truth.floor_normal),
-        );
         assert!(ori < 5.0, "frame {index}: {ori:.1} deg off");
     }
 }

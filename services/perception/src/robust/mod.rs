@@ -40,6 +40,7 @@ mod lying_gap;
 mod lying_join;
 mod lying_sign;
 mod mirror;
+mod pieces;
 mod profile;
 mod ridge;
 mod sections;
@@ -127,7 +128,8 @@ pub(crate) struct RobustBuffers {
     heights: Vec<f32>,
     central_fwd: Vec<f32>,
     segmenter: Segmenter,
-    /// The middle-of-box flags of `objects` once the drill's component is chosen.
+    /// The middle-of-box flags of `objects` once the drill's component is chosen: a copy,
+    /// since the lying fit's join runs the segmenter again and overwrites its own.
     drill_central: Vec<bool>,
     touching: touching::TouchSplit,
     standing: standing::StandingBuffers,
@@ -174,31 +176,30 @@ pub(crate) fn estimate(
     let samples = sample_box(cfg, buf, depth, rect)?;
     let support = support_plane(cfg, buf, depth, rect)?;
     drill_cloud(cfg, buf, &support.basis)?;
-    let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
+    let fit = |buf: &mut RobustBuffers| {
+        let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
+        fit_parts(cfg, buf, depth, &support, samples.stride, cue)
+    };
     // Clutter against the drill: the fit again without the pieces standing apart from it
     // in space ([`touching`]), where the part fit refused the component, or where a
     // standing fit held but a sizeable piece stands apart (its grip centre pulled toward
     // the clutter). A lying drill is left as it is: its body and battery may lie apart
     // on the floor, the grip between them hidden.
     let n_found = buf.objects.len();
-    let (parts, n_objects) = match fit_parts(cfg, buf, depth, &support, samples.stride, cue) {
+    let (parts, n_objects) = match fit(buf) {
         Ok(parts)
             if cfg.split_touching
                 && parts.fit.path == FitPath::Standing
                 && without_touching(cfg, buf, TOUCH_MIN_SHARE) =>
         {
-            let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
-            match fit_parts(cfg, buf, depth, &support, samples.stride, cue) {
+            match fit(buf) {
                 Ok(apart) => (apart, buf.objects.len()),
                 Err(_) => (parts, n_found),
             }
         }
         Ok(parts) => (parts, n_found),
         Err(e) if cfg.split_touching && without_touching(cfg, buf, 0.0) => {
-            let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
-            let parts =
-                fit_parts(cfg, buf, depth, &support, samples.stride, cue).map_err(|l| e.then(l))?;
-            (parts, buf.objects.len())
+            (fit(buf).map_err(|l| e.then(l))?, buf.objects.len())
         }
         Err(e) => return Err(e),
     };

@@ -7,6 +7,7 @@
 //! most points in the middle of the detector box.
 
 use super::PlanePt;
+use super::pieces::Pieces;
 
 /// Grid side in cells (64 × 1.5 cm ≈ 1 m, far more than a drill).
 pub(crate) const GRID: usize = 64;
@@ -28,10 +29,7 @@ const EMPTY: Cell = Cell {
 pub(crate) struct Segmenter {
     cells: Vec<Cell>,
     stack: Vec<u32>,
-    votes: Vec<u32>,
-    sizes: Vec<u32>,
-    low: Vec<f32>,
-    extent: Vec<[i32; 4]>,
+    pieces: Pieces,
     cell_of: Vec<u32>,
     /// The middle-of-box flags of the points the last [`Self::keep_drill`] kept, in order.
     pub kept_central: Vec<bool>,
@@ -42,10 +40,7 @@ impl Segmenter {
         Self {
             cells: vec![EMPTY; GRID * GRID],
             stack: Vec::with_capacity(GRID * GRID),
-            votes: Vec::with_capacity(GRID * GRID),
-            sizes: Vec::with_capacity(GRID * GRID),
-            low: Vec::with_capacity(GRID * GRID),
-            extent: Vec::with_capacity(GRID * GRID),
+            pieces: Pieces::with_capacity(GRID * GRID),
             cell_of: Vec::with_capacity(max_points),
             kept_central: Vec::with_capacity(max_points),
         }
@@ -82,47 +77,25 @@ impl Segmenter {
             self.cell_of.push(c as u32);
         }
         let n_labels = self.label_components();
-        self.votes.clear();
-        self.votes.resize(n_labels, 0);
-        self.sizes.clear();
-        self.sizes.resize(n_labels, 0);
-        self.low.clear();
-        self.low.resize(n_labels, f32::INFINITY);
-        self.extent.clear();
-        self.extent
-            .resize(n_labels, [i32::MAX, i32::MAX, i32::MIN, i32::MIN]);
+        self.pieces.reset(n_labels);
         for ((&c, &ctr), p) in self.cell_of.iter().zip(central).zip(points.iter()) {
             if c != NONE {
                 let l = self.cells[c as usize].label as usize;
-                self.sizes[l] += 1;
-                self.votes[l] += ctr as u32;
-                self.low[l] = self.low[l].min(p.z);
                 let (x, y) = ((c as usize % GRID) as i32, (c as usize / GRID) as i32);
-                let e = &mut self.extent[l];
-                *e = [e[0].min(x), e[1].min(y), e[2].max(x), e[3].max(y)];
+                self.pieces.add(l, ctr, p.z, x, y);
             }
         }
-        let Some(best) = (0..n_labels).max_by_key(|&l| (self.votes[l], self.sizes[l])) else {
+        let Some(best) = self.pieces.best() else {
             points.clear();
             self.kept_central.clear();
             return 0;
         };
-        // Reuse `votes` as the keep flag.
-        let main = self.extent[best];
-        for l in 0..n_labels {
-            let e = self.extent[l];
-            let gap = (e[0] - main[2])
-                .max(main[0] - e[2])
-                .max(e[1] - main[3])
-                .max(main[1] - e[3]);
-            let keep = l == best || (self.low[l] > floating_m && gap <= merge_cells);
-            self.votes[l] = keep as u32;
-        }
+        self.pieces.keep_around(best, floating_m, merge_cells);
         let mut k = 0;
         self.kept_central.clear();
         for i in 0..points.len() {
             let c = self.cell_of[i];
-            if c != NONE && self.votes[self.cells[c as usize].label as usize] == 1 {
+            if c != NONE && self.pieces.kept(self.cells[c as usize].label as usize) {
                 points[k] = points[i];
                 self.kept_central.push(central[i]);
                 k += 1;

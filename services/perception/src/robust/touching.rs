@@ -15,6 +15,7 @@
 //! the floor (its battery and body with the grip hidden) keeps its first reading.
 
 use super::PlanePt;
+use super::pieces::Pieces;
 
 const NONE: u32 = u32::MAX;
 
@@ -27,10 +28,7 @@ pub(crate) struct TouchSplit {
     dims: [usize; 3],
     voxel_of: Vec<u32>,
     stack: Vec<u32>,
-    votes: Vec<u32>,
-    sizes: Vec<u32>,
-    low: Vec<f32>,
-    extent: Vec<[i32; 4]>,
+    pieces: Pieces,
 }
 
 const OCCUPIED: u32 = u32::MAX - 1;
@@ -59,10 +57,7 @@ impl TouchSplit {
             dims: [0; 3],
             voxel_of: Vec::with_capacity(max_points),
             stack: Vec::with_capacity(max_points),
-            votes: Vec::with_capacity(max_points),
-            sizes: Vec::with_capacity(max_points),
-            low: Vec::with_capacity(max_points),
-            extent: Vec::with_capacity(max_points),
+            pieces: Pieces::with_capacity(max_points),
         }
     }
 
@@ -100,53 +95,28 @@ impl TouchSplit {
         if n < 2 {
             return false;
         }
-        self.votes.clear();
-        self.votes.resize(n, 0);
-        self.sizes.clear();
-        self.sizes.resize(n, 0);
-        self.low.clear();
-        self.low.resize(n, f32::INFINITY);
-        self.extent.clear();
-        self.extent
-            .resize(n, [i32::MAX, i32::MAX, i32::MIN, i32::MIN]);
+        self.pieces.reset(n);
         for ((&v, &c), q) in self.voxel_of.iter().zip(central).zip(points.iter()) {
             let l = self.voxels[v as usize] as usize;
-            self.sizes[l] += 1;
-            self.votes[l] += c as u32;
-            self.low[l] = self.low[l].min(q.z);
             let v = v as usize;
             let (x, y) = ((v % dims[0]) as i32, (v / dims[0] % dims[1]) as i32);
-            let e = &mut self.extent[l];
-            *e = [e[0].min(x), e[1].min(y), e[2].max(x), e[3].max(y)];
+            self.pieces.add(l, c, q.z, x, y);
         }
-        let Some(best) = (0..n).max_by_key(|&l| (self.votes[l], self.sizes[l])) else {
+        let Some(best) = self.pieces.best() else {
             return false;
         };
-        if self.low[best] > p.floating_m {
+        if self.pieces.low(best) > p.floating_m {
             return false;
         }
-        let main = self.extent[best];
-        for l in 0..n {
-            let e = self.extent[l];
-            let gap = (e[0] - main[2])
-                .max(main[0] - e[2])
-                .max(e[1] - main[3])
-                .max(main[1] - e[3]);
-            let keep = l == best || (self.low[l] > p.floating_m && gap <= p.merge_cells);
-            self.votes[l] = keep as u32;
-        }
+        let gone = self.pieces.keep_around(best, p.floating_m, p.merge_cells);
         let before = points.len();
-        let gone: usize = (0..n)
-            .filter(|&l| self.votes[l] == 0)
-            .map(|l| self.sizes[l] as usize)
-            .sum();
         if gone == 0 || (gone as f32) < p.min_share * before as f32 {
             return false;
         }
         let mut k = 0;
         for i in 0..before {
             let v = self.voxel_of[i];
-            if self.votes[self.voxels[v as usize] as usize] == 1 {
+            if self.pieces.kept(self.voxels[v as usize] as usize) {
                 points[k] = points[i];
                 k += 1;
             }
