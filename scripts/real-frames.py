@@ -9,8 +9,9 @@ repository (a clone or a bare mirror). Every file must have the git blob hash th
 so a moved or edited upstream file is an error, not a silently different frame. The PNGs are
 copied byte for byte (the format of services/framedir: 8-bit RGB, 16-bit depth); camera.json
 carries the source's intrinsics and depth scale; gt/NNNNNN.json carries the hand-checked box
-and the floor plane fitted to the frame's bare-table patch. The frames carry no grasp truth:
-`graspline eval --frames OUT_DIR` scores them on posed / refused.
+and the floor plane fitted to the frame's bare-table patch, and, where the source publishes the
+drill's pose, the grasp truth that scripts/real-grasp-truth.py derived from it. `graspline eval
+--frames OUT_DIR` scores every frame on posed / refused, and those with truth on their errors.
 
 Only the standard library: it runs on a fresh machine.
 """
@@ -190,12 +191,16 @@ def main():
             "scene": fr["scene"],
             "source": f"{src['repo']}@{src['commit']}:{fr['rgb']['path']}",
             "licence": src["licence"],
-            "labels": "box checked by hand; floor fitted to floor_region_px; no grasp truth",
+            "labels": "box checked by hand; floor fitted to floor_region_px; "
+            + ("grasp truth: " + fr["grasp_truth"]["how"] if "grasp_truth" in fr else "no grasp truth"),
             "floor_region_px": fr["floor_region_px"],
             "floor_fit_inliers": inliers,
             "floor_fit_rms_m": rms,
             "floor_normal_from_camera_up_deg": tilt_deg,
         }
+        if "grasp_truth" in fr:
+            gt["grasp_position_m"] = fr["grasp_truth"]["grasp_position_m"]
+            gt["chuck_axis"] = fr["grasp_truth"]["chuck_axis"]
         name = f"{i:06d}"
         for kind in ("rgb", "depth"):
             with open(os.path.join(args.out, kind, name + ".png"), "wb") as f:
