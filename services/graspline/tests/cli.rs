@@ -118,6 +118,11 @@ fn eval_scores_box_only_frames_on_posed_or_refused() {
     let p = &report["patterns"];
     assert_eq!(p[1]["has_grasp_truth"], false);
     assert!(p[1]["position_error_m"].is_null());
+    assert!(p[1]["truth"].is_null());
+    assert_eq!(
+        p[0]["truth"]["grasp_position_m"].as_array().unwrap().len(),
+        3
+    );
     assert_eq!(p[1]["box_iou"], 1.0);
     assert_eq!(p[0]["has_grasp_truth"], true);
     let s = &report["summary"];

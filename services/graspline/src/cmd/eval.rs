@@ -133,6 +133,17 @@ pub struct Pattern {
     pub has_grasp_truth: bool,
     /// What the estimator returned, in the camera optical frame.
     pub estimate: Option<EstimateOut>,
+    /// The frame's grasp truth, in the camera optical frame, so that an error can be split
+    /// into its directions (height over the floor, along the chuck, across it).
+    pub truth: Option<TruthOut>,
+}
+
+/// A frame's grasp truth, in the camera optical frame (REP 103).
+#[derive(Debug, Clone, Serialize)]
+pub struct TruthOut {
+    pub grasp_position_m: [f64; 3],
+    pub chuck_axis: [f64; 3],
+    pub floor_normal: [f64; 3],
 }
 
 impl Pattern {
@@ -155,6 +166,7 @@ impl Pattern {
             box_iou: None,
             has_grasp_truth: false,
             estimate: None,
+            truth: None,
         }
     }
 }
@@ -493,6 +505,11 @@ pub fn evaluate(
         return p;
     };
     p.has_grasp_truth = d.grasp.is_some();
+    p.truth = d.grasp.as_ref().map(|g| TruthOut {
+        grasp_position_m: g.position_m,
+        chuck_axis: g.chuck_axis,
+        floor_normal: truth.floor_normal,
+    });
     let [x0, y0, x1, y1] = match detector {
         None => d.bbox_xyxy.map(|v| v as f32),
         Some(det) => match det.detect(&RgbView::packed(&image.rgb, image.width, image.height)) {
