@@ -39,9 +39,10 @@ pub(super) fn fit_lying(
 ) -> Result<(super::PartFit, usize), EstimateError> {
     let (slice_m, jump_m, chuck_m) = (j.slice_m, j.jump_m, j.chuck_length_m);
     // The lying fit on some points, its grip checked against their footprint.
-    let mut fit_on = |pts: &[PlanePt]| {
+    let mut fit_on = |pts: &[PlanePt], whole: bool| {
         super::lying::fit(
             pts,
+            whole,
             slice_m,
             jump_m,
             &mut b.profile,
@@ -51,7 +52,7 @@ pub(super) fn fit_lying(
         )
         .and_then(|f| super::check_footprint(pts, &f.grip).map(|_| f))
     };
-    let first = fit_on(pts);
+    let first = fit_on(pts, true);
     let e = match first {
         Ok(f) => return Ok((f, pts.len())),
         Err(e) => e,
@@ -71,7 +72,7 @@ pub(super) fn fit_lying(
     let grew = joined.len() > pts.len() && drill_sized(joined);
     let mut e = e;
     if grew {
-        let f = fit_on(joined);
+        let f = fit_on(joined, false);
         match f {
             Ok(f)
                 if joined_behind_across(pts, joined, &f.axis)

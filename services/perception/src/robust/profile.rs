@@ -145,6 +145,8 @@ pub(crate) struct CoreSearch {
     pub to: f32,
     /// A core slice holds at least 1 / `sparse_div` of the typical slice's points.
     pub sparse_div: u32,
+    /// A part also starts where the width is 1.5 x the core's and grew on both sides.
+    pub grow_rule: bool,
 }
 
 impl CoreSearch {
@@ -152,6 +154,7 @@ impl CoreSearch {
         from: 0.15,
         to: 0.75,
         sparse_div: 2,
+        grow_rule: true,
     };
 }
 
@@ -166,6 +169,7 @@ pub(crate) fn find_band_in(
     let n = width.len().min(profile.len);
     let (first, last) = extent(width, n)?;
     let smooth = smoothed(width, first, last);
+    let search = core;
     let core = grip_core(profile, width, &smooth, first, last, core)?;
     let core_width = smooth[core];
     let max_of = |r: std::ops::RangeInclusive<usize>| {
@@ -186,6 +190,7 @@ pub(crate) fn find_band_in(
         core,
         core_width,
         jump_m,
+        grow_rule: search.grow_rule,
     };
     // A part starts where the width is halfway to the part's.
     let lo_i = walk.out(first, core_width + 0.5 * (below_width - core_width), false);
@@ -292,6 +297,7 @@ struct BandWalk<'a> {
     core: usize,
     core_width: f32,
     jump_m: f32,
+    grow_rule: bool,
 }
 
 impl BandWalk<'_> {
@@ -313,7 +319,9 @@ impl BandWalk<'_> {
         };
         self.valid(i)
             && (self.width[i] > t
-                || (self.width[i] > GROW_WIDTH_MULT * self.core_width && grew_both_ways()))
+                || (self.grow_rule
+                    && self.width[i] > GROW_WIDTH_MULT * self.core_width
+                    && grew_both_ways()))
     }
 
     fn mean(&self, i: usize) -> [f32; 2] {

@@ -151,6 +151,7 @@ pub(crate) const LOW_CORE: super::profile::CoreSearch = super::profile::CoreSear
     from: 0.15,
     to: 0.45,
     sparse_div: 4,
+    grow_rule: true,
 };
 
 /// One pass of the standing fit's direction search through the grip.
