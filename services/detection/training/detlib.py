@@ -192,9 +192,15 @@ def count_macs(net, shape=(1, 3, IN_H, IN_W)):
 
 
 # --------------------------------------------------------------------------- targets / loss
-def build_targets(gt, centres, radius=1.5):
+def build_targets(gt, centres, radius=1.5, centre_frac=0.0):
     """gt [B,4] (NaN row = no drill). Returns pos mask [B,HW] bool, gt per cell [B,HW,4],
-    centre-ness weight [B,HW]."""
+    centre-ness weight [B,HW].
+
+    Positives are the cells within `radius` cells of the box centre, or within
+    `centre_frac` of the box's width / height of it where that is more: with one output
+    level, a fixed radius leaves a drill 150 px across only the few cells at its centre as
+    positives and every other cell on it a negative, and the network learns to score large
+    drills low (FCOS avoids this by sending large objects to coarser levels)."""
     B = gt.shape[0]
     has = ~torch.isnan(gt[:, 0])
     g = torch.nan_to_num(gt, nan=-1000.0)
@@ -203,7 +209,9 @@ def build_targets(gt, centres, radius=1.5):
     inside = (cx > x0) & (cx < x1) & (cy > y0) & (cy < y1)
     bcx, bcy = (x0 + x1) / 2, (y0 + y1) / 2
     r = radius * STRIDE
-    near = ((cx - bcx).abs() < r) & ((cy - bcy).abs() < r)
+    rx = torch.clamp(centre_frac * (x1 - x0), min=r)
+    ry = torch.clamp(centre_frac * (y1 - y0), min=r)
+    near = ((cx - bcx).abs() < rx) & ((cy - bcy).abs() < ry)
     pos = inside & near & has[:, None]
     # always one positive: the cell containing the box centre (clamped into the grid)
     ci = (bcx / STRIDE).floor().clamp(0, GRID_W - 1)
@@ -232,10 +240,10 @@ def giou_loss(p, g, eps=1e-7):
     return 1 - giou, iou
 
 
-def detection_loss(raw, gt, centres, box_w=2.0, l1_w=0.05):
+def detection_loss(raw, gt, centres, box_w=2.0, l1_w=0.05, centre_frac=0.0):
     boxes, logits = decode(raw, centres)
     # unclipped decode for regression so the loss sees the raw distances
-    pos, gcell, ctr = build_targets(gt, centres)
+    pos, gcell, ctr = build_targets(gt, centres, centre_frac=centre_frac)
     npos = pos.sum().clamp(min=1).float()
     cls_t = pos.float()
     cls = F.binary_cross_entropy_with_logits(logits, cls_t, reduction="sum") / npos

@@ -13,6 +13,11 @@
 #   train/household_close_SSSS the same with a narrow lens (--focal-px 1066, the YCB-Video
 #                      camera's) at 0.5-1.3 m, seeds 7101..(7100+CLOSE_CHUNKS): drills
 #                      150-450 px across, as a table-top robot camera sees them
+#   train/household_hard_SSSS household --photos, seeds 7301..(7300+HARD_CHUNKS): more of the
+#                      frames the photographs model still missed (stage 5)
+#   train/household_mid_SSSS household --photos through a RealSense D4xx colour lens (--focal-px
+#                      615) at 0.4-1.0 m, seeds 7201..(7200+MID_CHUNKS): drills 150-400 px
+#                      across, as an arm's camera sees them (stage 5)
 #   val/random_s7      --scenario random, seed 7, 300 frames      (model selection)
 #   val/empty_s3001    --scenario train,  seed 3001, 2500 frames  (~250 drill-free ones used)
 #   val/empty_s5001    --scenario train,  seed 5001, 2500 frames  (2nd FP check, model choice)
@@ -27,6 +32,8 @@
 #        Two instances may run at once (one per core): each claims a directory before
 #        rendering it, so they split the work.
 # Env:   DATA, TRAIN_CHUNKS (16), RANDOM_CHUNKS (3), HOUSEHOLD_CHUNKS (8), PHOTO_CHUNKS (6), CLOSE_CHUNKS (3),
+#        HARD_CHUNKS (4), MID_CHUNKS (3), EVAL (1; 0 skips the evaluation sets, which
+#        `graspline detect-eval` renders itself),
 #        PHOTOS (default <repo>/out/photos, made by fetch_photos.sh),
 #        GRASPLINE_DRILLS_DIR (default: the repository's data/drills)
 set -euo pipefail
@@ -37,8 +44,11 @@ RANDOM_CHUNKS="${RANDOM_CHUNKS:-3}"
 HOUSEHOLD_CHUNKS="${HOUSEHOLD_CHUNKS:-8}"
 PHOTO_CHUNKS="${PHOTO_CHUNKS:-6}"
 CLOSE_CHUNKS="${CLOSE_CHUNKS:-3}"
+HARD_CHUNKS="${HARD_CHUNKS:-4}"
+MID_CHUNKS="${MID_CHUNKS:-3}"
+EVAL="${EVAL:-1}"
 PHOTOS="${PHOTOS:-$ROOT/out/photos}"
-if [ "$PHOTO_CHUNKS" -gt 0 ] || [ "$CLOSE_CHUNKS" -gt 0 ]; then PHOTOS="$PHOTOS" "$ROOT/services/detection/training/fetch_photos.sh"; fi
+if [ "$PHOTO_CHUNKS" -gt 0 ] || [ "$CLOSE_CHUNKS" -gt 0 ] || [ "$HARD_CHUNKS" -gt 0 ] || [ "$MID_CHUNKS" -gt 0 ]; then PHOTOS="$PHOTOS" "$ROOT/services/detection/training/fetch_photos.sh"; fi
 BIN="${GRASPLINE_BIN:-$ROOT/target/release/graspline}"
 
 if [ ! -x "$BIN" ]; then
@@ -80,8 +90,16 @@ CLOSE=(--photos "$PHOTOS" --focal-px 1066 --distance-m 0.5,1.3)
 for i in $(seq 1 "$CLOSE_CHUNKS"); do
   s=$((7100 + i)); render "$DATA/train/household_close_$s" household "$s" 1000 --drill-free 0.15 "${CLOSE[@]}"
 done
+for i in $(seq 1 "$HARD_CHUNKS"); do
+  s=$((7300 + i)); render "$DATA/train/household_hard_$s" household "$s" 1000 --drill-free 0.15 --photos "$PHOTOS"
+done
+MID=(--photos "$PHOTOS" --focal-px 615 --distance-m 0.4,1.0)
+for i in $(seq 1 "$MID_CHUNKS"); do
+  s=$((7200 + i)); render "$DATA/train/household_mid_$s" household "$s" 1000 --drill-free 0.15 "${MID[@]}"
+done
 render "$DATA/val/random_s7" random 7 300 --lying 0.1
 render "$DATA/val/empty_s3001" train 3001 2500
+if [ "$EVAL" = 0 ]; then echo "dataset ready under $DATA (evaluation sets skipped)"; exit 0; fi
 render "$DATA/val/empty_s5001" train 5001 2500
 render "$DATA/eval/random_s0" random 0 1000 --lying 0.1
 render "$DATA/eval/paper_all" paper 0 0 --drill all

@@ -93,6 +93,7 @@ def main():
     ap.add_argument("--empty-frac", type=float, default=0.0, help="fraction of each batch drawn from drill-free frames (hard-negative fine-tuning)")
     ap.add_argument("--focus", default=None, help="with --focus-frac: train directories whose name contains this (or one of these, comma-separated): fine-tuning on a new kind of frame")
     ap.add_argument("--exclude", default=None, help="train directories whose name contains this (or one of these, comma-separated) are left out")
+    ap.add_argument("--centre-frac", type=float, default=0.0, help="positives also within this share of the box's width / height of its centre (see detlib.build_targets)")
     ap.add_argument("--focus-frac", type=float, default=0.0, help="fraction of each batch drawn from the --focus directories, the rest from all")
     args = ap.parse_args()
 
@@ -174,7 +175,7 @@ def main():
             x, gt = D.augment(x, gt, gen, args.aug)
         for g in opt.param_groups:
             g["lr"] = lr_at(it)
-        loss, st = D.detection_loss(net(x), gt, centres)
+        loss, st = D.detection_loss(net(x), gt, centres, centre_frac=args.centre_frac)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
