@@ -382,4 +382,40 @@ mod tests {
         let flat = [0.1f32; 25];
         assert!(find_band(&p, &flat, 1.3, 0.012).is_err());
     }
+
+    /// A grip whose width varies along it (a lying drill's extent along the chuck is narrow
+    /// at the trigger, wide at its foot): the "1.5 x the core on both sides" rule ends the
+    /// band where the grip widens, leaving its wide half to the battery; without it the
+    /// band is the whole grip.
+    #[test]
+    fn grow_rule_ends_the_band_where_the_grip_widens() {
+        let mut p = Profile::new();
+        p.reset(0.0, 0.01);
+        let widths = |i: usize| match i {
+            0..=6 => 0.13,
+            7..=10 => 0.04,
+            11..=15 => 0.022,
+            _ => 0.22,
+        };
+        for i in 0..25 {
+            let w = widths(i);
+            for k in 0..10 {
+                let s = -0.5 * w + w * k as f32 / 9.0;
+                p.add(0.01 * i as f32 + 0.005, s, 0.0);
+            }
+        }
+        let mut w = [f32::NAN; 25];
+        for (v, s) in w.iter_mut().zip(&p.slices[..p.len]) {
+            *v = s.s_max - s.s_min;
+        }
+        let with = CoreSearch::DEFAULT;
+        let without = CoreSearch {
+            grow_rule: false,
+            ..with
+        };
+        let b = find_band_in(&p, &w, 1.3, 0.012, with).unwrap();
+        assert_eq!((b.first, b.last), (11, 15));
+        let b = find_band_in(&p, &w, 1.3, 0.012, without).unwrap();
+        assert_eq!((b.first, b.last), (7, 15));
+    }
 }
