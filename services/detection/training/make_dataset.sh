@@ -72,31 +72,25 @@ render() { # dir scenario seed count [extra args...]
   rmdir "$dir.claim"
 }
 
-for i in $(seq 1 "$TRAIN_CHUNKS"); do
-  s=$((1000 + i)); render "$DATA/train/train_$s" train "$s" 1000
-done
+chunks() { # name seed_base count scenario [extra args...]: train/<name>_<base+i>, i = 1..count
+  local name="$1" base="$2" n="$3" scenario="$4" i s; shift 4
+  for i in $(seq 1 "$n"); do
+    s=$((base + i)); render "$DATA/train/${name}_$s" "$scenario" "$s" 1000 "$@"
+  done
+}
+
+chunks train 1000 "$TRAIN_CHUNKS" train
 # The shipped model was trained when the random set laid 10 % of its drills down; the random
 # set now stands them all (lying is its own option), so ask for those 10 % explicitly.
-for i in $(seq 1 "$RANDOM_CHUNKS"); do
-  s=$((2000 + i)); render "$DATA/train/random_$s" random "$s" 1000 --lying 0.1
-done
-for i in $(seq 1 "$HOUSEHOLD_CHUNKS"); do
-  s=$((6000 + i)); render "$DATA/train/household_$s" household "$s" 1000 --drill-free 0.15
-done
-for i in $(seq 1 "$PHOTO_CHUNKS"); do
-  s=$((7000 + i)); render "$DATA/train/household_photos_$s" household "$s" 1000 --drill-free 0.15 --photos "$PHOTOS"
-done
+chunks random 2000 "$RANDOM_CHUNKS" random --lying 0.1
+chunks household 6000 "$HOUSEHOLD_CHUNKS" household --drill-free 0.15
+chunks household_photos 7000 "$PHOTO_CHUNKS" household --drill-free 0.15 --photos "$PHOTOS"
 CLOSE=(--photos "$PHOTOS" --focal-px 1066 --distance-m 0.5,1.3)
-for i in $(seq 1 "$CLOSE_CHUNKS"); do
-  s=$((7100 + i)); render "$DATA/train/household_close_$s" household "$s" 1000 --drill-free 0.15 "${CLOSE[@]}"
-done
-for i in $(seq 1 "$HARD_CHUNKS"); do
-  s=$((7300 + i)); render "$DATA/train/household_hard_$s" household "$s" 1000 --drill-free 0.15 --photos "$PHOTOS"
-done
+chunks household_close 7100 "$CLOSE_CHUNKS" household --drill-free 0.15 "${CLOSE[@]}"
+# The photographs set again, other seeds: a family of its own so that stage 5 can focus on it.
+chunks household_hard 7300 "$HARD_CHUNKS" household --drill-free 0.15 --photos "$PHOTOS"
 MID=(--photos "$PHOTOS" --focal-px 615 --distance-m 0.4,1.0)
-for i in $(seq 1 "$MID_CHUNKS"); do
-  s=$((7200 + i)); render "$DATA/train/household_mid_$s" household "$s" 1000 --drill-free 0.15 "${MID[@]}"
-done
+chunks household_mid 7200 "$MID_CHUNKS" household --drill-free 0.15 "${MID[@]}"
 render "$DATA/val/random_s7" random 7 300 --lying 0.1
 render "$DATA/val/empty_s3001" train 3001 2500
 if [ "$EVAL" = 0 ]; then echo "dataset ready under $DATA (evaluation sets skipped)"; exit 0; fi
