@@ -504,12 +504,12 @@ pub fn evaluate(
         p.failure = Some("no_drill_in_ground_truth".into());
         return p;
     };
-    p.has_grasp_truth = d.grasp.is_some();
     p.truth = d.grasp.as_ref().map(|g| TruthOut {
         grasp_position_m: g.position_m,
         chuck_axis: g.chuck_axis,
         floor_normal: truth.floor_normal,
     });
+    p.has_grasp_truth = p.truth.is_some();
     let [x0, y0, x1, y1] = match detector {
         None => d.bbox_xyxy.map(|v| v as f32),
         Some(det) => match det.detect(&RgbView::packed(&image.rgb, image.width, image.height)) {

@@ -27,11 +27,12 @@ use super::tuning::{
 use super::{PartFit, PlanePt, centroid_xy};
 use crate::{EstimateError, Refusal};
 
-/// `whole`: `pts` is the drill's own component, not pieces joined to it.
+/// `core`: how the grip band is searched ([`super::tuning::LYING_CORE`] on the drill's own
+/// component); a sparse core is tried as well.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn fit(
     pts: &[PlanePt],
-    whole: bool,
+    mut core: CoreSearch,
     slice_m: f32,
     jump_m: f32,
     profile: &mut Profile,
@@ -45,21 +46,7 @@ pub(crate) fn fit(
     // grip behind the part in front shows only a few points: if no band is found, its
     // core may be sparse.
     let mut best = (0.0, 0.0f32);
-    // No "1.5 x the core on both sides" rule: lying, the grip's extent along the chuck
-    // varies by 2x over its length (narrow at the trigger, wide at its foot), so a narrow
-    // core slice ended the band inside the grip and moved its centre toward the battery (a
-    // real YCB-Video frame: 3 cm, and the box-shift check flagged it). Without the rule, dev
-    // --lying 1 seeds 0 and 11 (600 frames, labelled boxes): orientation p95 12.1 -> 11.2
-    // and 11.4 -> 10.9 deg, share within 2 cm / 10 deg at >= 0.5 0.882 -> 0.884 and 0.899 ->
-    // 0.920, confident gross 2 -> 1 and 0 -> 1; household seeds 0-1 258 poses at >= 0.5 both
-    // ways. Pieces joined from the floor
-    // grid keep the rule: a band read there without it lands on the far part
-    // (tests/lying_split.rs).
-    let mut core = CoreSearch {
-        grow_rule: !whole,
-        ..CoreSearch::DEFAULT
-    };
-    for sparse_div in [CoreSearch::DEFAULT.sparse_div, SPARSE_CORE_DIV] {
+    for sparse_div in [core.sparse_div, SPARSE_CORE_DIV] {
         core.sparse_div = sparse_div;
         for i in 0..LYING_COARSE_STEPS {
             let th = i as f64 * LYING_COARSE_STEP_RAD;

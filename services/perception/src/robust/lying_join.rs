@@ -7,9 +7,10 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::PlanePt;
+use super::profile::CoreSearch;
 use super::tuning::{
     GRIP_BETWEEN, GRIP_MIN_POINTS, GRIP_NEAR_M, GRIP_RADIUS_M, JOIN_ALONG_MAX, JOIN_MIN_FRAC,
-    MAX_LYING_SPAN_M,
+    LYING_CORE, MAX_LYING_SPAN_M,
 };
 use crate::{EstimateError, Refusal};
 
@@ -39,10 +40,10 @@ pub(super) fn fit_lying(
 ) -> Result<(super::PartFit, usize), EstimateError> {
     let (slice_m, jump_m, chuck_m) = (j.slice_m, j.jump_m, j.chuck_length_m);
     // The lying fit on some points, its grip checked against their footprint.
-    let mut fit_on = |pts: &[PlanePt], whole: bool| {
+    let mut fit_on = |pts: &[PlanePt], core: CoreSearch| {
         super::lying::fit(
             pts,
-            whole,
+            core,
             slice_m,
             jump_m,
             &mut b.profile,
@@ -52,7 +53,7 @@ pub(super) fn fit_lying(
         )
         .and_then(|f| super::check_footprint(pts, &f.grip).map(|_| f))
     };
-    let first = fit_on(pts, true);
+    let first = fit_on(pts, LYING_CORE);
     let e = match first {
         Ok(f) => return Ok((f, pts.len())),
         Err(e) => e,
@@ -72,7 +73,7 @@ pub(super) fn fit_lying(
     let grew = joined.len() > pts.len() && drill_sized(joined);
     let mut e = e;
     if grew {
-        let f = fit_on(joined, false);
+        let f = fit_on(joined, CoreSearch::DEFAULT);
         match f {
             Ok(f)
                 if joined_behind_across(pts, joined, &f.axis)

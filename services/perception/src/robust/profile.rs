@@ -158,19 +158,18 @@ impl CoreSearch {
     };
 }
 
-/// [`find_band`] with the core searched as `core` says.
+/// [`find_band`] with the core searched, and the band walked, as `search` says.
 pub(crate) fn find_band_in(
     profile: &Profile,
     width: &[f32],
     min_contrast: f32,
     jump_m: f32,
-    core: CoreSearch,
+    search: CoreSearch,
 ) -> Result<Band, EstimateError> {
     let n = width.len().min(profile.len);
     let (first, last) = extent(width, n)?;
     let smooth = smoothed(width, first, last);
-    let search = core;
-    let core = grip_core(profile, width, &smooth, first, last, core)?;
+    let core = grip_core(profile, width, &smooth, first, last, search)?;
     let core_width = smooth[core];
     let max_of = |r: std::ops::RangeInclusive<usize>| {
         r.filter(|&i| smooth[i].is_finite())

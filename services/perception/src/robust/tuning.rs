@@ -154,6 +154,21 @@ pub(crate) const LOW_CORE: super::profile::CoreSearch = super::profile::CoreSear
     grow_rule: true,
 };
 
+/// The lying fit's grip band on the drill's own component: no "1.5 x the core on both
+/// sides" rule (`CoreSearch::grow_rule`). Lying, the grip's extent along the chuck varies
+/// 2x over its length (narrow at the trigger, wide at its foot), and the rule ended the band
+/// where the grip widens, moving its centre toward the battery (a real YCB-Video frame: 3
+/// cm, flagged by the box-shift check). Development, `--lying 1` seeds 0 and 11 (300 each,
+/// labelled boxes): orientation p95 12.1 -> 11.2 and 11.4 -> 10.9 deg, share within 2 cm /
+/// 10 deg at >= 0.5 0.882 -> 0.884 and 0.899 -> 0.920, confident gross 2 -> 1 and 0 -> 1;
+/// household seeds 0-1 258 poses at >= 0.5 both ways. Pieces joined from the floor grid
+/// keep the rule ([`super::profile::CoreSearch::DEFAULT`]): read there without it, a band
+/// lands on the far part (tests/lying_split.rs).
+pub(crate) const LYING_CORE: super::profile::CoreSearch = super::profile::CoreSearch {
+    grow_rule: false,
+    ..super::profile::CoreSearch::DEFAULT
+};
+
 /// One pass of the standing fit's direction search through the grip.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct DirectionSearch {
