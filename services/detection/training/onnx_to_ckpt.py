@@ -77,25 +77,20 @@ def main():
         # W*x layer by layer (the layers before it are already exact) and re-express BN
         # around those statistics without changing what it computes.
         x = calibration_frames(args.data, args.cache, args.per_dir)
-        stats = {}
+        sums = {}  # per conv: frames, sum of per-frame channel means, of mean squares
 
         def hook(name):
             def f(_m, _i, o):
-                stats[name] = (o.mean(dim=(0, 2, 3)), o.var(dim=(0, 2, 3), unbiased=False))
+                s = sums.setdefault(name, [0, 0.0, 0.0])
+                s[0] += len(o)
+                s[1] = s[1] + o.mean(dim=(2, 3)).sum(0)
+                s[2] = s[2] + (o * o).mean(dim=(2, 3)).sum(0)
 
             return f
 
         hs = [m[0].register_forward_hook(hook(name)) for name, m in cbrs]
-        sums = {}
         for i in range(0, len(x), 32):
-            chunk = x[i : i + 32]
-            stats.clear()
-            net(chunk)
-            for name, (mu, var) in stats.items():
-                s = sums.setdefault(name, [0, torch.zeros_like(mu), torch.zeros_like(mu)])
-                s[0] += len(chunk)
-                s[1] += mu * len(chunk)
-                s[2] += (var + mu * mu) * len(chunk)
+            net(x[i : i + 32])
         for h in hs:
             h.remove()
         for name, m in cbrs:
