@@ -2,14 +2,16 @@
 //! 2 cm and 10 deg (floor-plane angle) of the truth, from its [`Evidence`].
 //!
 //! A logistic regression on the logs of the evidence terms, the sign margin, which fit
-//! produced the pose, how near the camera's minimum range it is and, for a lying drill,
-//! how much of its body the chuck direction rests on; no evidence term may
-//! lower it (the axis term, collinear with the others on random scenes alone, counts since
-//! the household set, where clutter often leaves the axis ill-supported, joined the fit).
+//! produced the pose, how near the camera's minimum range it is, how steeply the camera
+//! looks down at the grip and, for a lying drill, how much of its body the chuck direction
+//! rests on; no evidence term may lower it (the axis term, collinear with the others on
+//! random scenes alone, counts since the household set, where clutter often leaves the
+//! axis ill-supported, joined the fit). A pose whose chuck sign was undecided is capped
+//! below the arm's threshold.
 //! The coefficients were fitted by
 //! `services/perception/calibration/fit_confidence.py` on the development set only (random
 //! scenes, seeds 0-9, 500 frames each, 20 % lying, every drill, the detector's boxes; and
-//! household scenes, seeds 0-1, 500 frames each, labelled boxes: 5,482 poses) and are
+//! household scenes, seeds 0-1, 500 frames each, labelled boxes: 5,480 poses) and are
 //! checked on the held-out set (random seeds 1000-1009, household seed 1000) by
 //! `graspline eval`'s reliability table; see the crate README's "Tuning discipline".
 
@@ -19,6 +21,18 @@ use crate::{Evidence, FitPath};
 const LOG_FLOOR: f64 = 0.02;
 /// Within this of the camera's minimum range, an end of the drill may be cut off.
 const NEAR_RANGE_M: f64 = 0.2;
+/// Seen more steeply than 30 deg, the body starts to hide the grip below it; the term is 1
+/// at 70 deg (development set: standing poses within 2 cm / 10 deg 96-98 % of the time up
+/// to 40 deg, 68 % at 50-60 deg, 60 % at 60-70 deg).
+const STEEP_FROM_RAD: f64 = 30.0 * std::f64::consts::PI / 180.0;
+const STEEP_SPAN_RAD: f64 = 40.0 * std::f64::consts::PI / 180.0;
+/// A chuck sign decided by less than this margin is a coin toss: on the development set 2
+/// of the 11 standing poses at a nil margin were within 2 cm / 10 deg and 7 were reversed.
+/// Their confidence is capped, as an unstable pose's is (`stability.rs`), whatever the
+/// other evidence says; the logistic fit, dominated by thousands of clear signs, cannot
+/// take them below 0.5 on its own.
+const SIGN_UNDECIDED_MARGIN: f64 = 0.05;
+const SIGN_UNDECIDED_MAX_CONFIDENCE: f64 = 0.4;
 
 /// The fitted coefficients, in the script's `FEATURES` order.
 struct Coefficients {
@@ -34,23 +48,26 @@ struct Coefficients {
     /// Per unit of `near_min_range` (0 from 20 cm beyond the minimum range, 1 at it).
     near_min_range: f64,
     ln_lying_body: f64,
+    /// Per unit of the steep-view term (0 up to 30 deg of elevation, 1 from 70 deg).
+    steep_view: f64,
 }
 
-/// `fit_confidence.py /tmp/cal/dev_detector_{0..9}.json /tmp/cal/dev_household_{0,1}.json`
+/// `fit_confidence.py DEV/dev_detector_{0..9}.json DEV/dev_household_{0,1}.json`
 /// (random seeds 0-9, `--count 500 --lying 0.2 --boxes detector`; household seeds 0-1,
 /// `--count 500 --boxes oracle`).
 const FITTED: Coefficients = Coefficients {
-    bias: 3.0260714761023064,
-    ln_floor: 0.5395462155692963,
-    ln_points: 0.10575622371727926,
-    ln_parts: 2.0042699957923182,
-    ln_axis: 0.6252243504836528,
-    sign_margin: 0.6689262593365541,
-    lying: -1.897516131664058,
-    lying_joined: -0.43817292164565685,
-    lying_hidden_grip: -1.2224537106899895,
-    near_min_range: -0.070073133516115,
-    ln_lying_body: 1.544998924255435,
+    bias: 2.8787501558116406,
+    ln_floor: 0.5654538633858246,
+    ln_points: 0.14062285320634385,
+    ln_parts: 1.523284187993937,
+    ln_axis: 0.6917114843920332,
+    sign_margin: 1.0865241144000422,
+    lying: -1.710672754466286,
+    lying_joined: -0.8257026745677495,
+    lying_hidden_grip: -1.9970332682583585,
+    near_min_range: -0.17590858622504144,
+    ln_lying_body: 1.69434031018307,
+    steep_view: -2.2168798055133823,
 };
 
 /// The calibrated confidence of a pose with evidence `e`, in (0, 1).
@@ -71,8 +88,14 @@ pub(crate) fn calibrated(e: &Evidence) -> f64 {
         + c.sign_margin * e.sign_margin
         + c.near_min_range * ((NEAR_RANGE_M - e.beyond_min_range_m) / NEAR_RANGE_M).clamp(0.0, 1.0)
         + c.ln_lying_body * ln(e.lying_body)
+        + c.steep_view * ((e.view_elevation_rad - STEEP_FROM_RAD) / STEEP_SPAN_RAD).clamp(0.0, 1.0)
         + path;
     let p = 1.0 / (1.0 + (-z).exp());
+    let p = if e.sign_margin < SIGN_UNDECIDED_MARGIN {
+        p.min(SIGN_UNDECIDED_MAX_CONFIDENCE)
+    } else {
+        p
+    };
     // NaN evidence (it cannot arise from clamped terms) must not read as confident.
     if p.is_finite() { p } else { 0.0 }
 }
@@ -92,6 +115,7 @@ mod tests {
             path,
             beyond_min_range_m: 0.5,
             lying_body: all,
+            view_elevation_rad: 0.3,
         }
     }
 
@@ -114,5 +138,20 @@ mod tests {
             ..evidence(FitPath::Lying, 1.0)
         });
         assert!(short < full - 0.05, "{short} vs {full}");
+    }
+
+    #[test]
+    fn a_steep_view_or_an_undecided_sign_lowers_it() {
+        let level = calibrated(&evidence(FitPath::Standing, 1.0));
+        let steep = calibrated(&Evidence {
+            view_elevation_rad: 65f64.to_radians(),
+            ..evidence(FitPath::Standing, 1.0)
+        });
+        assert!(steep < level - 0.02, "{steep} vs {level}");
+        let undecided = calibrated(&Evidence {
+            sign_margin: 0.01,
+            ..evidence(FitPath::Standing, 1.0)
+        });
+        assert!(undecided < 0.5, "{undecided}");
     }
 }

@@ -147,6 +147,11 @@ pub struct Evidence {
     /// a body seen in full (at most 1); 1 for a standing drill.
     #[serde(default = "full_default")]
     pub lying_body: f64,
+    /// Elevation of the camera's ray to the grip centre over the support plane, radians
+    /// (0 seen level, pi/2 from straight above): seen steeply, the body hides the grip
+    /// below it.
+    #[serde(default)]
+    pub view_elevation_rad: f64,
 }
 
 fn stable_default() -> bool {

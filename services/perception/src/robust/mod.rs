@@ -205,8 +205,7 @@ pub(crate) fn estimate(
     };
     let grasp = grasp_in_camera(&support.basis, &parts.fit)?;
     grip_at_box_depth(buf, &grasp.position)?;
-    let range_m = grasp.position.coords.norm();
-    let evidence = evidence(cfg, &support, n_objects, &parts.fit, range_m);
+    let evidence = evidence(cfg, &support, n_objects, &parts.fit, &grasp);
     Ok(GraspEstimate {
         camera_from_grasp: grasp.camera_from_grasp,
         position_m: grasp.position,
@@ -653,8 +652,10 @@ fn evidence(
     support: &Support,
     drill_points: usize,
     fit: &PartFit,
-    range_m: f64,
+    grasp: &Grasp,
 ) -> Evidence {
+    let range_m = grasp.position.coords.norm();
+    let sin_elevation = (grasp.position.coords.dot(&grasp.up) / range_m.max(1e-9)).abs();
     let floor = ((support.inlier_frac - FLOOR_FRAC_ZERO) / FLOOR_FRAC_SPAN).clamp(0.0, 1.0);
     let points = (drill_points as f64 / (POINTS_FULL_MULT * cfg.min_points as f64)).min(1.0);
     let parts = ((fit.contrast - MIN_PART_CONTRAST) / CONTRAST_SPAN).clamp(0.0, 1.0);
@@ -668,6 +669,7 @@ fn evidence(
         lying_body: fit.lying_body,
         beyond_min_range_m: range_m - cfg.min_range_m,
         box_shift_stable: true,
+        view_elevation_rad: sin_elevation.min(1.0).asin(),
     }
 }
 

@@ -98,7 +98,11 @@ pub(crate) fn fit(
     let line = chuck_line(&ctx, pts, g0, top_m, |d| {
         grip_centre_cut(pts, &band, view, lat, d, g0, &shape, grip).unwrap_or(g0)
     });
-    let dir = chuck_sign(&ctx, &line, spans)?;
+    // The evidence is the margin of the sign that was kept, the final line's: the coarse
+    // line's margin, taken before, was nil on 21 standing poses of the development set of
+    // which 4 were reversed, while 7 of the 11 whose final margin is nil were (random seeds
+    // 0-9, 5,000 frames, detector boxes).
+    let (dir, sign_margin) = chuck_sign(&ctx, &line, spans)?;
     let (g, fit) = (line.grip, line.fit);
     let (c, s) = (fit.tilt_rad.cos(), fit.tilt_rad.sin());
     Ok(PartFit {
@@ -107,9 +111,9 @@ pub(crate) fn fit(
         contrast: band.contrast() as f64,
         axis_evidence: (0.5 * line.strip_frac
             + 0.5 * (fit.sections as f64 / FULL_EVIDENCE_SECTIONS).min(1.0))
-            * (0.5 + 0.5 * line.sign_margin)
+            * (0.5 + 0.5 * sign_margin)
             * (0.5 + 0.5 * line.agreement),
-        sign_margin: line.sign_margin,
+        sign_margin,
         path: crate::FitPath::Standing,
         lying_body: 1.0,
     })
@@ -198,9 +202,8 @@ struct ChuckLine {
     grip: Vector2<f64>,
     dir: Vector2<f64>,
     fit: AxisFit,
-    /// Coarse search: the body's share in the line's strip, and the sign's margin.
+    /// Coarse search: the body's share in the line's strip.
     strip_frac: f64,
-    sign_margin: f64,
     /// How well the top ridge agreed with the sections.
     agreement: f64,
 }
@@ -215,7 +218,7 @@ fn chuck_line(
     grip_with: impl FnMut(Vector2<f64>) -> Vector2<f64>,
 ) -> ChuckLine {
     let (view, cam, body) = (ctx.view, ctx.cam, ctx.body);
-    let (d1, strip_frac, sign_margin) = ctx.coarse(g0);
+    let (d1, strip_frac) = ctx.coarse(g0);
     // The grip correction depends on the view angle to the axis: once the axis is known,
     // redo it with the trigger cut; then the axis through the corrected grip.
     let (g, fit) = ctx.direction(g0, d1, grip_with);
@@ -246,7 +249,6 @@ fn chuck_line(
         dir,
         fit,
         strip_frac,
-        sign_margin,
         agreement,
     }
 }
@@ -256,12 +258,12 @@ fn chuck_sign(
     ctx: &AxisContext,
     line: &ChuckLine,
     spans: &mut Vec<f32>,
-) -> Result<Vector2<f64>, EstimateError> {
+) -> Result<(Vector2<f64>, f64), EstimateError> {
     let (cfg, body, view, g) = (ctx.cfg, ctx.body, ctx.view, line.grip);
     // The coarse line can be tens of degrees off; its sign is judged again on the final
     // line, whose view angle decides which end is the trustworthy near one.
     let half_w = cfg.axis_strip_half_width_m;
-    let (signed, _) = resolve_sign(
+    let (signed, margin) = resolve_sign(
         body,
         g,
         line.dir,
@@ -290,7 +292,7 @@ fn chuck_sign(
             rule: Refusal::BodyAcrossChuckLine,
         });
     }
-    Ok(dir)
+    Ok((dir, margin))
 }
 
 /// The grip band; where the first search fails or lands too high on the drill (seen from
@@ -353,11 +355,11 @@ impl AxisContext<'_> {
             .0
     }
 
-    /// Coarse signed direction through the grip `g0`, the body's share in its strip and
-    /// the sign's margin. 4° on a sparse sample, then 1° around the best: it only has to
+    /// Coarse signed direction through the grip `g0` and the body's share in its strip.
+    /// 4° on a sparse sample, then 1° around the best: it only has to
     /// land within reach of the refinement, and it is the costliest step (a depth look-up
     /// per point).
-    fn coarse(&self, g0: Vector2<f64>) -> (Vector2<f64>, f64, f64) {
+    fn coarse(&self, g0: Vector2<f64>) -> (Vector2<f64>, f64) {
         let (coarse, fine) = (COARSE_DIRECTION, FINE_DIRECTION);
         let d = self.search(g0, 0.0, coarse.step_rad, coarse.steps, coarse.samples);
         let from = angle(d) - coarse.step_rad;
@@ -365,7 +367,7 @@ impl AxisContext<'_> {
         let strip_frac = (self.strip(g0, d) / self.body.len() as f64).clamp(0.0, 1.0);
         let half_w = self.cfg.axis_strip_half_width_m;
         // Undecided here, the final line's sign decides (or refuses).
-        let (d, margin) = resolve_sign(
+        let d = resolve_sign(
             self.body,
             g0,
             d,
@@ -374,8 +376,8 @@ impl AxisContext<'_> {
             self.cfg.tip_reach_m,
             self.near_cut,
         )
-        .unwrap_or((d, 0.0));
-        (d, strip_frac, margin)
+        .map_or(d, |(signed, _)| signed);
+        (d, strip_frac)
     }
 
     /// The final direction from the fused one: the fine mirror plane, weighted by the
