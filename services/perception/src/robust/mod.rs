@@ -27,7 +27,9 @@
 //!                          at the depth of the box's middle               GripBehindBox
 //!      ▼
 //!  evidence + confidence . floor, points, parts, axis, sign margin, fit
-//!                          path -> calibrated P(within 2 cm / 10 deg)
+//!                          path, view elevation -> calibrated
+//!                          P(within 2 cm / 10 deg); capped at 0.4 when
+//!                          the chuck sign was undecided
 //! ```
 //!
 //! Every refusal names its rule ([`crate::Refusal`]); a rule is decided in one place.
