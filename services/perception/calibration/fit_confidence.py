@@ -37,16 +37,12 @@ FEATURES = [
 # Coefficients that must not be negative: evidence for a good pose.
 NON_NEGATIVE = {"ln_floor", "ln_points", "ln_parts", "ln_axis", "sign_margin", "ln_lying_body"}
 NEAR_RANGE_M = 0.2
-# Seen more steeply than 30 deg, the body starts to hide the grip below it; the term is 1 at
-# 70 deg (on the development set, standing poses were within 2 cm / 10 deg 96-98 % of the
-# time up to 40 deg, 68 % at 50-60 deg, 60 % at 60-70 deg).
+# The steep-view ramp, the undecided-sign margin and the cap, as in src/confidence.rs (whose
+# comments say why). The caps apply after the fit, which therefore keeps those poses in.
 STEEP_FROM_RAD = math.radians(30.0)
 STEEP_SPAN_RAD = math.radians(40.0)
-# A chuck sign decided by less than this margin is a coin toss (on the development set, 2
-# of the 11 standing poses at a nil margin were within 2 cm / 10 deg, 7 reversed): its
-# confidence is capped after the fit, which therefore leaves those poses in.
 SIGN_UNDECIDED_MARGIN = 0.05
-SIGN_UNDECIDED_MAX_CONFIDENCE = 0.4
+CAPPED_CONFIDENCE = 0.4
 RIDGE = 1e-3
 
 

@@ -41,17 +41,14 @@ print(len(rows), "frames; posed", len(est), "%.3f" % (len(est) / len(rows)))
 fitted = os.path.join(os.path.dirname(__file__), "fitted.txt")
 coef = dict(l.split(" = ") for l in open(fitted).read().splitlines() if " = " in l)
 w = [float(coef[k]) for k in fc.FEATURES]
-# A pose that did not hold when the box grew and shrank is capped (src/stability.rs), and
-# so is one whose chuck sign was undecided (src/confidence.rs).
-UNSTABLE_MAX_CONFIDENCE = 0.4
-
-
 def model(p):
+    # A pose whose chuck sign was undecided (src/confidence.rs), or that did not hold when
+    # the box grew and shrank (src/stability.rs), is capped.
     ev = p["estimate"]["evidence"]
     c = fc.sigmoid(sum(a * b for a, b in zip(w, fc.features(ev))))
-    if ev["sign_margin"] < fc.SIGN_UNDECIDED_MARGIN:
-        c = min(c, fc.SIGN_UNDECIDED_MAX_CONFIDENCE)
-    return c if ev.get("box_shift_stable", True) else min(c, UNSTABLE_MAX_CONFIDENCE)
+    undecided = ev["sign_margin"] < fc.SIGN_UNDECIDED_MARGIN
+    unstable = not ev.get("box_shift_stable", True)
+    return min(c, fc.CAPPED_CONFIDENCE) if undecided or unstable else c
 
 
 

@@ -28,11 +28,14 @@ const STEEP_FROM_RAD: f64 = 30.0 * std::f64::consts::PI / 180.0;
 const STEEP_SPAN_RAD: f64 = 40.0 * std::f64::consts::PI / 180.0;
 /// A chuck sign decided by less than this margin is a coin toss: on the development set 2
 /// of the 11 standing poses at a nil margin were within 2 cm / 10 deg and 7 were reversed.
-/// Their confidence is capped, as an unstable pose's is (`stability.rs`), whatever the
-/// other evidence says; the logistic fit, dominated by thousands of clear signs, cannot
-/// take them below 0.5 on its own.
+/// Their confidence is capped whatever the other evidence says; the logistic fit, dominated
+/// by thousands of clear signs, cannot take them below 0.5 on its own.
 const SIGN_UNDECIDED_MARGIN: f64 = 0.05;
-const SIGN_UNDECIDED_MAX_CONFIDENCE: f64 = 0.4;
+
+/// The most confidence a pose gets when a rule says not to trust it whatever its evidence
+/// (an undecided chuck sign here, a pose that moved with the box in `stability.rs`): below
+/// the arm's default threshold of 0.5, so it is reported but not acted on.
+pub(crate) const CAPPED_CONFIDENCE: f64 = 0.4;
 
 /// The fitted coefficients, in the script's `FEATURES` order.
 struct Coefficients {
@@ -92,7 +95,7 @@ pub(crate) fn calibrated(e: &Evidence) -> f64 {
         + path;
     let p = 1.0 / (1.0 + (-z).exp());
     let p = if e.sign_margin < SIGN_UNDECIDED_MARGIN {
-        p.min(SIGN_UNDECIDED_MAX_CONFIDENCE)
+        p.min(CAPPED_CONFIDENCE)
     } else {
         p
     };

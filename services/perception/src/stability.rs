@@ -8,6 +8,7 @@
 //! poses were within 2 cm / 10 deg less than half the time.
 
 use crate::cloud::{self, PixelRect};
+use crate::confidence::CAPPED_CONFIDENCE;
 use crate::robust::{self, RobustBuffers};
 use crate::shift_worker::{Answer, ShiftWorker};
 use crate::{DepthImage, GraspEstimate, PixelBox, RobustConfig};
@@ -15,11 +16,6 @@ use crate::{DepthImage, GraspEstimate, PixelBox, RobustConfig};
 /// A shifted estimate further than this from the pose makes it unstable.
 const MAX_MOVE_M: f64 = 0.02;
 const MAX_TURN_DEG: f64 = 10.0;
-/// The confidence of an unstable pose is at most this: on the development set (household
-/// seed 0, 200 frames, labelled boxes, two random +-4 px box jitters), 16 of the 38 poses at
-/// confidence >= 0.5 that moved or were refused were within 2 cm / 10 deg (0.42), against
-/// 56 of 75 of those that held; 15 of the 18 grossly wrong poses were among the unstable.
-pub(crate) const UNSTABLE_MAX_CONFIDENCE: f64 = 0.4;
 
 /// Re-estimates `g` from shifted boxes and caps its confidence if it does not hold. With a
 /// worker (`RobustConfig::box_shift_parallel`) the grown box is estimated on its thread
@@ -67,7 +63,11 @@ pub(crate) fn check(
         (None, None) => true,
     };
     if !(grown_holds && shrunk_holds) {
-        g.confidence = g.confidence.min(UNSTABLE_MAX_CONFIDENCE);
+        // On the development set (household seed 0, 200 frames, labelled boxes, two random
+        // +-4 px box jitters), 16 of the 38 poses at confidence >= 0.5 that moved or were
+        // refused were within 2 cm / 10 deg (0.42), against 56 of 75 of those that held; 15
+        // of the 18 grossly wrong poses were among the unstable.
+        g.confidence = g.confidence.min(CAPPED_CONFIDENCE);
         if let Some(e) = &mut g.evidence {
             e.box_shift_stable = false;
         }
