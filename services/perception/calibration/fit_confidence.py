@@ -30,12 +30,17 @@ FEATURES = [
     "lying",
     "lying_joined",
     "lying_hidden_grip",
+    "standing_hidden_grip",
     "near_min_range",
     "ln_lying_body",
     "steep_view",
 ]
 # Coefficients that must not be negative: evidence for a good pose.
 NON_NEGATIVE = {"ln_floor", "ln_points", "ln_parts", "ln_axis", "sign_margin", "ln_lying_body"}
+# Coefficients that must not be positive: a fallback fit is no better evidence than the
+# standing fit in full view (the hidden standing grip, placed rather than measured, has too
+# few development poses to say otherwise).
+NON_POSITIVE = {"lying", "lying_joined", "lying_hidden_grip", "standing_hidden_grip"}
 NEAR_RANGE_M = 0.2
 # The steep-view ramp, the undecided-sign margin and the cap, as in src/confidence.rs (whose
 # comments say why). The caps apply after the fit, which therefore keeps those poses in.
@@ -59,6 +64,7 @@ def features(ev):
         1.0 if path == "lying" else 0.0,
         1.0 if path == "lying_joined" else 0.0,
         1.0 if path == "lying_hidden_grip" else 0.0,
+        1.0 if path == "standing_hidden_grip" else 0.0,
         min(max((NEAR_RANGE_M - ev["beyond_min_range_m"]) / NEAR_RANGE_M, 0.0), 1.0),
         ln(ev.get("lying_body", 1.0)),
         min(max((ev.get("view_elevation_rad", 0.0) - STEEP_FROM_RAD) / STEEP_SPAN_RAD, 0.0), 1.0),
@@ -102,14 +108,18 @@ def fit(xs, ys):
     fixed = set()
     while True:
         w = fit_free(xs, ys, fixed)
-        neg = [
+        wrong = [
             i
             for i, name in enumerate(FEATURES)
-            if name in NON_NEGATIVE and i not in fixed and w[i] < 0.0
+            if i not in fixed
+            and (
+                (name in NON_NEGATIVE and w[i] < 0.0)
+                or (name in NON_POSITIVE and w[i] > 0.0)
+            )
         ]
-        if not neg:
+        if not wrong:
             return w
-        fixed.add(min(neg, key=lambda i: w[i]))
+        fixed.add(max(wrong, key=lambda i: abs(w[i])))
 
 
 def fit_free(xs, ys, fixed):

@@ -11,7 +11,7 @@
 //! The coefficients were fitted by
 //! `services/perception/calibration/fit_confidence.py` on the development set only (random
 //! scenes, seeds 0-9, 500 frames each, 20 % lying, every drill, the detector's boxes; and
-//! household scenes, seeds 0-1, 500 frames each, labelled boxes: 5,480 poses) and are
+//! household scenes, seeds 0-1, 500 frames each, labelled boxes: 5,487 poses) and are
 //! checked on the held-out set (random seeds 1000-1009, household seed 1000) by
 //! `graspline eval`'s reliability table; see the crate README's "Tuning discipline".
 
@@ -48,6 +48,9 @@ struct Coefficients {
     lying: f64,
     lying_joined: f64,
     lying_hidden_grip: f64,
+    /// A fallback's term may not be positive (`fit_confidence.NON_POSITIVE`); this one,
+    /// fitted on 7 development poses, is held there at 0.
+    standing_hidden_grip: f64,
     /// Per unit of `near_min_range` (0 from 20 cm beyond the minimum range, 1 at it).
     near_min_range: f64,
     ln_lying_body: f64,
@@ -59,18 +62,19 @@ struct Coefficients {
 /// (random seeds 0-9, `--count 500 --lying 0.2 --boxes detector`; household seeds 0-1,
 /// `--count 500 --boxes oracle`).
 const FITTED: Coefficients = Coefficients {
-    bias: 2.8787501558116406,
-    ln_floor: 0.5654538633858246,
-    ln_points: 0.14062285320634385,
-    ln_parts: 1.523284187993937,
-    ln_axis: 0.6917114843920332,
-    sign_margin: 1.0865241144000422,
-    lying: -1.710672754466286,
-    lying_joined: -0.8257026745677495,
-    lying_hidden_grip: -1.9970332682583585,
-    near_min_range: -0.17590858622504144,
-    ln_lying_body: 1.69434031018307,
-    steep_view: -2.2168798055133823,
+    bias: 2.866958353010214,
+    ln_floor: 0.567773442132562,
+    ln_points: 0.14110569216635105,
+    ln_parts: 1.514691580710445,
+    ln_axis: 0.6811546606160809,
+    sign_margin: 1.0961313569931599,
+    lying: -1.7097277799033634,
+    lying_joined: -0.8241466132101851,
+    lying_hidden_grip: -1.9995720724286343,
+    standing_hidden_grip: 0.0,
+    near_min_range: -0.17650889112871015,
+    ln_lying_body: 1.6926914343907575,
+    steep_view: -2.214577710965053,
 };
 
 /// The calibrated confidence of a pose with evidence `e`, in (0, 1).
@@ -79,6 +83,7 @@ pub(crate) fn calibrated(e: &Evidence) -> f64 {
     let ln = |v: f64| v.max(LOG_FLOOR).ln();
     let path = match e.path {
         FitPath::Standing => 0.0,
+        FitPath::StandingHiddenGrip => c.standing_hidden_grip,
         FitPath::Lying => c.lying,
         FitPath::LyingJoined => c.lying_joined,
         FitPath::LyingHiddenGrip => c.lying_hidden_grip,

@@ -104,6 +104,8 @@ pub struct GraspEstimate {
 #[serde(rename_all = "snake_case")]
 pub enum FitPath {
     Standing,
+    /// Standing, with the grip hidden behind the body and placed from the battery.
+    StandingHiddenGrip,
     /// The lying fit on the drill's component.
     Lying,
     /// Lying, on the component joined with the pieces beside it.
@@ -116,7 +118,7 @@ impl FitPath {
     /// The posture the fit was made for.
     pub fn posture(self) -> Posture {
         match self {
-            Self::Standing => Posture::Standing,
+            Self::Standing | Self::StandingHiddenGrip => Posture::Standing,
             Self::Lying | Self::LyingJoined | Self::LyingHiddenGrip => Posture::Lying,
         }
     }

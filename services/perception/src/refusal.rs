@@ -99,6 +99,7 @@ refusals! {
     HiddenGripNotSplit => ("hidden_grip_not_split", PartSplit, "lying drill: no grip band in any direction"),
     HiddenGripBodyLikeBattery => ("hidden_grip_body_like_battery", PartSplit, "lying drill, grip hidden: body and battery look alike"),
     NoGripCentre => ("no_grip_centre", GripCentre, "no grip section to centre on"),
+    HiddenStandingNoBatteryTop => ("hidden_standing_no_battery_top", GripCentre, "standing drill, grip hidden: too little of the battery's top to place it from"),
     TooFewBodyPoints => ("too_few_body_points", GripCentre, "too few body points above the grip"),
     LyingTooFewBodyPoints => ("lying_too_few_body_points", GripCentre, "lying drill: too few body points"),
     LyingNoGripCentre => ("lying_no_grip_centre", GripCentre, "lying drill: no grip section to centre on"),
@@ -109,6 +110,9 @@ refusals! {
     BothEndsChuckLong => ("both_ends_chuck_long", ChuckSign, "seen along the axis, both ends reach as far as a chuck"),
     LyingNoChuckEnd => ("lying_no_chuck_end", ChuckSign, "lying drill: body too short, or neither end looks like the chuck"),
     HiddenGripNoChuckEnd => ("hidden_grip_no_chuck_end", ChuckSign, "lying drill, grip hidden: neither end of the body looks like the chuck"),
+    /// Its empty band seen from the side or level, where the body cannot hide the grip.
+    HiddenStandingNotFromAbove => ("hidden_standing_not_from_above", PartSplit, "standing drill: empty band not seen from above an end, where the body could hide the grip"),
+    HiddenStandingNoChuckEnd => ("hidden_standing_no_chuck_end", ChuckSign, "standing drill, grip hidden: not exactly one chuck end agrees with the grip it places"),
     ChuckAxisVertical => ("chuck_axis_vertical", GraspFrame, "chuck axis normal to the floor"),
     /// The grip centre is more than 25 cm behind the near quarter of the box's middle.
     GripBehindBox => ("grip_behind_box", GripCentre, "grip centre far behind what the box's middle sees"),

@@ -2,7 +2,9 @@
 //! be right, or refused as undetermined; never a confident wrong pose.
 
 use graspline_perception::metrics;
-use graspline_perception::{DepthImage, EstimateError, EstimatorConfig, GraspEstimator, PixelBox};
+use graspline_perception::{
+    DepthImage, EstimateError, EstimatorConfig, FitPath, GraspEstimator, PixelBox,
+};
 use graspline_sim::{Simulator, scenario};
 use nalgebra::Vector3;
 
@@ -159,5 +161,48 @@ fn lying_bodies_seen_short_take_their_footprint_axis() {
         let ori = orientation_error_deg(&mut est, opts, index, "b")
             .unwrap_or_else(|e| panic!("frame {index} refused: {e}"));
         assert!(ori < 5.0, "frame {index}: {ori:.1} deg off");
+    }
+}
+
+/// Standing drills seen from in front of the chuck and 30-40 deg above, their grip hidden
+/// behind the body (random seeds 2, 5 and 8 at `--lying 0.2`): once refused as
+/// `grip_not_narrower`, the height profile being empty between battery and body; the grip
+/// placed from the battery's top puts them within 1 cm and 1 deg.
+#[test]
+fn grips_hidden_behind_the_body_are_placed_from_the_battery() {
+    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    for (seed, index) in [(2, 7), (2, 72), (5, 383), (8, 337)] {
+        let what = format!("seed {seed} frame {index}");
+        let opts = scenario::RandomOptions {
+            seed,
+            lying_probability: 0.2,
+            ..Default::default()
+        };
+        let scenes = scenario::RandomScenes::new(opts).expect("random scenes");
+        let scene = scenes.scene(index).expect("scene");
+        let f = Simulator::new(scene.intrinsics).render(&scene);
+        let truth = f.truth.drill.as_ref().expect("a drill in view");
+        assert_eq!(truth.name, "b", "{what} is another scene now");
+        let grasp = truth.grasp.expect("simulated truth has a grasp");
+        let [x0, y0, x1, y1] = truth.bbox_xyxy.map(|v| v as f32);
+        let depth = DepthImage {
+            depth: &f.image.depth,
+            intrinsics: &scene.intrinsics,
+        };
+        let g = est
+            .estimate(&depth, PixelBox { x0, y0, x1, y1 })
+            .unwrap_or_else(|e| panic!("{what}: refused: {e}"));
+        let path = g.evidence.map(|e| e.path);
+        assert_eq!(path, Some(FitPath::StandingHiddenGrip), "{what}");
+        let pos_m = (g.position_m.coords - Vector3::from(grasp.position_m)).norm();
+        let ori = metrics::orientation_error_deg(
+            &g.chuck_axis,
+            &Vector3::from(grasp.chuck_axis),
+            &Vector3::from(f.truth.floor_normal),
+        );
+        assert!(
+            pos_m < 0.015 && ori < 2.0,
+            "{what}: {pos_m:.3} m, {ori:.1} deg off"
+        );
     }
 }

@@ -22,6 +22,9 @@
 //!      │   └─ refused, low enough ─▶ lying (below)
 //!      └────lying─────────▶ lying::fit ─▶ joined pieces (lying_join) ─▶  each refusal kept:
 //!                           hidden grip (lying_gap)                       FallbacksRefused
+//!      │ refused: again without the clutter touching the drill (touching)
+//!      │ no grip band anywhere: standing, grip hidden behind the body     HiddenStanding*
+//!      │   (standing_hidden: placed from the battery's top)
 //!      ▼
 //!  grasp_in_camera ....... grasp frame back in the camera frame           ChuckAxisVertical,
 //!                          at the depth of the box's middle               GripBehindBox
@@ -49,6 +52,7 @@ mod sections;
 mod segment;
 mod standing;
 mod standing_grip;
+mod standing_hidden;
 mod stats;
 mod symmetry;
 mod touching;
@@ -200,14 +204,46 @@ pub(crate) fn estimate(
             }
         }
         Ok(parts) => (parts, n_found),
-        Err(e) if cfg.split_touching && without_touching(cfg, buf, 0.0) => {
-            (fit(buf).map_err(|l| e.then(l))?, buf.objects.len())
+        Err(e) => {
+            let e = if cfg.split_touching && without_touching(cfg, buf, 0.0) {
+                match fit(buf) {
+                    Ok(parts) => {
+                        let n = buf.objects.len();
+                        return finish(cfg, buf, &support, parts, n);
+                    }
+                    Err(l) => e.then(l),
+                }
+            } else {
+                e
+            };
+            // Last, where every fit in view found no grip band: a standing drill whose
+            // grip the body hides. Earlier, it would take frames that the fits above pose
+            // well (clutter split off leaves gaps in the profile too).
+            if e.rule().stage() != crate::Stage::PartSplit {
+                return Err(e);
+            }
+            match hidden_grip(cfg, buf, depth, &support, samples.stride) {
+                Some(Ok(parts)) => (parts, buf.objects.len()),
+                Some(Err(h)) => return Err(e.then(h)),
+                None => return Err(e),
+            }
         }
-        Err(e) => return Err(e),
     };
+    finish(cfg, buf, &support, parts, n_objects)
+}
+
+/// Stages 6 and 7 on the parts fitted: the grasp frame in the camera frame, checked against
+/// the box, and its evidence and confidence.
+fn finish(
+    cfg: &RobustConfig,
+    buf: &mut RobustBuffers,
+    support: &Support,
+    parts: Parts,
+    n_objects: usize,
+) -> Result<GraspEstimate, EstimateError> {
     let grasp = grasp_in_camera(&support.basis, &parts.fit)?;
     grip_at_box_depth(buf, &grasp.position)?;
-    let evidence = evidence(cfg, &support, n_objects, &parts.fit, &grasp);
+    let evidence = evidence(cfg, support, n_objects, &parts.fit, &grasp);
     Ok(GraspEstimate {
         camera_from_grasp: grasp.camera_from_grasp,
         position_m: grasp.position,
@@ -513,6 +549,71 @@ struct Parts {
 /// Stage 5: the posture's fit (part split, grip centre, chuck direction and sign), with
 /// the fallbacks: standing -> lying where the heights allow it; lying -> joined pieces ->
 /// hidden grip (in [`lying_join::fit_lying`]).
+/// The free-space test and the sampling scales the part fits share.
+struct FitGeometry<'a> {
+    fs: symmetry::FreeSpace<'a>,
+    z_med_m: f64,
+    slice_m: f64,
+    spacing_per_m: f64,
+}
+
+fn fit_geometry<'a>(
+    cfg: &RobustConfig,
+    buf: &mut RobustBuffers,
+    depth: &'a DepthImage,
+    support: &'a Support,
+    stride: usize,
+) -> FitGeometry<'a> {
+    let k = depth.intrinsics;
+    let fs = symmetry::FreeSpace {
+        depth: depth.depth,
+        k,
+        basis: &support.basis,
+        tol_m: cfg.plane_tol_m + FREE_SPACE_EXTRA_TOL_M,
+        tol_per_m2: FREE_SPACE_TOL_GAIN * cfg.plane_tol_per_m2,
+        no_return: cfg.mirror_no_return,
+    };
+    let z_med_m = median_depth(&buf.box_pts, &mut buf.heights);
+    FitGeometry {
+        fs,
+        z_med_m,
+        slice_m: profile_slice_m(cfg, stride, z_med_m, k.fy),
+        spacing_per_m: stride as f64 / k.fx,
+    }
+}
+
+/// The standing fit with the grip hidden ([`standing::fit_hidden_grip`]) on the drill's
+/// cloud; `None` for a lying drill or a profile that does not show a hidden grip.
+fn hidden_grip(
+    cfg: &RobustConfig,
+    buf: &mut RobustBuffers,
+    depth: &DepthImage,
+    support: &Support,
+    stride: usize,
+) -> Option<Result<Parts, EstimateError>> {
+    let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
+    if cue.posture != Posture::Standing {
+        return None;
+    }
+    let geo = fit_geometry(cfg, buf, depth, support, stride);
+    let pts = &buf.objects;
+    let fit = standing::fit_hidden_grip(
+        cfg,
+        pts,
+        &geo.fs,
+        geo.slice_m as f32,
+        geo.spacing_per_m,
+        &mut buf.standing,
+    )?;
+    Some(fit.and_then(|fit| {
+        check_footprint(pts, &fit.grip)?;
+        Ok(Parts {
+            fit,
+            points_used: pts.len(),
+        })
+    }))
+}
+
 fn fit_parts(
     cfg: &RobustConfig,
     buf: &mut RobustBuffers,
@@ -521,20 +622,13 @@ fn fit_parts(
     stride: usize,
     cue: PostureCue,
 ) -> Result<Parts, EstimateError> {
-    let k = depth.intrinsics;
-    let basis = &support.basis;
+    let FitGeometry {
+        fs,
+        z_med_m: z_med,
+        slice_m,
+        spacing_per_m,
+    } = fit_geometry(cfg, buf, depth, support, stride);
     let pts = &buf.objects;
-    let fs = symmetry::FreeSpace {
-        depth: depth.depth,
-        k,
-        basis,
-        tol_m: cfg.plane_tol_m + FREE_SPACE_EXTRA_TOL_M,
-        tol_per_m2: FREE_SPACE_TOL_GAIN * cfg.plane_tol_per_m2,
-        no_return: cfg.mirror_no_return,
-    };
-    let z_med = median_depth(&buf.box_pts, &mut buf.heights);
-    let slice_m = profile_slice_m(cfg, stride, z_med, k.fy);
-    let spacing_per_m = stride as f64 / k.fx;
     let cam = axis::CameraGeometry {
         height_m: support.plane.offset_m,
         spacing_per_m,

@@ -17,16 +17,20 @@ use super::mirror::{NEAR, WIDE, fit_plane};
 use super::profile::{Band, MAX_SLICES, Profile, find_band, find_band_in};
 use super::ridge::{RidgeFit, fuse};
 use super::standing_grip::{GripShape, grip_centre, grip_centre_cut};
+use super::standing_hidden::HiddenBand;
 use super::symmetry::FreeSpace;
 use super::tuning::{
     ACROSS_EXCESS_M, ALT_COS, ALT_MARGIN, ALT_STRIP_SHARE, AXIAL_FINE_NARROW_DEG,
-    AXIAL_FINE_WIDE_DEG, BODY_REF_ABOVE_BAND_M, COARSE_DIRECTION, END_ON_VIEW_COS, FAR_COS,
-    FINE_DIRECTION, FULL_EVIDENCE_SECTIONS, LOW_CORE, MAX_END_FACE_ALONG_M, MAX_END_ON_WIDTH_M,
-    MAX_GRIP_FOOT_FRAC, MAX_MIRROR_WEIGHT, MIN_ALT_HITS, MIN_BODY_ALONG_M, MIN_BODY_POINTS,
-    MIN_PART_CONTRAST, MIRROR_FROM_VIEW_COS, MIRROR_RAMP_VIEW_COS, MIRROR_SUPPORT_FROM_HITS,
-    MIRROR_SUPPORT_RAMP_HITS, MIRROR_TAU_M, NEAR_CUT_MARGIN_M, NEAR_CUT_POINTS, NO_PLANE_HITS,
-    OBLIQUE_PROBE_SECTIONS, OBLIQUE_PROBE_VIEW_COS, RIDGE_FLOOR, RIDGE_FLOOR_LIMB,
-    RIDGE_FLOOR_SIDE_ON, RIDGE_LIMB_ABOVE_TOP_M, SIDE_VIEW_COS, STRIP_GAIN, UNREFINED_FINE_DEG,
+    AXIAL_FINE_WIDE_DEG, BODY_REF_ABOVE_BAND_M, COARSE_DIRECTION, CONTRAST, END_ON_VIEW_COS,
+    FAR_COS, FINE_DIRECTION, FULL_EVIDENCE_SECTIONS, GRIP_BEHIND_BATTERY_M, HIDDEN_ELEVATION_RAD,
+    HIDDEN_MAX_BATTERY_WIDTH_M, HIDDEN_MAX_FOOT_FRAC, HIDDEN_MIN_BATTERY_LENGTH_M,
+    HIDDEN_MIN_END_ON_COS, HIDDEN_MIN_TOP_POINTS, LOW_CORE, MAX_END_FACE_ALONG_M,
+    MAX_END_ON_WIDTH_M, MAX_GRIP_FOOT_FRAC, MAX_MIRROR_WEIGHT, MIN_ALT_HITS, MIN_BODY_ALONG_M,
+    MIN_BODY_POINTS, MIN_PART_CONTRAST, MIN_SLICE_POINTS, MIRROR_FROM_VIEW_COS,
+    MIRROR_RAMP_VIEW_COS, MIRROR_SUPPORT_FROM_HITS, MIRROR_SUPPORT_RAMP_HITS, MIRROR_TAU_M,
+    NEAR_CUT_MARGIN_M, NEAR_CUT_POINTS, NO_PLANE_HITS, OBLIQUE_PROBE_SECTIONS,
+    OBLIQUE_PROBE_VIEW_COS, RIDGE_FLOOR, RIDGE_FLOOR_LIMB, RIDGE_FLOOR_SIDE_ON,
+    RIDGE_LIMB_ABOVE_TOP_M, SIDE_VIEW_COS, STRIP_GAIN, UNREFINED_FINE_DEG,
 };
 use super::{PartFit, PlanePt};
 use crate::{EstimateError, Refusal, RobustConfig};
@@ -72,29 +76,8 @@ pub(crate) fn fit(
             rule: Refusal::NoGripCentre,
         },
     )?;
-    let top_m = split_body(pts, &band, body, lower)?;
-    let range_m = g0.norm().hypot(fs.basis.origin.norm());
-    let cam = CameraGeometry {
-        height_m: fs.basis.origin.norm(),
-        spacing_per_m,
-        depth_sigma_m: cfg.depth_sigma_m(range_m),
-    };
-    // A face of the body at the camera's minimum range is where the range cut it off.
-    let at_min_range = body
-        .iter()
-        .filter(|p| fs.basis.point(&p.cast::<f64>()).z < cfg.min_range_m + NEAR_CUT_MARGIN_M)
-        .count();
-    let near_cut = at_min_range >= NEAR_CUT_POINTS;
-    let ctx = AxisContext {
-        cfg,
-        fs,
-        body,
-        lower,
-        near_cut,
-        view,
-        h_ref: band.hi as f64 + BODY_REF_ABOVE_BAND_M,
-        cam,
-    };
+    let top_m = split_body(pts, band.lo, band.hi, MAX_GRIP_FOOT_FRAC, body, lower)?;
+    let ctx = AxisContext::new(cfg, fs, body, lower, view, band.hi, g0, spacing_per_m);
     let line = chuck_line(&ctx, pts, g0, top_m, |d| {
         grip_centre_cut(pts, &band, view, lat, d, g0, &shape, grip).unwrap_or(g0)
     });
@@ -115,6 +98,133 @@ pub(crate) fn fit(
             * (0.5 + 0.5 * line.agreement),
         sign_margin,
         path: crate::FitPath::Standing,
+        lying_body: 1.0,
+    })
+}
+
+/// The standing fit for a grip hidden behind the body ([`super::standing_hidden`]): where
+/// the part split finds no grip band and the height profile is empty where the grip would
+/// be; `None` where it is not (the fit in view is then the one to report).
+pub(crate) fn fit_hidden_grip(
+    cfg: &RobustConfig,
+    pts: &[PlanePt],
+    fs: &FreeSpace,
+    slice_m: f32,
+    spacing_per_m: f64,
+    bufs: &mut StandingBuffers,
+) -> Option<Result<PartFit, EstimateError>> {
+    let (view, lat) = view_axes(pts);
+    split_parts(cfg, pts, view, lat, slice_m, &mut bufs.profile).err()?;
+    let parts = HiddenParts {
+        band: HiddenBand::find(&bufs.profile)?,
+        view,
+        spacing_per_m,
+    };
+    Some(fit_hidden(cfg, pts, fs, &parts, bufs))
+}
+
+/// What the hidden-grip fit starts from.
+struct HiddenParts {
+    band: HiddenBand,
+    view: Vector2<f64>,
+    spacing_per_m: f64,
+}
+
+/// The standing fit with the grip hidden ([`super::standing_hidden`]): the body above the
+/// empty band gives the chuck line as in full view, the battery below it the grip, placed
+/// behind the battery's middle, which way depending on the sign; the sign is kept only
+/// where exactly one of the two agrees with the grip it places.
+fn fit_hidden(
+    cfg: &RobustConfig,
+    pts: &[PlanePt],
+    fs: &FreeSpace,
+    parts: &HiddenParts,
+    bufs: &mut StandingBuffers,
+) -> Result<PartFit, EstimateError> {
+    let StandingBuffers {
+        body, lower, spans, ..
+    } = bufs;
+    let (hidden, view) = (&parts.band, parts.view);
+    let no_top = EstimateError::TooFewPoints {
+        found: 0,
+        needed: HIDDEN_MIN_TOP_POINTS,
+        rule: Refusal::HiddenStandingNoBatteryTop,
+    };
+    let g0 = hidden
+        .battery_middle(pts, view, spans)
+        .ok_or(no_top.clone())?;
+    let top_m = split_body(pts, hidden.lo, hidden.hi, HIDDEN_MAX_FOOT_FRAC, body, lower)?;
+    let ctx = AxisContext::new(
+        cfg,
+        fs,
+        body,
+        lower,
+        view,
+        hidden.hi,
+        g0,
+        parts.spacing_per_m,
+    );
+    let line = chuck_line(&ctx, pts, g0, top_m, |d| {
+        hidden.place(pts, d, spans).unwrap_or(g0)
+    });
+    // The sign from the battery's middle, where the grip is placed from: a grip placed
+    // with either sign moves the reaches by twice its offset, and the reaches then agree
+    // with whichever sign placed it (on 7 of 8 development frames both did). Kept only if
+    // the grip it places agrees.
+    let middle = hidden
+        .battery_middle(pts, line.dir, spans)
+        .ok_or(no_top.clone())?;
+    // A battery top seen only in part (the body over it) puts its middle where the part
+    // seen ends: 1.6-2.4 cm long along the chuck on the development frames whose grips were
+    // then 2.4-3.5 cm off, 9-15 cm where they were within 1.7 cm. One wider than a battery
+    // holds clutter beside it (a can's top: 9.2-10.4 cm wide, 5.8 cm off on household seed 0;
+    // 5.9-8.8 cm on the random frames posed well).
+    let across = Vector2::new(-line.dir.y, line.dir.x);
+    if hidden.battery_length_m(pts, line.dir, spans) < HIDDEN_MIN_BATTERY_LENGTH_M
+        || hidden.battery_length_m(pts, across, spans) > HIDDEN_MAX_BATTERY_WIDTH_M
+    {
+        return Err(no_top);
+    }
+    let (dir, _) = chuck_sign(
+        &ctx,
+        &ChuckLine {
+            grip: middle,
+            ..line
+        },
+        spans,
+    )?;
+    let g = middle - dir * GRIP_BEHIND_BATTERY_M;
+    let (again, sign_margin) = chuck_sign(&ctx, &ChuckLine { grip: g, ..line }, spans)?;
+    if again.dot(&dir) <= 0.0 {
+        return Err(EstimateError::OrientationUndetermined {
+            rule: Refusal::HiddenStandingNoChuckEnd,
+        });
+    }
+    // The body hides the grip only from in front of an end and from above: seen from the
+    // side or level, an empty band is something else's doing (clutter split off, a gap in
+    // the depth), and a grip placed from the battery there was 8-10 cm and 90 deg off on
+    // the development set.
+    let height_m = hidden.grip_height_m();
+    let elevation_rad = (ctx.cam.height_m - height_m).atan2(g.norm());
+    if view.dot(&dir).abs() < HIDDEN_MIN_END_ON_COS
+        || !HIDDEN_ELEVATION_RAD.contains(&elevation_rad)
+    {
+        return Err(EstimateError::PartsNotSeparable {
+            rule: Refusal::HiddenStandingNotFromAbove,
+        });
+    }
+    let fit = line.fit;
+    let (c, s) = (fit.tilt_rad.cos(), fit.tilt_rad.sin());
+    Ok(PartFit {
+        grip: Vector3::new(g.x, g.y, height_m),
+        axis: Vector3::new(dir.x * c, dir.y * c, s),
+        contrast: CONTRAST,
+        axis_evidence: (0.5 * line.strip_frac
+            + 0.5 * (fit.sections as f64 / FULL_EVIDENCE_SECTIONS).min(1.0))
+            * (0.5 + 0.5 * sign_margin)
+            * (0.5 + 0.5 * line.agreement),
+        sign_margin,
+        path: crate::FitPath::StandingHiddenGrip,
         lying_body: 1.0,
     })
 }
@@ -158,25 +268,28 @@ fn split_parts(
     // battery and the body from any side, and both are short for the grip.
     let mut width = [f32::NAN; MAX_SLICES];
     for (w, s) in width.iter_mut().zip(&profile.slices[..profile.len]) {
-        if s.count >= 3 {
+        if s.count >= MIN_SLICE_POINTS {
             *w = (s.s_max - s.s_min).max(s.r_max - s.r_min);
         }
     }
     band_of(profile, &width[..profile.len], cfg.band_jump_m as f32, pts)
 }
 
-/// The body (above the grip band) and what is below its top into `body` and `lower`; the
-/// body's top height. Refuses a body too sparse to fit, and a band too high on the drill.
+/// The body (above the grip band `lo..hi`) and what is below its top into `body` and
+/// `lower`; the body's top height. Refuses a body too sparse to fit, and a band starting
+/// higher than `max_foot_frac` of the drill's height.
 fn split_body(
     pts: &[PlanePt],
-    band: &Band,
+    lo: f32,
+    hi: f32,
+    max_foot_frac: f64,
     body: &mut Vec<PlanePt>,
     lower: &mut Vec<PlanePt>,
 ) -> Result<f64, EstimateError> {
     body.clear();
-    body.extend(pts.iter().filter(|p| p.z > band.hi).copied());
+    body.extend(pts.iter().filter(|p| p.z > hi).copied());
     lower.clear();
-    lower.extend(pts.iter().filter(|p| p.z <= band.hi).copied());
+    lower.extend(pts.iter().filter(|p| p.z <= hi).copied());
     if body.len() < MIN_BODY_POINTS {
         return Err(EstimateError::TooFewPoints {
             found: body.len(),
@@ -188,7 +301,7 @@ fn split_body(
     // on every drill we know; a band starting higher is a narrow piece of the body (a
     // motor housing seen end-on) and everything derived from it would be wrong.
     let top_m = body.iter().map(|p| p.z).fold(f32::NEG_INFINITY, f32::max) as f64;
-    if band.lo as f64 > MAX_GRIP_FOOT_FRAC * top_m {
+    if lo as f64 > max_foot_frac * top_m {
         return Err(EstimateError::PartsNotSeparable {
             rule: Refusal::GripBandTooHigh,
         });
@@ -198,6 +311,7 @@ fn split_body(
 
 /// The chuck line through the corrected grip, unsigned in principle (the coarse sign
 /// rides along), with the evidence for it.
+#[derive(Clone, Copy)]
 struct ChuckLine {
     grip: Vector2<f64>,
     dir: Vector2<f64>,
@@ -330,7 +444,41 @@ struct AxisContext<'a> {
     cam: CameraGeometry,
 }
 
-impl AxisContext<'_> {
+impl<'a> AxisContext<'a> {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        cfg: &'a RobustConfig,
+        fs: &'a FreeSpace<'a>,
+        body: &'a [PlanePt],
+        lower: &'a [PlanePt],
+        view: Vector2<f64>,
+        band_hi_m: f32,
+        g0: Vector2<f64>,
+        spacing_per_m: f64,
+    ) -> Self {
+        let range_m = g0.norm().hypot(fs.basis.origin.norm());
+        let cam = CameraGeometry {
+            height_m: fs.basis.origin.norm(),
+            spacing_per_m,
+            depth_sigma_m: cfg.depth_sigma_m(range_m),
+        };
+        // A face of the body at the camera's minimum range is where the range cut it off.
+        let at_min_range = body
+            .iter()
+            .filter(|p| fs.basis.point(&p.cast::<f64>()).z < cfg.min_range_m + NEAR_CUT_MARGIN_M)
+            .count();
+        Self {
+            cfg,
+            fs,
+            body,
+            lower,
+            near_cut: at_min_range >= NEAR_CUT_POINTS,
+            view,
+            h_ref: band_hi_m as f64 + BODY_REF_ABOVE_BAND_M,
+            cam,
+        }
+    }
+
     /// Strip score of the body along `d` through `g` (sparse sample).
     fn strip(&self, g: Vector2<f64>, d: Vector2<f64>) -> f64 {
         let stride = (self.body.len() / 160).max(1);

@@ -284,6 +284,53 @@ pub(crate) const NO_PLANE_HITS: usize = 20;
 /// Widest body seen end-on along the chuck line (see [`super::standing::fit`]).
 pub(crate) const MAX_END_ON_WIDTH_M: f64 = 0.185;
 
+// Standing, grip hidden (standing_hidden.rs)
+
+/// A height slice with fewer points than this is empty (stray points at the parts' edges).
+pub(crate) const MIN_SLICE_POINTS: u32 = 3;
+
+/// An empty band of the height profile this long is a grip hidden behind the body: 4-11 cm
+/// on the 13 development frames that showed one (random seeds 0-9); the grip is 8-9 cm
+/// tall, and sparse grip slices leave gaps of 2 cm or less.
+pub(crate) const HIDDEN_BAND_M: std::ops::RangeInclusive<f32> = 0.04..=0.12;
+
+/// The parts below and above the band are each at least this tall (battery 5-9 cm, body in
+/// view 5-9 cm on those frames).
+pub(crate) const HIDDEN_MIN_PART_M: f32 = 0.04;
+
+/// The band starts at most this far up the drill: the visible foot of the grip can sit a
+/// little above the battery top ([`MAX_GRIP_FOOT_FRAC`]), 0.34-0.48 on those frames.
+pub(crate) const HIDDEN_MAX_FOOT_FRAC: f64 = 0.55;
+
+/// The battery's top is read from the points this far below the band: its front face
+/// alone would put the middle at its front edge.
+pub(crate) const HIDDEN_BATTERY_TOP_M: f32 = 0.03;
+
+/// Points the battery's top needs for its middle to be measured.
+pub(crate) const HIDDEN_MIN_TOP_POINTS: usize = 20;
+
+/// ... and its length along the chuck: batteries are 10-14 cm long ...
+pub(crate) const HIDDEN_MIN_BATTERY_LENGTH_M: f64 = 0.08;
+/// ... and 6-9 cm wide.
+pub(crate) const HIDDEN_MAX_BATTERY_WIDTH_M: f64 = 0.09;
+
+/// The grip is hidden only seen within 55 deg of an end ...
+pub(crate) const HIDDEN_MIN_END_ON_COS: f64 = 0.57;
+/// ... and from 15-44 deg above the floor at the grip: level, an empty band is something
+/// else's doing (tried before the split of touching clutter, which poses them well, grips
+/// placed from the battery at 3-13 deg were 8-10 cm and 90 deg off on random seed 2); from
+/// higher up the body hides the battery's top as well (household
+/// seeds 0-1, labelled boxes: 45-67 deg, 4-16 cm off, half of them reversed). The grips
+/// placed well were seen from 33-41 deg (random seeds 0-9, detector boxes).
+pub(crate) const HIDDEN_ELEVATION_RAD: std::ops::RangeInclusive<f64> =
+    (15.0 * std::f64::consts::PI / 180.0)..=(44.0 * std::f64::consts::PI / 180.0);
+
+/// The grip centre sits this far up the empty band: the band's top is the lowest body
+/// point in view, above the body's underside, and the ground truth's grip centre lies a
+/// little below the middle of the battery-to-body span (its trigger is cut off). 0.15-0.42
+/// on the 11 development frames, median 0.35.
+pub(crate) const HIDDEN_GRIP_HEIGHT_FRAC: f32 = 0.35;
+
 // Chuck axis and sign (axis.rs)
 
 /// The reach histogram's first edge and bin width along the axis.
