@@ -59,6 +59,7 @@ pub struct EstimateTrace {
     pub support_plane: Option<TracedPlane>,
     /// The standing part split's grip band, heights above the support plane in metres
     /// `(low, high)`: battery below, body above. Only where the standing fit ran and the
-    /// split succeeded (and, for a pose, the pose came from the standing fit).
+    /// split succeeded (and, for a pose, the pose came from the standing fit); for a pose
+    /// of the hidden-grip fit, the empty band it placed the grip in.
     pub grip_band_m: Option<(f64, f64)>,
 }

@@ -3,7 +3,7 @@
 
 use graspline_perception::metrics;
 use graspline_perception::{
-    DepthImage, EstimateError, EstimatorConfig, FitPath, GraspEstimator, PixelBox,
+    DepthImage, EstimateError, EstimatorConfig, FitPath, GraspEstimator, PixelBox, PointRole,
 };
 use graspline_sim::{Simulator, scenario};
 use nalgebra::Vector3;
@@ -204,5 +204,17 @@ fn grips_hidden_behind_the_body_are_placed_from_the_battery() {
             pos_m < 0.015 && ori < 2.0,
             "{what}: {pos_m:.3} m, {ori:.1} deg off"
         );
+        // `graspline inspect` shows the empty band the grip was placed in, the battery
+        // below it and the body above.
+        let (traced, trace) = est.estimate_traced(&depth, PixelBox { x0, y0, x1, y1 });
+        assert_eq!(traced.ok(), Some(g), "{what}");
+        let (lo, hi) = trace.grip_band_m.expect("the hidden band");
+        assert!(hi - lo >= 0.04, "{what}: band {lo:.3}-{hi:.3} m");
+        for role in [PointRole::Battery, PointRole::Body] {
+            assert!(
+                trace.points.iter().any(|p| p.role == role),
+                "{what}: no {role:?} point"
+            );
+        }
     }
 }

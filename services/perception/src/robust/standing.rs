@@ -237,16 +237,24 @@ fn view_axes(pts: &[PlanePt]) -> (Vector2<f64>, Vector2<f64>) {
     (view, Vector2::new(view.y, -view.x))
 }
 
-/// The grip band [`fit`]'s part split finds on `pts`, for [`super::trace`]: the same
-/// computation on the same points, so the same band.
+/// The grip band [`fit`]'s part split finds on `pts` or, with `hidden`, the empty band
+/// [`fit_hidden_grip`] placed the grip in, as (bottom, top) heights, for [`super::trace`]:
+/// the same computation on the same points, so the same band.
 pub(super) fn grip_band(
     cfg: &RobustConfig,
     pts: &[PlanePt],
     slice_m: f32,
     profile: &mut Profile,
-) -> Result<Band, EstimateError> {
+    hidden: bool,
+) -> Option<(f32, f32)> {
     let (view, lat) = view_axes(pts);
-    split_parts(cfg, pts, view, lat, slice_m, profile).map(|(band, _)| band)
+    let split = split_parts(cfg, pts, view, lat, slice_m, profile);
+    if hidden {
+        split.err()?;
+        HiddenBand::find(profile).map(|b| (b.lo, b.hi))
+    } else {
+        split.ok().map(|(b, _)| (b.lo, b.hi))
+    }
 }
 
 /// Part split: the height profile of the drill (slices up the support normal) and the

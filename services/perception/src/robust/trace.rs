@@ -51,18 +51,28 @@ pub(crate) fn trace(
     // The standing split's band, where it is the one behind what the estimate returned.
     if component && !buf.objects.is_empty() {
         let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
+        let path = result
+            .as_ref()
+            .ok()
+            .and_then(|est| est.evidence)
+            .map(|e| e.path);
+        let hidden = path == Some(FitPath::StandingHiddenGrip);
         let standing_band = match result {
-            Ok(est) => est.evidence.is_some_and(|e| e.path == FitPath::Standing),
+            Ok(_) => path == Some(FitPath::Standing) || hidden,
             Err(e) => cue.posture == Posture::Standing && e.rule().stage() > Stage::DrillCloud,
         };
         if standing_band {
             let stride = stride_for(rect.area(), cfg.max_box_samples);
             let z_med = median_depth(&buf.box_pts, &mut buf.heights);
             let slice_m = profile_slice_m(cfg, stride, z_med, depth.intrinsics.fy);
-            out.grip_band_m =
-                standing::grip_band(cfg, &buf.objects, slice_m as f32, &mut buf.standing.profile)
-                    .ok()
-                    .map(|b| (b.lo as f64, b.hi as f64));
+            out.grip_band_m = standing::grip_band(
+                cfg,
+                &buf.objects,
+                slice_m as f32,
+                &mut buf.standing.profile,
+                hidden,
+            )
+            .map(|(lo, hi)| (lo as f64, hi as f64));
         }
     }
     // The component's points are the box samples' plane coordinates, bit for bit (the
