@@ -112,7 +112,7 @@ refusals! {
     HiddenGripNoChuckEnd => ("hidden_grip_no_chuck_end", ChuckSign, "lying drill, grip hidden: neither end of the body looks like the chuck"),
     /// Its empty band seen from the side or level, where the body cannot hide the grip.
     HiddenStandingNotFromAbove => ("hidden_standing_not_from_above", PartSplit, "standing drill: empty band not seen from above an end, where the body could hide the grip"),
-    HiddenStandingNoChuckEnd => ("hidden_standing_no_chuck_end", ChuckSign, "standing drill, grip hidden: not exactly one chuck end agrees with the grip it places"),
+    HiddenStandingNoChuckEnd => ("hidden_standing_no_chuck_end", ChuckSign, "standing drill, grip hidden: the chuck end read from the battery's middle and from the grip placed behind it disagree"),
     ChuckAxisVertical => ("chuck_axis_vertical", GraspFrame, "chuck axis normal to the floor"),
     /// The grip centre is more than 25 cm behind the near quarter of the box's middle.
     GripBehindBox => ("grip_behind_box", GripCentre, "grip centre far behind what the box's middle sees"),

@@ -132,8 +132,8 @@ struct HiddenParts {
 
 /// The standing fit with the grip hidden ([`super::standing_hidden`]): the body above the
 /// empty band gives the chuck line as in full view, the battery below it the grip, placed
-/// behind the battery's middle, which way depending on the sign; the sign is kept only
-/// where exactly one of the two agrees with the grip it places.
+/// behind the battery's middle, which way depending on the sign; the sign is read from the
+/// battery's middle and kept only where the grip it places reads the same.
 fn fit_hidden(
     cfg: &RobustConfig,
     pts: &[PlanePt],
@@ -201,9 +201,7 @@ fn fit_hidden(
         });
     }
     // The body hides the grip only from in front of an end and from above: seen from the
-    // side or level, an empty band is something else's doing (clutter split off, a gap in
-    // the depth), and a grip placed from the battery there was 8-10 cm and 90 deg off on
-    // the development set.
+    // side or level, an empty band is something else's doing (see `HIDDEN_ELEVATION_RAD`).
     let height_m = hidden.grip_height_m();
     let elevation_rad = (ctx.cam.height_m - height_m).atan2(g.norm());
     if view.dot(&dir).abs() < HIDDEN_MIN_END_ON_COS
