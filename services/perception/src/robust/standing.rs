@@ -151,8 +151,9 @@ fn fit_hidden(
         rule: Refusal::HiddenStandingNoBatteryTop,
     };
     let g0 = hidden
-        .battery_middle(pts, view, spans)
-        .ok_or(no_top.clone())?;
+        .battery_top(pts, view, spans)
+        .ok_or(no_top.clone())?
+        .middle();
     let top_m = split_body(pts, hidden.lo, hidden.hi, HIDDEN_MAX_FOOT_FRAC, body, lower)?;
     let ctx = AxisContext::new(
         cfg,
@@ -171,20 +172,18 @@ fn fit_hidden(
     // with either sign moves the reaches by twice its offset, and the reaches then agree
     // with whichever sign placed it (on 7 of 8 development frames both did). Kept only if
     // the grip it places agrees.
-    let middle = hidden
-        .battery_middle(pts, line.dir, spans)
+    let top = hidden
+        .battery_top(pts, line.dir, spans)
         .ok_or(no_top.clone())?;
     // A battery top seen only in part (the body over it) puts its middle where the part
     // seen ends: 1.6-2.4 cm long along the chuck on the development frames whose grips were
     // then 2.4-3.5 cm off, 9-15 cm where they were within 1.7 cm. One wider than a battery
     // holds clutter beside it (a can's top: 9.2-10.4 cm wide, 5.8 cm off on household seed 0;
     // 5.9-8.8 cm on the random frames posed well).
-    let across = Vector2::new(-line.dir.y, line.dir.x);
-    if hidden.battery_length_m(pts, line.dir, spans) < HIDDEN_MIN_BATTERY_LENGTH_M
-        || hidden.battery_length_m(pts, across, spans) > HIDDEN_MAX_BATTERY_WIDTH_M
-    {
+    if top.length_m() < HIDDEN_MIN_BATTERY_LENGTH_M || top.width_m() > HIDDEN_MAX_BATTERY_WIDTH_M {
         return Err(no_top);
     }
+    let middle = top.middle();
     let (dir, _) = chuck_sign(
         &ctx,
         &ChuckLine {

@@ -72,48 +72,32 @@ impl HiddenBand {
         (self.lo + HIDDEN_GRIP_HEIGHT_FRAC * (self.hi - self.lo)) as f64
     }
 
-    /// The middle of the battery's top along `d` and across it, in the floor plane; `None`
-    /// with too few points there to measure it.
-    pub fn battery_middle(
+    /// The battery's top measured along `d` and across it; `None` with too few points
+    /// there to measure it.
+    pub fn battery_top(
         &self,
         pts: &[PlanePt],
         d: Vector2<f64>,
         scratch: &mut Vec<f32>,
-    ) -> Option<Vector2<f64>> {
-        let n = Vector2::new(-d.y, d.x);
-        let top = || self.battery_top(pts);
-        let mid = |axis: Vector2<f64>, scratch: &mut Vec<f32>| {
+    ) -> Option<BatteryTop> {
+        let across = Vector2::new(-d.y, d.x);
+        let mut range = |axis: Vector2<f64>| {
             scratch.clear();
-            scratch.extend(top().map(|p| (p.x as f64 * axis.x + p.y as f64 * axis.y) as f32));
+            scratch.extend(
+                pts.iter()
+                    .filter(|p| p.z <= self.lo && p.z > self.lo - HIDDEN_BATTERY_TOP_M)
+                    .map(|p| (p.x as f64 * axis.x + p.y as f64 * axis.y) as f32),
+            );
             if scratch.len() < HIDDEN_MIN_TOP_POINTS {
                 return None;
             }
-            trimmed_range(scratch).map(|(a, b)| 0.5 * (a + b) as f64)
+            trimmed_range(scratch)
         };
-        let along = mid(d, scratch)?;
-        let across = mid(n, scratch)?;
-        Some(d * along + n * across)
-    }
-
-    /// The battery top's length along `d`, metres (trimmed range).
-    pub fn battery_length_m(
-        &self,
-        pts: &[PlanePt],
-        d: Vector2<f64>,
-        scratch: &mut Vec<f32>,
-    ) -> f64 {
-        scratch.clear();
-        scratch.extend(
-            self.battery_top(pts)
-                .map(|p| (p.x as f64 * d.x + p.y as f64 * d.y) as f32),
-        );
-        trimmed_range(scratch).map_or(0.0, |(a, b)| (b - a) as f64)
-    }
-
-    fn battery_top<'p>(&self, pts: &'p [PlanePt]) -> impl Iterator<Item = &'p PlanePt> + use<'p> {
-        let lo = self.lo;
-        pts.iter()
-            .filter(move |p| p.z <= lo && p.z > lo - HIDDEN_BATTERY_TOP_M)
+        Some(BatteryTop {
+            d,
+            along: range(d)?,
+            across: range(across)?,
+        })
     }
 
     /// The grip centre in the floor plane for the chuck direction `d` (signed): behind the
@@ -124,8 +108,37 @@ impl HiddenBand {
         d: Vector2<f64>,
         scratch: &mut Vec<f32>,
     ) -> Option<Vector2<f64>> {
-        self.battery_middle(pts, d, scratch)
-            .map(|m| m - d * GRIP_BEHIND_BATTERY_M)
+        self.battery_top(pts, d, scratch).map(|t| t.grip())
+    }
+}
+
+/// The battery's top seen over a hidden grip: trimmed ranges of its points along a
+/// direction `d` and across it, metres (kept in the points' precision).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BatteryTop {
+    d: Vector2<f64>,
+    along: (f32, f32),
+    across: (f32, f32),
+}
+
+impl BatteryTop {
+    /// The top's middle in the floor plane.
+    pub fn middle(&self) -> Vector2<f64> {
+        let mid = |(a, b): (f32, f32)| 0.5 * (a + b) as f64;
+        self.d * mid(self.along) + Vector2::new(-self.d.y, self.d.x) * mid(self.across)
+    }
+
+    /// The grip centre for the chuck direction `d` (signed), behind the middle.
+    pub fn grip(&self) -> Vector2<f64> {
+        self.middle() - self.d * GRIP_BEHIND_BATTERY_M
+    }
+
+    pub fn length_m(&self) -> f64 {
+        (self.along.1 - self.along.0) as f64
+    }
+
+    pub fn width_m(&self) -> f64 {
+        (self.across.1 - self.across.0) as f64
     }
 }
 
