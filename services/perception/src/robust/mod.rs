@@ -204,32 +204,41 @@ pub(crate) fn estimate(
             }
         }
         Ok(parts) => (parts, n_found),
-        Err(e) => {
-            let e = if cfg.split_touching && without_touching(cfg, buf, 0.0) {
-                match fit(buf) {
-                    Ok(parts) => {
-                        let n = buf.objects.len();
-                        return finish(cfg, buf, &support, parts, n);
-                    }
-                    Err(l) => e.then(l),
-                }
-            } else {
-                e
-            };
-            // Last, where every fit in view found no grip band: a standing drill whose
-            // grip the body hides. Earlier, it would take frames that the fits above pose
-            // well (clutter split off leaves gaps in the profile too).
-            if e.rule().stage() != crate::Stage::PartSplit {
-                return Err(e);
-            }
-            match hidden_grip(cfg, buf, depth, &support, samples.stride) {
-                Some(Ok(parts)) => (parts, buf.objects.len()),
-                Some(Err(h)) => return Err(e.then(h)),
-                None => return Err(e),
-            }
-        }
+        Err(e) => refit(cfg, buf, e, fit, |buf: &mut RobustBuffers| {
+            hidden_grip(cfg, buf, depth, &support, samples.stride)
+        })?,
     };
     finish(cfg, buf, &support, parts, n_objects)
+}
+
+/// The fallbacks after every fit in view refused with `e`, in order: again without the
+/// clutter touching the drill, then, where no fit found a grip band, a standing drill whose
+/// grip the body hides. Earlier, the hidden grip would take frames that the fits before it
+/// pose well (clutter split off leaves gaps in the profile too). The parts and the number
+/// of points in the cloud they were fitted on.
+fn refit(
+    cfg: &RobustConfig,
+    buf: &mut RobustBuffers,
+    e: EstimateError,
+    mut fit: impl FnMut(&mut RobustBuffers) -> Result<Parts, EstimateError>,
+    hidden: impl FnOnce(&mut RobustBuffers) -> Option<Result<Parts, EstimateError>>,
+) -> Result<(Parts, usize), EstimateError> {
+    let e = if cfg.split_touching && without_touching(cfg, buf, 0.0) {
+        match fit(buf) {
+            Ok(parts) => return Ok((parts, buf.objects.len())),
+            Err(l) => e.then(l),
+        }
+    } else {
+        e
+    };
+    if e.rule().stage() != crate::Stage::PartSplit {
+        return Err(e);
+    }
+    match hidden(buf) {
+        Some(Ok(parts)) => Ok((parts, buf.objects.len())),
+        Some(Err(h)) => Err(e.then(h)),
+        None => Err(e),
+    }
 }
 
 /// Stages 6 and 7 on the parts fitted: the grasp frame in the camera frame, checked against
