@@ -6,8 +6,9 @@
 //! looks down at the grip and, for a lying drill, how much of its body the chuck direction
 //! rests on; no evidence term may lower it (the axis term, collinear with the others on
 //! random scenes alone, counts since the household set, where clutter often leaves the
-//! axis ill-supported, joined the fit). A pose whose chuck sign was undecided is capped
-//! below the arm's threshold.
+//! axis ill-supported, joined the fit). A pose whose chuck sign was undecided, or whose
+//! chuck tip lies further ahead of the grip than any drill's, is capped below the arm's
+//! threshold.
 //! The coefficients were fitted by
 //! `services/perception/calibration/fit_confidence.py` on the development set only (random
 //! scenes, seeds 0-9, 500 frames each, 20 % lying, every drill, the detector's boxes; and
@@ -32,9 +33,22 @@ const STEEP_SPAN_RAD: f64 = 40.0 * std::f64::consts::PI / 180.0;
 /// by thousands of clear signs, cannot take them below 0.5 on its own.
 const SIGN_UNDECIDED_MARGIN: f64 = 0.05;
 
+/// A chuck tip further than this ahead of the grip centre is no drill's: the grip was placed
+/// behind the real one (seen steeply from above, the body hides the grip and the fit takes
+/// its back or the battery's top), or the cloud runs on into clutter ahead of the chuck, or
+/// a lying drill's direction runs along more than its body. On the development set (the
+/// files of `FITTED`, 5,487 poses) the poses within 2 cm / 10 deg of the five drills reach
+/// at most 14-18 cm standing and 9-16 cm lying (98th percentile per drill); of the 41 poses
+/// reaching 20 cm or more, 8 were within. At confidence >= 0.5 the cap took 6 of the 20
+/// poses more than 5 cm or 20 deg off (4 standing seen 56-69 deg from above, 2 Gazebo
+/// drills lying 23 deg off), 5 good ones and 2 in between. Reaches are 1 cm bin edges, so
+/// the bound sits between two.
+pub(crate) const MAX_CHUCK_REACH_M: f64 = 0.195;
+
 /// The most confidence a pose gets when a rule says not to trust it whatever its evidence
-/// (an undecided chuck sign here, a pose that moved with the box in `stability.rs`): below
-/// the arm's default threshold of 0.5, so it is reported but not acted on.
+/// (an undecided chuck sign or a chuck tip beyond any drill's here, a pose that moved with
+/// the box in `stability.rs`): below the arm's default threshold of 0.5, so it is reported
+/// but not acted on.
 pub(crate) const CAPPED_CONFIDENCE: f64 = 0.4;
 
 /// The fitted coefficients, in the script's `FEATURES` order.
@@ -99,7 +113,7 @@ pub(crate) fn calibrated(e: &Evidence) -> f64 {
         + c.steep_view * ((e.view_elevation_rad - STEEP_FROM_RAD) / STEEP_SPAN_RAD).clamp(0.0, 1.0)
         + path;
     let p = 1.0 / (1.0 + (-z).exp());
-    let p = if e.sign_margin < SIGN_UNDECIDED_MARGIN {
+    let p = if e.sign_margin < SIGN_UNDECIDED_MARGIN || e.chuck_reach_m > MAX_CHUCK_REACH_M {
         p.min(CAPPED_CONFIDENCE)
     } else {
         p
@@ -124,6 +138,7 @@ mod tests {
             beyond_min_range_m: 0.5,
             lying_body: all,
             view_elevation_rad: 0.3,
+            chuck_reach_m: 0.15,
         }
     }
 
@@ -161,5 +176,19 @@ mod tests {
             ..evidence(FitPath::Standing, 1.0)
         });
         assert!(undecided < 0.5, "{undecided}");
+    }
+
+    #[test]
+    fn a_chuck_tip_beyond_any_drills_caps_it() {
+        let reach = |m| {
+            calibrated(&Evidence {
+                chuck_reach_m: m,
+                ..evidence(FitPath::Standing, 1.0)
+            })
+        };
+        assert!(reach(0.18) > 0.95);
+        assert_eq!(reach(0.20), CAPPED_CONFIDENCE);
+        // Reports written before the term carry none: no cap.
+        assert!(reach(0.0) > 0.95);
     }
 }

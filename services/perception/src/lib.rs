@@ -154,6 +154,12 @@ pub struct Evidence {
     /// below it.
     #[serde(default)]
     pub view_elevation_rad: f64,
+    /// How far the drill's cloud reaches ahead of the grip centre along the chuck axis,
+    /// metres (1 cm bins, within the axis strip): where the chuck's tip is, seen from the
+    /// grip. Far beyond any drill's, the grip was placed behind the real one or the cloud
+    /// runs on into something else ([`crate::confidence`] caps such a pose). 0 when unknown.
+    #[serde(default)]
+    pub chuck_reach_m: f64,
 }
 
 fn stable_default() -> bool {

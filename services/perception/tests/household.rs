@@ -90,13 +90,45 @@ fn a_standing_fit_with_clutter_attached_is_split_too() {
     }
 }
 
+/// A chuck tip further ahead of the grip than any drill's (`Evidence::chuck_reach_m` over
+/// 19.5 cm, `confidence.rs`) caps the confidence below the arm's threshold. Scenes 255 and
+/// 295, standing drills seen 56 and 69 deg from above with the grip hidden under the body,
+/// were posed 5.2 and 8.7 cm behind their grips at 0.82 and 0.81: their tips reach 21 and
+/// 26 cm. Scene 89 (2 mm off) reaches as a drill does and keeps its confidence.
+#[test]
+fn a_chuck_tip_beyond_any_drills_is_not_confident() {
+    let scenes = sim_scenes::scenes(dev_scenes());
+    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    for (i, gross) in [(255, true), (295, true), (89, false)] {
+        let (r, truth, _) = sim_scenes::estimate_scene(&scenes, i, &mut est);
+        let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
+        let reach_m = g
+            .evidence
+            .expect("the robust method's evidence")
+            .chuck_reach_m;
+        let error_m =
+            metrics::position_error_m(&g.position_m, &nalgebra::Point3::from(truth.position_m));
+        eprintln!(
+            "scene {i}: {:.1} cm off, tip {:.0} cm ahead, confidence {:.2}",
+            error_m * 100.0,
+            reach_m * 100.0,
+            g.confidence
+        );
+        assert_eq!(error_m > 0.05, gross, "scene {i}: {error_m} m off");
+        assert_eq!(reach_m > 0.195, gross, "scene {i}: tip {reach_m} m ahead");
+        assert_eq!(g.confidence < 0.5, gross, "scene {i}: {}", g.confidence);
+    }
+}
+
 /// A pose that moves or is refused when the box grows or shrinks by 4 px is not confident
-/// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 25 poses at
-/// confidence >= 0.5 with the check, 2 of them grossly off (> 5 cm or 20 deg); 33 without
-/// it, 5 gross. (It was 1 and 4 before a lying drill seen short took its body's footprint
-/// axis, `LYING_FEW_SECTIONS`: scene 9, a lying drill seen end-on beside a can, went from
-/// 0.3 to 21 deg off at confidence 0.67. That rule took the held-out random set's
-/// confident gross poses from 22 to 12 in 5,000 frames; the cap records the trade.)
+/// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 22 poses at
+/// confidence >= 0.5 with the check, 1 of them grossly off (> 5 cm or 20 deg); 29 without
+/// it, 3 gross. Before the chuck-reach cap (`confidence.rs`), which takes some of the same
+/// poses, it was 25 with 2 gross and 33 with 5. (It was 1 and 4 before a lying drill seen
+/// short took its body's footprint axis, `LYING_FEW_SECTIONS`: scene 9, a lying drill seen
+/// end-on beside a can, went from 0.3 to 21 deg off at confidence 0.67. That rule took the
+/// held-out random set's confident gross poses from 22 to 12 in 5,000 frames; the cap
+/// records the trade.)
 #[test]
 fn poses_that_move_with_the_box_are_not_confident() {
     let (on, on_gross) = confident_of(dev_scenes(), SCENES, EstimatorConfig::default());
@@ -122,7 +154,7 @@ fn poses_that_move_with_the_box_are_not_confident() {
 }
 
 const MAX_GROSS_CHECKED: usize = 2;
-const MIN_GROSS_CAUGHT: usize = 3;
+const MIN_GROSS_CAUGHT: usize = 2;
 
 /// The box-shift check's two estimates on a second thread (`box_shift_parallel`, the
 /// default) give what they give one after the other: the same pose, confidence and

@@ -88,6 +88,25 @@ impl ReachHist {
     }
 }
 
+/// How far `pts` reach ahead of the grip `g` along the signed chuck direction `d` (plane
+/// x-y), among those within `half_width_m` of the axis: the outer edge of the farthest
+/// 1 cm bin holding two points or more; 0 if there is none ahead.
+pub(crate) fn chuck_reach_m(
+    pts: &[PlanePt],
+    g: Vector2<f64>,
+    d: Vector2<f64>,
+    half_width_m: f64,
+) -> f64 {
+    let mut hist = ReachHist::default();
+    for p in pts {
+        let q = Vector2::new(p.x as f64 - g.x, p.y as f64 - g.y);
+        if (d.x * q.y - d.y * q.x).abs() <= half_width_m {
+            hist.add(q.dot(&d));
+        }
+    }
+    hist.edges().map_or(0.0, |(ahead, _)| ahead.max(0.0))
+}
+
 /// Chooses the sign of `d` so that it points from the grip toward the chuck.
 /// Returns the signed direction and a 0..1 margin of the decision, or why the ends cannot
 /// tell.

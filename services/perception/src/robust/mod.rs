@@ -59,7 +59,7 @@ mod touching;
 pub(crate) mod trace;
 mod tuning;
 
-use nalgebra::{Point3, Unit, Vector3};
+use nalgebra::{Point3, Unit, Vector2, Vector3};
 use rand::SeedableRng;
 use rand_pcg::Pcg32;
 
@@ -252,7 +252,7 @@ fn finish(
 ) -> Result<GraspEstimate, EstimateError> {
     let grasp = grasp_in_camera(&support.basis, &parts.fit)?;
     grip_at_box_depth(buf, &grasp.position)?;
-    let evidence = evidence(cfg, support, n_objects, &parts.fit, &grasp);
+    let evidence = evidence(cfg, support, &buf.objects, n_objects, &parts.fit, &grasp);
     Ok(GraspEstimate {
         camera_from_grasp: grasp.camera_from_grasp,
         position_m: grasp.position,
@@ -755,6 +755,7 @@ fn grasp_in_camera(basis: &PlaneBasis, fit: &PartFit) -> Result<Grasp, EstimateE
 fn evidence(
     cfg: &RobustConfig,
     support: &Support,
+    drill: &[PlanePt],
     drill_points: usize,
     fit: &PartFit,
     grasp: &Grasp,
@@ -775,6 +776,12 @@ fn evidence(
         beyond_min_range_m: range_m - cfg.min_range_m,
         box_shift_stable: true,
         view_elevation_rad: sin_elevation.min(1.0).asin(),
+        chuck_reach_m: axis::chuck_reach_m(
+            drill,
+            fit.grip.xy(),
+            fit.axis.xy().try_normalize(1e-9).unwrap_or_else(Vector2::x),
+            cfg.axis_strip_half_width_m,
+        ),
     }
 }
 
