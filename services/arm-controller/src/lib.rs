@@ -131,6 +131,9 @@ struct PoseLine<'a> {
     refused: Option<&'static str>,
     #[serde(skip_serializing_if = "Option::is_none")]
     failure_reason: Option<&'a str>,
+    /// An OK pose whose confidence the estimator capped: the rule that did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    capped: Option<&'a str>,
     #[serde(skip_serializing_if = "Option::is_none")]
     position_error_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -245,7 +248,7 @@ impl Controller {
         if let Verdict::Refused(r) = verdict {
             self.refused[r as usize] += 1;
             if r != Refusal::NotAGrasp {
-                tracing::debug!(reason = r.name(), "pose not forwarded");
+                tracing::debug!(reason = r.name(), capped = p.reason(), "pose not forwarded");
             }
         }
         // Scored by the grasp estimator against the frame's ground truth (simulated or
@@ -278,6 +281,7 @@ impl Controller {
                     Verdict::Forwarded => None,
                 },
                 failure_reason: (!ok).then(|| p.reason()),
+                capped: Some(p.reason()).filter(|r| ok && !r.is_empty()),
                 position_error_m: errors.map(|e| e.0),
                 orientation_error_deg: errors.map(|e| Some(e.1).filter(|v| v.is_finite())),
             };
@@ -463,4 +467,47 @@ pub fn run(node: &Node, cfg: &ArmConfig, opts: &RunOptions<'_>) -> anyhow::Resul
         "arm-controller stopped"
     );
     Ok(ctl.summary())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared_types::messages::StageStamps;
+
+    /// An OK pose whose confidence the estimator capped, as `grasp-estimator` sends it: the
+    /// arm refuses it for low confidence and its `--poses-out` line names the cap.
+    #[test]
+    fn a_capped_pose_is_refused_and_its_line_names_the_cap() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("poses.jsonl");
+        let cfg = ArmConfig::default();
+        let mut ctl = Controller::new(&cfg, Some(&path)).unwrap();
+        let received_ns = 10_000_000_000;
+        let stamps = StageStamps {
+            capture_ns: received_ns - 5_000_000,
+            ..StageStamps::default()
+        };
+        let middle = |i: usize| ((cfg.workspace_min_m[i] + cfg.workspace_max_m[i]) / 2.0) as f32;
+        let pose = |reason: &str, confidence: f32| {
+            let mut p = GraspPose::failed(7, PoseStatus::OK, reason, stamps);
+            p.base_from_grasp.translation_m = [middle(0), middle(1), middle(2)];
+            p.confidence = confidence;
+            p
+        };
+        let capped = ctl
+            .on_pose(&pose("chuck_tip_beyond_drill", 0.4), received_ns, true)
+            .unwrap();
+        assert_eq!(capped, Verdict::Refused(Refusal::LowConfidence));
+        let plain = ctl.on_pose(&pose("", 0.9), received_ns, true).unwrap();
+        assert_eq!(plain, Verdict::Forwarded);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let lines: Vec<serde_json::Value> = text
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(lines[0]["capped"], "chuck_tip_beyond_drill");
+        assert_eq!(lines[0]["refused"], "low_confidence");
+        assert!(lines[0].get("failure_reason").is_none());
+        assert!(lines[1].get("capped").is_none(), "{}", lines[1]);
+    }
 }

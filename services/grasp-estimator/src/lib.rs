@@ -262,7 +262,9 @@ impl Estimator {
         match self.estimator.estimate(&image, PixelBox { x0, y0, x1, y1 }) {
             Ok(est) => {
                 let base_from_grasp = self.base_from_camera * est.camera_from_grasp;
-                let mut pose = GraspPose::failed(frame.frame_id, PoseStatus::OK, "", stamps);
+                // A capped confidence says why, so that the arm's refusal has a reason.
+                let capped = est.evidence.and_then(|e| e.cap()).unwrap_or("");
+                let mut pose = GraspPose::failed(frame.frame_id, PoseStatus::OK, capped, stamps);
                 pose.camera_from_grasp = Pose3::from(&est.camera_from_grasp);
                 pose.base_from_grasp = Pose3::from(&base_from_grasp);
                 pose.chuck_axis_camera = est.chuck_axis.into_inner().map(|v| v as f32).into();
@@ -282,7 +284,7 @@ impl Estimator {
                         &Vector3::from(t.floor_normal),
                     ) as f32;
                 }
-                tracing::debug!(confidence = est.confidence, "grasp");
+                tracing::debug!(confidence = est.confidence, capped, "grasp");
                 pose
             }
             Err(e) => {

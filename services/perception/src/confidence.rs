@@ -91,6 +91,20 @@ const FITTED: Coefficients = Coefficients {
     steep_view: -2.214577710965053,
 };
 
+/// Which rule capped the confidence of a pose with evidence `e` at [`CAPPED_CONFIDENCE`]
+/// whatever the fit said, the first that applies; `None` if none did.
+pub(crate) fn cap(e: &Evidence) -> Option<&'static str> {
+    if !e.box_shift_stable {
+        Some("box_shift_unstable")
+    } else if e.sign_margin < SIGN_UNDECIDED_MARGIN {
+        Some("chuck_sign_undecided")
+    } else if e.chuck_reach_m > MAX_CHUCK_REACH_M {
+        Some("chuck_tip_beyond_drill")
+    } else {
+        None
+    }
+}
+
 /// The calibrated confidence of a pose with evidence `e`, in (0, 1).
 pub(crate) fn calibrated(e: &Evidence) -> f64 {
     let c = &FITTED;
@@ -113,7 +127,7 @@ pub(crate) fn calibrated(e: &Evidence) -> f64 {
         + c.steep_view * ((e.view_elevation_rad - STEEP_FROM_RAD) / STEEP_SPAN_RAD).clamp(0.0, 1.0)
         + path;
     let p = 1.0 / (1.0 + (-z).exp());
-    let p = if e.sign_margin < SIGN_UNDECIDED_MARGIN || e.chuck_reach_m > MAX_CHUCK_REACH_M {
+    let p = if cap(e).is_some() {
         p.min(CAPPED_CONFIDENCE)
     } else {
         p
@@ -190,5 +204,26 @@ mod tests {
         assert_eq!(reach(0.20), CAPPED_CONFIDENCE);
         // Reports written before the term carry none: no cap.
         assert!(reach(0.0) > 0.95);
+    }
+
+    #[test]
+    fn the_cap_names_its_rule() {
+        let e = evidence(FitPath::Standing, 1.0);
+        assert_eq!(e.cap(), None);
+        let long = Evidence {
+            chuck_reach_m: 0.25,
+            ..e
+        };
+        assert_eq!(long.cap(), Some("chuck_tip_beyond_drill"));
+        let undecided = Evidence {
+            sign_margin: 0.0,
+            ..long
+        };
+        assert_eq!(undecided.cap(), Some("chuck_sign_undecided"));
+        let moved = Evidence {
+            box_shift_stable: false,
+            ..undecided
+        };
+        assert_eq!(moved.cap(), Some("box_shift_unstable"));
     }
 }

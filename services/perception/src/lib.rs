@@ -162,6 +162,17 @@ pub struct Evidence {
     pub chuck_reach_m: f64,
 }
 
+impl Evidence {
+    /// Why the confidence was capped below the arm's default threshold whatever the fit
+    /// said, or `None`: `box_shift_unstable` (the pose moved when the box grew or shrank),
+    /// `chuck_sign_undecided` (the ends told apart by too small a margin) or
+    /// `chuck_tip_beyond_drill` ([`Self::chuck_reach_m`] past any drill's). The first that
+    /// applies, in that order.
+    pub fn cap(&self) -> Option<&'static str> {
+        confidence::cap(self)
+    }
+}
+
 fn stable_default() -> bool {
     true
 }

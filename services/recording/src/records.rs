@@ -140,7 +140,8 @@ pub struct PoseRecord {
     pub frame_id: u64,
     /// `ok`, `no_detection`, `estimate_failed` or `bad_frame`.
     pub status: String,
-    /// The refusal code when not `ok`.
+    /// The refusal code when not `ok`; on an `ok` pose, empty or the rule that capped its
+    /// confidence below the arm's threshold (`chuck_tip_beyond_drill`, ...).
     pub reason: String,
     pub confidence: f32,
     pub detection_score: f32,

@@ -96,7 +96,9 @@ pub struct GraspPose {
     pub layout_version: u32,
     pub status: PoseStatus,
     pub frame_id: u64,
-    /// ASCII, NUL-padded: the estimator's reason code when `status` is not OK.
+    /// ASCII, NUL-padded: the estimator's reason code when `status` is not OK; on an OK pose,
+    /// empty, or the rule that capped its confidence below the arm's threshold whatever the
+    /// fit said (`box_shift_unstable`, `chuck_sign_undecided`, `chuck_tip_beyond_drill`).
     pub failure_reason: [u8; REASON_LEN],
     /// The grasp in the camera optical frame.
     pub camera_from_grasp: Pose3,
