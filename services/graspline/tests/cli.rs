@@ -133,6 +133,20 @@ fn eval_scores_box_only_frames_on_posed_or_refused() {
     );
     // The paper's drill A at these distances is posed with its true box.
     assert_eq!(p[1]["estimated"], true, "{stdout}");
+    // The summary counts the poses whose confidence a rule capped, each of which names it.
+    let named = p
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|q| q["estimate"]["capped"].is_string())
+        .count() as u64;
+    let counted: u64 = s["capped"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|n| n.as_u64().unwrap())
+        .sum();
+    assert_eq!(named, counted, "{}", s["capped"]);
 
     // One grasp key without the other is a labelling mistake, not a box-only frame.
     let obj = gt.as_object_mut().unwrap();

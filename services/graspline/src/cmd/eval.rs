@@ -182,6 +182,10 @@ pub struct EstimateOut {
     pub points_used: usize,
     /// What the confidence was made from (robust method).
     pub evidence: Option<graspline_perception::Evidence>,
+    /// The rule that capped the confidence below the arm's threshold whatever the fit said
+    /// (`Evidence::cap`), if one did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub capped: Option<&'static str>,
 }
 
 impl EstimateOut {
@@ -194,6 +198,7 @@ impl EstimateOut {
             confidence: est.confidence,
             points_used: est.points_used,
             evidence: est.evidence,
+            capped: est.evidence.and_then(|e| e.cap()),
         }
     }
 }
@@ -248,6 +253,8 @@ struct Summary {
     /// Refused frames per first rule, per stage of it, and per rule anywhere in the chain
     /// of fallbacks.
     refusals: RefusalSummary,
+    /// Poses per rule that capped their confidence (`Evidence::cap`).
+    capped: BTreeMap<&'static str, usize>,
     /// Per confidence bin: poses and their share within 2 cm / 10 deg.
     reliability: super::reliability::Reliability,
     position_error_m: Stats,
@@ -390,6 +397,17 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
             .map(|(c, n)| format!("{c} {n}"))
             .collect();
         println!("refused, by first rule: {}", list.join(", "));
+    }
+    if !summary.capped.is_empty() {
+        let list: Vec<String> = summary
+            .capped
+            .iter()
+            .map(|(c, n)| format!("{c} {n}"))
+            .collect();
+        println!(
+            "posed with the confidence capped (at most 0.4): {}",
+            list.join(", ")
+        );
     }
     super::reliability::print(&summary.reliability);
     if let Some(dir) = &args.plot {
@@ -583,6 +601,13 @@ fn summarize(patterns: &[Pattern]) -> Summary {
             .count(),
         with_grasp_truth: patterns.iter().filter(|p| p.has_grasp_truth).count(),
         refusals: RefusalSummary::of(patterns),
+        capped: patterns
+            .iter()
+            .filter_map(|p| p.estimate.as_ref()?.capped)
+            .fold(BTreeMap::new(), |mut m, c| {
+                *m.entry(c).or_default() += 1;
+                m
+            }),
         reliability: super::reliability::table(patterns),
         position_error_m: stats(|p| p.position_error_m),
         orientation_error_deg: stats(|p| p.orientation_error_deg),
