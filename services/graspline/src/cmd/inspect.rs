@@ -366,7 +366,15 @@ impl FrameContext<'_> {
                     Posture::Standing => "standing",
                     Posture::Lying => "lying",
                 };
-                format!("{label}: {posture}, confidence {:.2}{off}", est.confidence)
+                // Why the arm would not act on it, whatever the fit said.
+                let capped = est
+                    .evidence
+                    .and_then(|e| e.cap())
+                    .map_or(String::new(), |c| format!(" (capped: {c})"));
+                format!(
+                    "{label}: {posture}, confidence {:.2}{capped}{off}",
+                    est.confidence
+                )
             }
             Err(e) => {
                 run.outcome = "refused";

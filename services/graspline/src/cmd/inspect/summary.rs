@@ -109,8 +109,10 @@ pub fn one_line(s: &FrameSummary) -> String {
         .map(|r| {
             let what = match (&r.estimate, &r.refusal) {
                 (Some(e), _) => format!(
-                    "posed, confidence {:.2}{}",
+                    "posed, confidence {:.2}{}{}",
                     e.confidence,
+                    e.capped
+                        .map_or(String::new(), |c| format!(" (capped: {c})")),
                     r.errors.map_or(String::new(), |e| format!(
                         ", {:.1} cm / {:.1} deg off",
                         e.position_error_m * 100.0,
