@@ -45,10 +45,10 @@ const SIGN_UNDECIDED_MARGIN: f64 = 0.05;
 /// the bound sits between two.
 pub(crate) const MAX_CHUCK_REACH_M: f64 = 0.195;
 
-/// The most confidence a pose gets when a rule says not to trust it whatever its evidence
-/// (an undecided chuck sign or a chuck tip beyond any drill's here, a pose that moved with
-/// the box in `stability.rs`): below the arm's default threshold of 0.5, so it is reported
-/// but not acted on.
+/// The most confidence a pose gets when a rule of [`cap`] says not to trust it whatever its
+/// evidence (a pose that moved with the box, `stability.rs`; an undecided chuck sign; a
+/// chuck tip beyond any drill's): below the arm's default threshold of 0.5, so it is
+/// reported but not acted on.
 pub(crate) const CAPPED_CONFIDENCE: f64 = 0.4;
 
 /// The fitted coefficients, in the script's `FEATURES` order.

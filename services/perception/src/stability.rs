@@ -67,9 +67,14 @@ pub(crate) fn check(
         // +-4 px box jitters), 16 of the 38 poses at confidence >= 0.5 that moved or were
         // refused were within 2 cm / 10 deg (0.42), against 56 of 75 of those that held; 15
         // of the 18 grossly wrong poses were among the unstable.
-        g.confidence = g.confidence.min(CAPPED_CONFIDENCE);
-        if let Some(e) = &mut g.evidence {
-            e.box_shift_stable = false;
+        // The cap is the confidence's own (`confidence::cap`), so that what it reports and
+        // what it caps cannot part.
+        match &mut g.evidence {
+            Some(e) => {
+                e.box_shift_stable = false;
+                g.confidence = crate::confidence::calibrated(e);
+            }
+            None => g.confidence = g.confidence.min(CAPPED_CONFIDENCE),
         }
     }
 }
