@@ -389,26 +389,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     if args.frames.is_some() {
         print_frames(&patterns);
     }
-    if !summary.refusals.by_code.is_empty() {
-        let list: Vec<String> = summary
-            .refusals
-            .by_code
-            .iter()
-            .map(|(c, n)| format!("{c} {n}"))
-            .collect();
-        println!("refused, by first rule: {}", list.join(", "));
-    }
-    if !summary.capped.is_empty() {
-        let list: Vec<String> = summary
-            .capped
-            .iter()
-            .map(|(c, n)| format!("{c} {n}"))
-            .collect();
-        println!(
-            "posed with the confidence capped (at most 0.4): {}",
-            list.join(", ")
-        );
-    }
+    print_counts("refused, by first rule", &summary.refusals.by_code);
+    print_counts(
+        "posed with the confidence capped (at most 0.4)",
+        &summary.capped,
+    );
     super::reliability::print(&summary.reliability);
     if let Some(dir) = &args.plot {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -613,6 +598,15 @@ fn summarize(patterns: &[Pattern]) -> Summary {
         orientation_error_deg: stats(|p| p.orientation_error_deg),
         orientation_error_3d_deg: stats(|p| p.orientation_error_3d_deg),
     }
+}
+
+/// `what: code n, code n, ...` on one line; nothing when there are none.
+fn print_counts(what: &str, counts: &BTreeMap<&'static str, usize>) {
+    if counts.is_empty() {
+        return;
+    }
+    let list: Vec<String> = counts.iter().map(|(c, n)| format!("{c} {n}")).collect();
+    println!("{what}: {}", list.join(", "));
 }
 
 /// Nearest-rank percentile of sorted values.

@@ -367,10 +367,7 @@ impl FrameContext<'_> {
                     Posture::Lying => "lying",
                 };
                 // Why the arm would not act on it, whatever the fit said.
-                let capped = est
-                    .evidence
-                    .and_then(|e| e.cap())
-                    .map_or(String::new(), |c| format!(" (capped: {c})"));
+                let capped = summary::capped_note(est.evidence.and_then(|e| e.cap()));
                 format!(
                     "{label}: {posture}, confidence {:.2}{capped}{off}",
                     est.confidence

@@ -101,6 +101,11 @@ impl RefusalOut {
     }
 }
 
+/// ` (capped: RULE)` where a rule capped the pose's confidence (`Evidence::cap`), else nothing.
+pub fn capped_note(capped: Option<&str>) -> String {
+    capped.map_or(String::new(), |c| format!(" (capped: {c})"))
+}
+
 /// The frame on one line of standard output.
 pub fn one_line(s: &FrameSummary) -> String {
     let runs: Vec<String> = s
@@ -111,8 +116,7 @@ pub fn one_line(s: &FrameSummary) -> String {
                 (Some(e), _) => format!(
                     "posed, confidence {:.2}{}{}",
                     e.confidence,
-                    e.capped
-                        .map_or(String::new(), |c| format!(" (capped: {c})")),
+                    capped_note(e.capped),
                     r.errors.map_or(String::new(), |e| format!(
                         ", {:.1} cm / {:.1} deg off",
                         e.position_error_m * 100.0,
