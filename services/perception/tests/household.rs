@@ -19,8 +19,9 @@ fn dev_scenes() -> RandomOptions {
 
 /// Leaving depth-edge pixels out of the box samples (`RobustConfig::edge_jump_rel`): the
 /// flying pixels at the drill's silhouette no longer widen its profile. On these 40 scenes:
-/// 22 posed within 2 cm / 10 deg with edge pixels left out, 13 with every pixel kept (19 and
-/// 9 before clutter against the drill was split off).
+/// 23 posed within 2 cm / 10 deg with edge pixels left out, 14 with every pixel kept (22 and
+/// 13 before a body seen lifted kept its battery, 19 and 9 before clutter against the drill
+/// was split off).
 #[test]
 fn depth_edge_pixels_are_left_out_on_active_stereo_frames() {
     let with = good_of(dev_scenes(), SCENES, EstimatorConfig::default());
@@ -50,7 +51,8 @@ fn without_split() -> EstimatorConfig {
 /// Clutter set against the drill (`RobustConfig::split_touching`): where the part fit
 /// refuses the component the floor grid joined, the fit again on the drill's piece in
 /// space poses more of these scenes, and no more of them confidently wrong. On these 40
-/// scenes: 22 within 2 cm / 10 deg with it, 19 without, 1 confident gross error each.
+/// scenes: 23 within 2 cm / 10 deg with it (22 before a body seen lifted kept its battery),
+/// 19 without, 1 confident gross error each.
 #[test]
 fn clutter_against_the_drill_is_split_off() {
     let off = without_split();
@@ -90,6 +92,34 @@ fn a_standing_fit_with_clutter_attached_is_split_too() {
     }
 }
 
+/// Seen from above, the body hides the grip and is a piece of its own, lifted off the
+/// floor, while clutter stands against the battery under it (`touching.rs`): the battery
+/// is the piece under the body and stays, the clutter goes. Scenes 42, 114 and 287 were
+/// refused (`grip_not_narrower`), and without the split still are; they are posed within
+/// 2 cm / 10 deg now.
+#[test]
+fn a_body_seen_lifted_keeps_its_battery_and_loses_the_clutter() {
+    let scenes = sim_scenes::scenes(dev_scenes());
+    let mut with = GraspEstimator::new(EstimatorConfig::default());
+    let mut without = GraspEstimator::new(without_split());
+    for i in [42, 114, 287] {
+        let (r, truth, floor) = sim_scenes::estimate_scene(&scenes, i, &mut with);
+        let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
+        let error_m =
+            metrics::position_error_m(&g.position_m, &nalgebra::Point3::from(truth.position_m));
+        let axis = nalgebra::Vector3::from(truth.chuck_axis);
+        let error_deg = metrics::orientation_error_deg(&g.chuck_axis, &axis, &floor);
+        eprintln!(
+            "scene {i}: {:.1} cm, {error_deg:.1} deg off, confidence {:.2}",
+            error_m * 100.0,
+            g.confidence
+        );
+        assert!(error_m <= 0.02 && error_deg <= 10.0, "scene {i}");
+        let (r, ..) = sim_scenes::estimate_scene(&scenes, i, &mut without);
+        assert!(r.is_err(), "scene {i} posed without the split: {r:?}");
+    }
+}
+
 /// A chuck tip further ahead of the grip than any drill's (`Evidence::chuck_reach_m` over
 /// 19.5 cm, `confidence.rs`) caps the confidence below the arm's threshold. Scenes 255 and
 /// 295, standing drills seen 56 and 69 deg from above with the grip hidden under the body,
@@ -122,8 +152,8 @@ fn a_chuck_tip_beyond_any_drills_is_not_confident() {
 
 /// A pose that moves or is refused when the box grows or shrinks by 4 px is not confident
 /// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 22 poses at
-/// confidence >= 0.5 with the check, 1 of them grossly off (> 5 cm or 20 deg); 29 without
-/// it, 3 gross. Before the chuck-reach cap (`confidence.rs`), which takes some of the same
+/// confidence >= 0.5 with the check, 1 of them grossly off (> 5 cm or 20 deg); 30 without
+/// it, 3 gross (29 before a body seen lifted kept its battery). Before the chuck-reach cap (`confidence.rs`), which takes some of the same
 /// poses, it was 25 with 2 gross and 33 with 5. (It was 1 and 4 before a lying drill seen
 /// short took its body's footprint axis, `LYING_FEW_SECTIONS`: scene 9, a lying drill seen
 /// end-on beside a can, went from 0.3 to 21 deg off at confidence 0.67. That rule took the

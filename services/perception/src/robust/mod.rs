@@ -196,7 +196,7 @@ pub(crate) fn estimate(
         Ok(parts)
             if cfg.split_touching
                 && parts.fit.path == FitPath::Standing
-                && without_touching(cfg, buf, TOUCH_MIN_SHARE) =>
+                && without_touching(cfg, buf, TOUCH_MIN_SHARE, false) =>
         {
             match fit(buf) {
                 Ok(apart) => (apart, buf.objects.len()),
@@ -223,7 +223,7 @@ fn refit(
     mut fit: impl FnMut(&mut RobustBuffers) -> Result<Parts, EstimateError>,
     hidden: impl FnOnce(&mut RobustBuffers) -> Option<Result<Parts, EstimateError>>,
 ) -> Result<(Parts, usize), EstimateError> {
-    let e = if cfg.split_touching && without_touching(cfg, buf, 0.0) {
+    let e = if cfg.split_touching && without_touching(cfg, buf, 0.0, true) {
         match fit(buf) {
             Ok(parts) => return Ok((parts, buf.objects.len())),
             Err(l) => e.then(l),
@@ -506,12 +506,18 @@ fn drill_cloud(
 /// Stage 3 again, for the fallback: removes from the drill's component the pieces that
 /// stand on the floor apart from it in space; whether any went, at least `min_share` of the
 /// component (and enough are left). Below that share nothing is removed.
-fn without_touching(cfg: &RobustConfig, buf: &mut RobustBuffers, min_share: f32) -> bool {
+fn without_touching(
+    cfg: &RobustConfig,
+    buf: &mut RobustBuffers,
+    min_share: f32,
+    lifted_body: bool,
+) -> bool {
     let params = touching::SplitParams {
         cell_m: TOUCH_VOXEL_M,
         floating_m: cfg.floating_m as f32,
         merge_cells: (TOUCH_MERGE_M / TOUCH_VOXEL_M).ceil() as i32,
         min_share,
+        lifted_body,
     };
     buf.touching
         .split(&mut buf.objects, &buf.drill_central, &params)

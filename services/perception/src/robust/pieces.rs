@@ -82,6 +82,28 @@ impl Pieces {
         gone
     }
 
+    /// Footprint bounds of piece `l` in cells: x min, y min, x max, y max.
+    pub fn extent(&self, l: usize) -> [i32; 4] {
+        self.extent[l]
+    }
+
+    /// Points in piece `l`.
+    pub fn size(&self, l: usize) -> usize {
+        self.sizes[l] as usize
+    }
+
+    /// Number of pieces.
+    pub fn len(&self) -> usize {
+        self.sizes.len()
+    }
+
+    /// Also keeps piece `l` (after [`Self::keep_around`]); returns how many points it holds.
+    pub fn keep_also(&mut self, l: usize) -> usize {
+        let was = self.keep[l];
+        self.keep[l] = true;
+        if was { 0 } else { self.sizes[l] as usize }
+    }
+
     /// Whether piece `l` was kept by the last [`Self::keep_around`].
     #[inline]
     pub fn kept(&self, l: usize) -> bool {

@@ -8,6 +8,13 @@
 //! chuck face seen end-on, the body above a hidden grip) stay with it, and the other
 //! pieces standing on the floor are the clutter and go.
 //!
+//! Seen from above, the body often hides the grip and is a piece of its own, lifted: the
+//! middle of the box sees it most. Where the part fit refused the component, the piece on
+//! the floor most of whose points lie under the body's footprint is then taken for the
+//! battery and kept with it (development household seeds 0-1, labelled boxes: 753 -> 777
+//! of 999 posed, 7 confident gross poses either way). Where a fit held, nothing is split
+//! then: on random seeds 0-9 that moved held poses and reversed one.
+//!
 //! [`super::estimate`] tries it where the part fit refused the whole component, and where a
 //! standing fit held but the pieces that would go hold at least `TOUCH_MIN_SHARE` of the
 //! points (the grip centre pulled toward the clutter; the specks beside any drill stay).
@@ -29,6 +36,8 @@ pub(crate) struct TouchSplit {
     voxel_of: Vec<u32>,
     stack: Vec<u32>,
     pieces: Pieces,
+    /// Per piece: its points under a lifted body's footprint ([`Self::foot_under`]).
+    under: Vec<u32>,
 }
 
 const OCCUPIED: u32 = u32::MAX - 1;
@@ -47,6 +56,10 @@ pub(crate) struct SplitParams {
     pub merge_cells: i32,
     /// Nothing is removed unless the pieces that go hold at least this share of the points.
     pub min_share: f32,
+    /// Whether a drill's piece lifted off the floor (its body, the grip hidden under it)
+    /// keeps the piece under it ([`TouchSplit::foot_under`]) and drops the rest; otherwise
+    /// nothing is split then.
+    pub lifted_body: bool,
 }
 
 impl TouchSplit {
@@ -58,13 +71,16 @@ impl TouchSplit {
             voxel_of: Vec::with_capacity(max_points),
             stack: Vec::with_capacity(max_points),
             pieces: Pieces::with_capacity(max_points),
+            under: Vec::with_capacity(max_points),
         }
     }
 
     /// Keeps in `points` only the drill's piece and the lifted pieces near it; `central[i]`
     /// says whether point i's pixel is in the middle of the box. Returns whether anything
-    /// was removed. Leaves `points` as they were when the drill's piece does not reach the
-    /// floor (the grip's foot hidden: what stands on the floor may be the drill's own).
+    /// was removed. Where the drill's piece does not reach the floor (the grip's foot
+    /// hidden: what stands on the floor may be the drill's own), `points` are left as they
+    /// were, unless `lifted_body` and a piece on the floor lies under it: that piece stays
+    /// too.
     pub fn split(&mut self, points: &mut Vec<PlanePt>, central: &[bool], p: &SplitParams) -> bool {
         // The grid spans the points' bounds (a standing drill: ~60 x 60 x 50 voxels).
         let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
@@ -105,10 +121,19 @@ impl TouchSplit {
         let Some(best) = self.pieces.best() else {
             return false;
         };
-        if self.pieces.low(best) > p.floating_m {
+        let foot = if self.pieces.low(best) <= p.floating_m {
+            None
+        } else if p.lifted_body
+            && let Some(f) = self.foot_under(best, p.floating_m)
+        {
+            Some(f)
+        } else {
             return false;
+        };
+        let mut gone = self.pieces.keep_around(best, p.floating_m, p.merge_cells);
+        if let Some(f) = foot {
+            gone -= self.pieces.keep_also(f);
         }
-        let gone = self.pieces.keep_around(best, p.floating_m, p.merge_cells);
         let before = points.len();
         if gone == 0 || (gone as f32) < p.min_share * before as f32 {
             return false;
@@ -123,6 +148,29 @@ impl TouchSplit {
         }
         points.truncate(k);
         k < before
+    }
+
+    /// The drill's body seen lifted (`best` lowest above `floating_m`: the grip hidden under
+    /// it): the piece standing on the floor under it is its battery, the one with the
+    /// most points under the body's footprint (at least half of its own).
+    fn foot_under(&mut self, best: usize, floating_m: f32) -> Option<usize> {
+        let e = self.pieces.extent(best);
+        let n = self.pieces.len();
+        self.under.clear();
+        self.under.resize(n, 0);
+        let dims = self.dims;
+        for &v in &self.voxel_of {
+            let v = v as usize;
+            let (x, y) = ((v % dims[0]) as i32, (v / dims[0] % dims[1]) as i32);
+            if x >= e[0] && x <= e[2] && y >= e[1] && y <= e[3] {
+                self.under[self.voxels[v] as usize] += 1;
+            }
+        }
+        let (pieces, under) = (&self.pieces, &self.under);
+        (0..n)
+            .filter(|&l| l != best && pieces.low(l) <= floating_m)
+            .filter(|&l| 2 * under[l] as usize >= pieces.size(l))
+            .max_by_key(|&l| under[l])
     }
 
     /// Flood fill over occupied 26-neighbours, started from the occupied voxels only (the
@@ -176,6 +224,7 @@ mod tests {
             floating_m: 0.05,
             merge_cells: 6,
             min_share: 0.0,
+            lifted_body: true,
         }
     }
 
@@ -224,6 +273,34 @@ mod tests {
         let mut kept = pts.clone();
         assert!(!TouchSplit::new(1000).split(&mut kept, &central, &params()));
         assert_eq!(kept, pts);
+    }
+
+    /// Seen from above, the body (in the middle of the box) hides the grip: it is a piece
+    /// of its own, lifted 15 cm, over the battery; a can stands on the floor beside both.
+    #[test]
+    fn a_lifted_body_keeps_the_battery_under_it_and_drops_the_can() {
+        let (mut pts, mut central) = (Vec::new(), Vec::new());
+        let mut put = |x: f32, z: f32, c: bool| {
+            pts.push(PlanePt::new(x, 1.0, z));
+            central.push(c);
+        };
+        for k in 0..16 {
+            let z = 0.005 * k as f32;
+            for i in 0..4 {
+                put(0.01 * i as f32, z, false); // battery
+                put(0.20 + 0.01 * i as f32, z, false); // can
+            }
+        }
+        for k in 0..10 {
+            for i in 0..14 {
+                put(-0.02 + 0.01 * i as f32, 0.15 + 0.005 * k as f32, true); // body
+            }
+        }
+        let can = pts.iter().filter(|p| p.x >= 0.15).count();
+        let before = pts.len();
+        assert!(TouchSplit::new(1000).split(&mut pts, &central, &params()));
+        assert!(pts.iter().all(|p| p.x < 0.15), "the can is gone");
+        assert_eq!(pts.len(), before - can, "battery and body stay");
     }
 
     #[test]
