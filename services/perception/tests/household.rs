@@ -19,9 +19,9 @@ fn dev_scenes() -> RandomOptions {
 
 /// Leaving depth-edge pixels out of the box samples (`RobustConfig::edge_jump_rel`): the
 /// flying pixels at the drill's silhouette no longer widen its profile. On these 40 scenes:
-/// 23 posed within 2 cm / 10 deg with edge pixels left out, 14 with every pixel kept (22 and
-/// 13 before a body seen lifted kept its battery, 19 and 9 before clutter against the drill
-/// was split off).
+/// 25 posed within 2 cm / 10 deg with edge pixels left out, 19 with every pixel kept (23 and
+/// 14 before the slice-gap fallback, 22 and 13 before a body seen lifted kept its battery,
+/// 19 and 9 before clutter against the drill was split off).
 #[test]
 fn depth_edge_pixels_are_left_out_on_active_stereo_frames() {
     let with = good_of(dev_scenes(), SCENES, EstimatorConfig::default());
@@ -51,8 +51,8 @@ fn without_split() -> EstimatorConfig {
 /// Clutter set against the drill (`RobustConfig::split_touching`): where the part fit
 /// refuses the component the floor grid joined, the fit again on the drill's piece in
 /// space poses more of these scenes, and no more of them confidently wrong. On these 40
-/// scenes: 23 within 2 cm / 10 deg with it (22 before a body seen lifted kept its battery),
-/// 19 without, 1 confident gross error each.
+/// scenes: 25 within 2 cm / 10 deg with it (23 before the slice-gap fallback, 22 before a
+/// body seen lifted kept its battery), 19 without, 1 confident gross error each.
 #[test]
 fn clutter_against_the_drill_is_split_off() {
     let off = without_split();
@@ -120,6 +120,31 @@ fn a_body_seen_lifted_keeps_its_battery_and_loses_the_clutter() {
     }
 }
 
+/// Clutter touching the drill somewhere (so the voxel split keeps it) but apart from it
+/// by a gap in most height slices (`slice_gaps.rs`, the last fallback): scene 180, a can
+/// behind the grip 3.5-4.5 cm back, and scenes 314 and 478 were refused
+/// (`grip_not_narrower`) before it, and are posed within 2 cm / 10 deg at confidence >= 0.5.
+#[test]
+fn clutter_a_gap_parts_from_the_drill_in_its_slices_goes() {
+    let scenes = sim_scenes::scenes(dev_scenes());
+    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    for i in [180, 314, 478] {
+        let (r, truth, floor) = sim_scenes::estimate_scene(&scenes, i, &mut est);
+        let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
+        let error_m =
+            metrics::position_error_m(&g.position_m, &nalgebra::Point3::from(truth.position_m));
+        let axis = nalgebra::Vector3::from(truth.chuck_axis);
+        let error_deg = metrics::orientation_error_deg(&g.chuck_axis, &axis, &floor);
+        eprintln!(
+            "scene {i}: {:.1} cm, {error_deg:.1} deg off, confidence {:.2}",
+            error_m * 100.0,
+            g.confidence
+        );
+        assert!(error_m <= 0.02 && error_deg <= 10.0, "scene {i}");
+        assert!(g.confidence >= 0.5, "scene {i}: {}", g.confidence);
+    }
+}
+
 /// A chuck tip further ahead of the grip than any drill's (`Evidence::chuck_reach_m` over
 /// 19.5 cm, `confidence.rs`) caps the confidence below the arm's threshold. Scenes 255 and
 /// 295, standing drills seen 56 and 69 deg from above with the grip hidden under the body,
@@ -151,9 +176,10 @@ fn a_chuck_tip_beyond_any_drills_is_not_confident() {
 }
 
 /// A pose that moves or is refused when the box grows or shrinks by 4 px is not confident
-/// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 22 poses at
-/// confidence >= 0.5 with the check, 1 of them grossly off (> 5 cm or 20 deg); 30 without
-/// it, 3 gross (29 before a body seen lifted kept its battery). Before the chuck-reach cap (`confidence.rs`), which takes some of the same
+/// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 23 poses at
+/// confidence >= 0.5 with the check, 1 of them grossly off (> 5 cm or 20 deg); 32 without
+/// it, 3 gross (22 and 30 before the slice-gap fallback, 29 without the check before a body
+/// seen lifted kept its battery). Before the chuck-reach cap (`confidence.rs`), which takes some of the same
 /// poses, it was 25 with 2 gross and 33 with 5. (It was 1 and 4 before a lying drill seen
 /// short took its body's footprint axis, `LYING_FEW_SECTIONS`: scene 9, a lying drill seen
 /// end-on beside a can, went from 0.3 to 21 deg off at confidence 0.67. That rule took the

@@ -22,9 +22,12 @@
 //!      │   └─ refused, low enough ─▶ lying (below)
 //!      └────lying─────────▶ lying::fit ─▶ joined pieces (lying_join) ─▶  each refusal kept:
 //!                           hidden grip (lying_gap)                       FallbacksRefused
-//!      │ refused: again without the clutter touching the drill (touching)
+//!      │ refused: again without the clutter touching the drill (touching;
+//!      │   a body seen lifted keeps the battery under it)
 //!      │ no grip band anywhere: standing, grip hidden behind the body     HiddenStanding*
 //!      │   (standing_hidden: placed from the battery's top)
+//!      │ still refused: again without clutter a gap parts from the drill
+//!      │   in its height slices (slice_gaps)
 //!      ▼
 //!  grasp_in_camera ....... grasp frame back in the camera frame           ChuckAxisVertical,
 //!                          at the depth of the box's middle               GripBehindBox
@@ -50,6 +53,7 @@ mod profile;
 mod ridge;
 mod sections;
 mod segment;
+mod slice_gaps;
 mod standing;
 mod standing_grip;
 mod standing_hidden;
@@ -138,6 +142,7 @@ pub(crate) struct RobustBuffers {
     /// since the lying fit's join runs the segmenter again and overwrites its own.
     drill_central: Vec<bool>,
     touching: touching::TouchSplit,
+    slice_gaps: slice_gaps::SliceGaps,
     standing: standing::StandingBuffers,
 }
 
@@ -160,6 +165,7 @@ impl RobustBuffers {
             segmenter: Segmenter::new(n),
             drill_central: Vec::with_capacity(n),
             touching: touching::TouchSplit::new(n),
+            slice_gaps: slice_gaps::SliceGaps::new(n),
             standing: standing::StandingBuffers {
                 profile: Box::new(Profile::new()),
                 grip: Box::new(Profile::new()),
@@ -213,7 +219,8 @@ pub(crate) fn estimate(
 
 /// The fallbacks after every fit in view refused with `e`, in order: again without the
 /// clutter touching the drill, then, where no fit found a grip band, a standing drill whose
-/// grip the body hides. Earlier, the hidden grip would take frames that the fits before it
+/// grip the body hides, then again without clutter a gap parts from the drill in its
+/// height slices. Earlier, the hidden grip would take frames that the fits before it
 /// pose well (clutter split off leaves gaps in the profile too). The parts and the number
 /// of points in the cloud they were fitted on.
 fn refit(
@@ -234,11 +241,23 @@ fn refit(
     if e.rule().stage() != crate::Stage::PartSplit {
         return Err(e);
     }
-    match hidden(buf) {
-        Some(Ok(parts)) => Ok((parts, buf.objects.len())),
-        Some(Err(h)) => Err(e.then(h)),
-        None => Err(e),
+    let e = match hidden(buf) {
+        Some(Ok(parts)) => return Ok((parts, buf.objects.len())),
+        Some(Err(h)) => e.then(h),
+        None => e,
+    };
+    // Last, as it reshapes the cloud every later stage reads: clutter that touches the
+    // drill somewhere but stands apart from it at most heights ([`slice_gaps`]).
+    if cfg.split_touching && buf.slice_gaps.apart(&mut buf.objects) {
+        if buf.objects.len() < cfg.min_points {
+            return Err(e);
+        }
+        return match fit(buf) {
+            Ok(parts) => Ok((parts, buf.objects.len())),
+            Err(l) => Err(e.then(l)),
+        };
     }
+    Err(e)
 }
 
 /// Stages 6 and 7 on the parts fitted: the grasp frame in the camera frame, checked against

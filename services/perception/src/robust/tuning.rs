@@ -88,6 +88,13 @@ pub(crate) const TOUCH_MERGE_M: f32 = 0.03;
 /// 198 / 0.848 / 6.
 pub(crate) const TOUCH_MIN_SHARE: f32 = 0.05;
 
+/// The last fallback ([`super::slice_gaps`]): clutter touching the drill is cut off where a
+/// horizontal slice this high shows it this far from the drill's points. The can behind a
+/// grip that kept household seed 0 frame 180 (development) from its grip band stood 3.5-4.5
+/// cm behind it; a drill's own parts within one slice are closer than 2 cm.
+pub(crate) const SLICE_GAP_HEIGHT_M: f32 = 0.01;
+pub(crate) const SLICE_GAP_M: f32 = 0.02;
+
 /// How far in front of the kept component a point counts as another object before it.
 pub(crate) const FRONT_GAP_M: f32 = 0.03;
 
