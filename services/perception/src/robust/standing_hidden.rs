@@ -6,9 +6,10 @@
 //! its neighbours to find (`grip_not_narrower`). Of the 40 standing frames of the
 //! development set refused at the part split (random seeds 0-9, detector boxes; their
 //! profiles read again with labelled boxes) 13 showed an empty band of 4-11 cm starting
-//! 7.5-12 cm above the floor. The fit is the estimate's last fallback. The grip is then placed from the battery top, as a
-//! lying drill's hidden grip is ([`GRIP_BEHIND_BATTERY_M`] behind the battery's middle
-//! along the chuck), at [`HIDDEN_GRIP_HEIGHT_FRAC`] of the empty band's height.
+//! 7.5-12 cm above the floor. The fit is the estimate's last fallback but one (before
+//! [`super::slice_gaps`]). The grip is then placed from the battery top, as a lying drill's
+//! hidden grip is ([`GRIP_BEHIND_BATTERY_M`] behind the battery's middle along the chuck),
+//! at [`HIDDEN_GRIP_HEIGHT_FRAC`] of the empty band's height.
 
 use nalgebra::Vector2;
 
