@@ -42,13 +42,15 @@ NON_NEGATIVE = {"ln_floor", "ln_points", "ln_parts", "ln_axis", "sign_margin", "
 # few development poses to say otherwise).
 NON_POSITIVE = {"lying", "lying_joined", "lying_hidden_grip", "standing_hidden_grip"}
 NEAR_RANGE_M = 0.2
-# The steep-view ramp, the undecided-sign margin, the longest chuck reach and the cap, as in
+# The steep-view ramp, the undecided-sign margin, the longest chuck reach, the steepest view
+# of a reshaped cloud and the cap, as in
 # src/confidence.rs (whose comments say why). The caps apply after the fit, which therefore
 # keeps those poses in.
 STEEP_FROM_RAD = math.radians(30.0)
 STEEP_SPAN_RAD = math.radians(40.0)
 SIGN_UNDECIDED_MARGIN = 0.05
 MAX_CHUCK_REACH_M = 0.195
+RESHAPED_MAX_ELEVATION_RAD = math.radians(44.0)
 CAPPED_CONFIDENCE = 0.4
 RIDGE = 1e-3
 

@@ -42,15 +42,19 @@ fitted = os.path.join(os.path.dirname(__file__), "fitted.txt")
 coef = dict(l.split(" = ") for l in open(fitted).read().splitlines() if " = " in l)
 w = [float(coef[k]) for k in fc.FEATURES]
 def model(p):
-    # A pose whose chuck sign was undecided or whose chuck tip reaches further than any
-    # drill's (src/confidence.rs), or that did not hold when the box grew and shrank
-    # (src/stability.rs), is capped.
+    # A pose whose chuck sign was undecided, whose chuck tip reaches further than any
+    # drill's, or fitted on a reshaped cloud seen from above (src/confidence.rs), or that
+    # did not hold when the box grew and shrank (src/stability.rs), is capped.
     ev = p["estimate"]["evidence"]
     c = fc.sigmoid(sum(a * b for a, b in zip(w, fc.features(ev))))
     undecided = ev["sign_margin"] < fc.SIGN_UNDECIDED_MARGIN
     unstable = not ev.get("box_shift_stable", True)
     too_long = ev.get("chuck_reach_m", 0.0) > fc.MAX_CHUCK_REACH_M
-    return min(c, fc.CAPPED_CONFIDENCE) if undecided or unstable or too_long else c
+    reshaped_above = ev.get("cloud_reshaped", False) and (
+        ev.get("view_elevation_rad", 0.0) > fc.RESHAPED_MAX_ELEVATION_RAD
+    )
+    capped = undecided or unstable or too_long or reshaped_above
+    return min(c, fc.CAPPED_CONFIDENCE) if capped else c
 
 
 

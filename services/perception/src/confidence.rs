@@ -45,6 +45,17 @@ const SIGN_UNDECIDED_MARGIN: f64 = 0.05;
 /// the bound sits between two.
 pub(crate) const MAX_CHUCK_REACH_M: f64 = 0.195;
 
+/// A pose fitted on a cloud a fallback reshaped ([`Evidence::cloud_reshaped`]) is not
+/// trusted with the grip seen more steeply than this: from above, the body hides the grip,
+/// and what the fallback kept under it decides where the grip is placed (the hidden-grip
+/// fit stops at the same elevation, `HIDDEN_ELEVATION_RAD`). On the development set
+/// (household seeds 0-1 and random seed 0 with the camera 45-80 deg down, labelled boxes;
+/// random seeds 0-9, detector boxes) 17 poses on reshaped clouds seen from above 44 deg
+/// were at confidence >= 0.5 before the cap: 15 within 2 cm / 10 deg and 2 (both of the
+/// steep set) 5.3-5.6 cm off; of the 37 seen from lower, 32 were within and none more than
+/// 5 cm or 20 deg off. The cap gives up the 15 for the 2.
+pub(crate) const RESHAPED_MAX_ELEVATION_RAD: f64 = 44.0 * std::f64::consts::PI / 180.0;
+
 /// The most confidence a pose gets when a rule of [`cap`] says not to trust it whatever its
 /// evidence (a pose that moved with the box, `stability.rs`; an undecided chuck sign; a
 /// chuck tip beyond any drill's): below the arm's default threshold of 0.5, so it is
@@ -100,6 +111,8 @@ pub(crate) fn cap(e: &Evidence) -> Option<&'static str> {
         Some("chuck_sign_undecided")
     } else if e.chuck_reach_m > MAX_CHUCK_REACH_M {
         Some("chuck_tip_beyond_drill")
+    } else if e.cloud_reshaped && e.view_elevation_rad > RESHAPED_MAX_ELEVATION_RAD {
+        Some("reshaped_seen_from_above")
     } else {
         None
     }
@@ -153,6 +166,7 @@ mod tests {
             lying_body: all,
             view_elevation_rad: 0.3,
             chuck_reach_m: 0.15,
+            cloud_reshaped: false,
         }
     }
 
@@ -204,6 +218,25 @@ mod tests {
         assert_eq!(reach(0.20), CAPPED_CONFIDENCE);
         // Reports written before the term carry none: no cap.
         assert!(reach(0.0) > 0.95);
+    }
+
+    #[test]
+    fn a_reshaped_cloud_seen_from_above_caps_it() {
+        let seen = |reshaped, deg: f64| {
+            let e = Evidence {
+                cloud_reshaped: reshaped,
+                view_elevation_rad: deg.to_radians(),
+                ..evidence(FitPath::Standing, 1.0)
+            };
+            (calibrated(&e), e.cap())
+        };
+        let (c, cap) = seen(true, 50.0);
+        assert_eq!(
+            (c, cap),
+            (CAPPED_CONFIDENCE, Some("reshaped_seen_from_above"))
+        );
+        assert!(seen(true, 40.0).0 > 0.5);
+        assert!(seen(false, 50.0).0 > 0.5);
     }
 
     #[test]

@@ -160,14 +160,22 @@ pub struct Evidence {
     /// runs on into something else ([`crate::confidence`] caps such a pose). 0 when unknown.
     #[serde(default)]
     pub chuck_reach_m: f64,
+    /// Whether the pose was fitted on a cloud that a fallback reshaped after every fit
+    /// refused the drill's component: a body seen lifted kept the battery under it
+    /// (`robust/touching.rs`), or clutter was cut off slice by slice
+    /// (`robust/slice_gaps.rs`). Seen steeply from above, such a pose is capped
+    /// ([`crate::confidence`]).
+    #[serde(default)]
+    pub cloud_reshaped: bool,
 }
 
 impl Evidence {
     /// Why the confidence was capped below the arm's default threshold whatever the fit
     /// said, or `None`: `box_shift_unstable` (the pose moved when the box grew or shrank),
     /// `chuck_sign_undecided` (the ends told apart by too small a margin) or
-    /// `chuck_tip_beyond_drill` ([`Self::chuck_reach_m`] past any drill's). The first that
-    /// applies, in that order.
+    /// `chuck_tip_beyond_drill` ([`Self::chuck_reach_m`] past any drill's) or
+    /// `reshaped_seen_from_above` ([`Self::cloud_reshaped`] with the grip seen more than 44
+    /// deg from above). The first that applies, in that order.
     pub fn cap(&self) -> Option<&'static str> {
         confidence::cap(self)
     }

@@ -145,6 +145,38 @@ fn clutter_a_gap_parts_from_the_drill_in_its_slices_goes() {
     }
 }
 
+/// A pose fitted on a cloud a fallback reshaped, with the grip seen more than 44 deg from
+/// above, is capped (`confidence::RESHAPED_MAX_ELEVATION_RAD`): development random seed 0
+/// with the camera 45-80 deg down (not household), scenes 18 and 277, refused before the
+/// two fallbacks, were then posed 5.6 and 5.3 cm off at 0.82 and 0.91 (the grip under the
+/// body placed from what the fallback kept).
+#[test]
+fn a_reshaped_cloud_seen_from_above_is_not_confident() {
+    let steep = RandomOptions {
+        seed: 0,
+        pitch_down_deg: (45.0, 80.0),
+        ..RandomOptions::default()
+    };
+    let scenes = sim_scenes::scenes(steep);
+    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    for i in [18, 277] {
+        let (r, truth, _) = sim_scenes::estimate_scene(&scenes, i, &mut est);
+        let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
+        let e = g.evidence.expect("the robust method's evidence");
+        let error_m =
+            metrics::position_error_m(&g.position_m, &nalgebra::Point3::from(truth.position_m));
+        eprintln!(
+            "scene {i}: {:.1} cm off, {:.0} deg up, confidence {:.2}",
+            error_m * 100.0,
+            e.view_elevation_rad.to_degrees(),
+            g.confidence
+        );
+        assert!(e.cloud_reshaped, "scene {i}");
+        assert_eq!(e.cap(), Some("reshaped_seen_from_above"), "scene {i}");
+        assert!(g.confidence < 0.5, "scene {i}: {}", g.confidence);
+    }
+}
+
 /// A chuck tip further ahead of the grip than any drill's (`Evidence::chuck_reach_m` over
 /// 19.5 cm, `confidence.rs`) caps the confidence below the arm's threshold. Scenes 255 and
 /// 295, standing drills seen 56 and 69 deg from above with the grip hidden under the body,
@@ -177,9 +209,10 @@ fn a_chuck_tip_beyond_any_drills_is_not_confident() {
 
 /// A pose that moves or is refused when the box grows or shrinks by 4 px is not confident
 /// (`RobustConfig::box_shift_px`, `stability.rs`). On these 40 scenes: 23 poses at
-/// confidence >= 0.5 with the check, 1 of them grossly off (> 5 cm or 20 deg); 32 without
-/// it, 3 gross (22 and 30 before the slice-gap fallback, 29 without the check before a body
-/// seen lifted kept its battery). Before the chuck-reach cap (`confidence.rs`), which takes some of the same
+/// confidence >= 0.5 with the check, 1 of them grossly off (> 5 cm or 20 deg); 31 without
+/// it, 3 gross (with / without: 22 / 30 before the slice-gap fallback, 22 / 29 before a
+/// body seen lifted kept its battery; 32 without it before reshaped clouds seen from above
+/// were capped). Before the chuck-reach cap (`confidence.rs`), which takes some of the same
 /// poses, it was 25 with 2 gross and 33 with 5. (It was 1 and 4 before a lying drill seen
 /// short took its body's footprint axis, `LYING_FEW_SECTIONS`: scene 9, a lying drill seen
 /// end-on beside a can, went from 0.3 to 21 deg off at confidence 0.67. That rule took the

@@ -198,41 +198,42 @@ pub(crate) fn estimate(
     // the clutter). A lying drill is left as it is: its body and battery may lie apart
     // on the floor, the grip between them hidden.
     let n_found = buf.objects.len();
-    let (parts, n_objects) = match fit(buf) {
+    let (parts, n_objects, reshaped) = match fit(buf) {
         Ok(parts)
             if cfg.split_touching
                 && parts.fit.path == FitPath::Standing
                 && without_touching(cfg, buf, TOUCH_MIN_SHARE, false) =>
         {
             match fit(buf) {
-                Ok(apart) => (apart, buf.objects.len()),
-                Err(_) => (parts, n_found),
+                Ok(apart) => (apart, buf.objects.len(), false),
+                Err(_) => (parts, n_found, false),
             }
         }
-        Ok(parts) => (parts, n_found),
+        Ok(parts) => (parts, n_found, false),
         Err(e) => refit(cfg, buf, e, fit, |buf: &mut RobustBuffers| {
             hidden_grip(cfg, buf, depth, &support, samples.stride)
         })?,
     };
-    finish(cfg, buf, &support, parts, n_objects)
+    finish(cfg, buf, &support, parts, n_objects, reshaped)
 }
 
 /// The fallbacks after every fit in view refused with `e`, in order: again without the
 /// clutter touching the drill, then, where no fit found a grip band, a standing drill whose
 /// grip the body hides, then again without clutter a gap parts from the drill in its
 /// height slices. Earlier, the hidden grip would take frames that the fits before it
-/// pose well (clutter split off leaves gaps in the profile too). The parts and the number
-/// of points in the cloud they were fitted on.
+/// pose well (clutter split off leaves gaps in the profile too). The parts, the number of
+/// points in the cloud they were fitted on, and whether a fallback reshaped the cloud in
+/// a way the standing fit in view never saw (kept a lifted body's battery, or cut slices).
 fn refit(
     cfg: &RobustConfig,
     buf: &mut RobustBuffers,
     e: EstimateError,
     mut fit: impl FnMut(&mut RobustBuffers) -> Result<Parts, EstimateError>,
     hidden: impl FnOnce(&mut RobustBuffers) -> Option<Result<Parts, EstimateError>>,
-) -> Result<(Parts, usize), EstimateError> {
+) -> Result<(Parts, usize, bool), EstimateError> {
     let e = if cfg.split_touching && without_touching(cfg, buf, 0.0, true) {
         match fit(buf) {
-            Ok(parts) => return Ok((parts, buf.objects.len())),
+            Ok(parts) => return Ok((parts, buf.objects.len(), buf.touching.lifted())),
             Err(l) => e.then(l),
         }
     } else {
@@ -241,8 +242,9 @@ fn refit(
     if e.rule().stage() != crate::Stage::PartSplit {
         return Err(e);
     }
+    let reshaped = buf.touching.lifted();
     let e = match hidden(buf) {
-        Some(Ok(parts)) => return Ok((parts, buf.objects.len())),
+        Some(Ok(parts)) => return Ok((parts, buf.objects.len(), reshaped)),
         Some(Err(h)) => e.then(h),
         None => e,
     };
@@ -253,7 +255,7 @@ fn refit(
             return Err(e);
         }
         return match fit(buf) {
-            Ok(parts) => Ok((parts, buf.objects.len())),
+            Ok(parts) => Ok((parts, buf.objects.len(), true)),
             Err(l) => Err(e.then(l)),
         };
     }
@@ -268,10 +270,12 @@ fn finish(
     support: &Support,
     parts: Parts,
     n_objects: usize,
+    reshaped: bool,
 ) -> Result<GraspEstimate, EstimateError> {
     let grasp = grasp_in_camera(&support.basis, &parts.fit)?;
     grip_at_box_depth(buf, &grasp.position)?;
-    let evidence = evidence(cfg, support, &buf.objects, n_objects, &parts.fit, &grasp);
+    let mut evidence = evidence(cfg, support, &buf.objects, n_objects, &parts.fit, &grasp);
+    evidence.cloud_reshaped = reshaped;
     Ok(GraspEstimate {
         camera_from_grasp: grasp.camera_from_grasp,
         position_m: grasp.position,
@@ -807,6 +811,7 @@ fn evidence(
             fit.axis.xy().try_normalize(1e-9).unwrap_or_else(Vector2::x),
             cfg.axis_strip_half_width_m,
         ),
+        cloud_reshaped: false,
     }
 }
 

@@ -38,6 +38,8 @@ pub(crate) struct TouchSplit {
     pieces: Pieces,
     /// Per piece: its points under a lifted body's footprint ([`Self::foot_under`]).
     under: Vec<u32>,
+    /// Whether the last split kept the piece under a lifted body.
+    lifted: bool,
 }
 
 const OCCUPIED: u32 = u32::MAX - 1;
@@ -72,6 +74,7 @@ impl TouchSplit {
             stack: Vec::with_capacity(max_points),
             pieces: Pieces::with_capacity(max_points),
             under: Vec::with_capacity(max_points),
+            lifted: false,
         }
     }
 
@@ -82,6 +85,7 @@ impl TouchSplit {
     /// were, unless `lifted_body` and a piece on the floor lies under it: that piece stays
     /// too.
     pub fn split(&mut self, points: &mut Vec<PlanePt>, central: &[bool], p: &SplitParams) -> bool {
+        self.lifted = false;
         // The grid spans the points' bounds (a standing drill: ~60 x 60 x 50 voxels).
         let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
         for q in points.iter() {
@@ -147,7 +151,14 @@ impl TouchSplit {
             }
         }
         points.truncate(k);
+        self.lifted = foot.is_some() && k < before;
         k < before
+    }
+
+    /// Whether the last [`Self::split`] removed points around a lifted body, keeping the
+    /// piece under it.
+    pub fn lifted(&self) -> bool {
+        self.lifted
     }
 
     /// The drill's body seen lifted (`best` lowest above `floating_m`: the grip hidden under
