@@ -75,6 +75,7 @@ use crate::{
 };
 use profile::Profile;
 use segment::Segmenter;
+use touching::Removed;
 use tuning::{
     CENTRAL_HALF_FRAC, CONTRAST_SPAN, FLOOR_FRAC_SPAN, FLOOR_FRAC_ZERO, FOOT_FRAC,
     FREE_SPACE_EXTRA_TOL_M, FREE_SPACE_TOL_GAIN, FRONT_GAP_M, HIDDEN_DIV, MAX_GRIP_BEHIND_BOX_M,
@@ -198,42 +199,76 @@ pub(crate) fn estimate(
     // the clutter). A lying drill is left as it is: its body and battery may lie apart
     // on the floor, the grip between them hidden.
     let n_found = buf.objects.len();
-    let (parts, n_objects, reshaped) = match fit(buf) {
+    let fitted = match fit(buf) {
         Ok(parts)
             if cfg.split_touching
                 && parts.fit.path == FitPath::Standing
-                && without_touching(cfg, buf, TOUCH_MIN_SHARE, false) =>
+                && without_touching(cfg, buf, TOUCH_MIN_SHARE, false).any()
+                && enough_left(cfg, buf) =>
         {
             match fit(buf) {
-                Ok(apart) => (apart, buf.objects.len(), false),
-                Err(_) => (parts, n_found, false),
+                Ok(apart) => Fitted::on(apart, buf, false),
+                Err(_) => Fitted {
+                    parts,
+                    cloud_points: n_found,
+                    reshaped: false,
+                },
             }
         }
-        Ok(parts) => (parts, n_found, false),
+        Ok(parts) => Fitted {
+            parts,
+            cloud_points: n_found,
+            reshaped: false,
+        },
         Err(e) => refit(cfg, buf, e, fit, |buf: &mut RobustBuffers| {
             hidden_grip(cfg, buf, depth, &support, samples.stride)
         })?,
     };
-    finish(cfg, buf, &support, parts, n_objects, reshaped)
+    finish(cfg, buf, &support, fitted)
+}
+
+/// Stage 5 with its fallbacks: the parts, the number of points in the cloud they were
+/// fitted on, and whether a fallback reshaped that cloud in a way the fits in view never
+/// saw ([`crate::Evidence::cloud_reshaped`]).
+struct Fitted {
+    parts: Parts,
+    cloud_points: usize,
+    reshaped: bool,
+}
+
+impl Fitted {
+    /// `parts` fitted on the cloud now in `buf.objects`.
+    fn on(parts: Parts, buf: &RobustBuffers, reshaped: bool) -> Self {
+        Self {
+            parts,
+            cloud_points: buf.objects.len(),
+            reshaped,
+        }
+    }
 }
 
 /// The fallbacks after every fit in view refused with `e`, in order: again without the
 /// clutter touching the drill, then, where no fit found a grip band, a standing drill whose
 /// grip the body hides, then again without clutter a gap parts from the drill in its
 /// height slices. Earlier, the hidden grip would take frames that the fits before it
-/// pose well (clutter split off leaves gaps in the profile too). The parts, the number of
-/// points in the cloud they were fitted on, and whether a fallback reshaped the cloud in
-/// a way the standing fit in view never saw (kept a lifted body's battery, or cut slices).
+/// pose well (clutter split off leaves gaps in the profile too). A lifted body that kept
+/// its battery, and the slice cut, reshape the cloud ([`Fitted::reshaped`]).
 fn refit(
     cfg: &RobustConfig,
     buf: &mut RobustBuffers,
     e: EstimateError,
     mut fit: impl FnMut(&mut RobustBuffers) -> Result<Parts, EstimateError>,
     hidden: impl FnOnce(&mut RobustBuffers) -> Option<Result<Parts, EstimateError>>,
-) -> Result<(Parts, usize, bool), EstimateError> {
-    let e = if cfg.split_touching && without_touching(cfg, buf, 0.0, true) {
+) -> Result<Fitted, EstimateError> {
+    let removed = if cfg.split_touching {
+        without_touching(cfg, buf, 0.0, true)
+    } else {
+        Removed::Nothing
+    };
+    let reshaped = removed == Removed::AroundLiftedBody;
+    let e = if removed.any() && enough_left(cfg, buf) {
         match fit(buf) {
-            Ok(parts) => return Ok((parts, buf.objects.len(), buf.touching.lifted())),
+            Ok(parts) => return Ok(Fitted::on(parts, buf, reshaped)),
             Err(l) => e.then(l),
         }
     } else {
@@ -242,20 +277,16 @@ fn refit(
     if e.rule().stage() != crate::Stage::PartSplit {
         return Err(e);
     }
-    let reshaped = buf.touching.lifted();
     let e = match hidden(buf) {
-        Some(Ok(parts)) => return Ok((parts, buf.objects.len(), reshaped)),
+        Some(Ok(parts)) => return Ok(Fitted::on(parts, buf, reshaped)),
         Some(Err(h)) => e.then(h),
         None => e,
     };
     // Last, as it reshapes the cloud every later stage reads: clutter that touches the
     // drill somewhere but stands apart from it at most heights ([`slice_gaps`]).
-    if cfg.split_touching && buf.slice_gaps.apart(&mut buf.objects) {
-        if buf.objects.len() < cfg.min_points {
-            return Err(e);
-        }
+    if cfg.split_touching && buf.slice_gaps.apart(&mut buf.objects) && enough_left(cfg, buf) {
         return match fit(buf) {
-            Ok(parts) => Ok((parts, buf.objects.len(), true)),
+            Ok(parts) => Ok(Fitted::on(parts, buf, true)),
             Err(l) => Err(e.then(l)),
         };
     }
@@ -268,14 +299,24 @@ fn finish(
     cfg: &RobustConfig,
     buf: &mut RobustBuffers,
     support: &Support,
-    parts: Parts,
-    n_objects: usize,
-    reshaped: bool,
+    fitted: Fitted,
 ) -> Result<GraspEstimate, EstimateError> {
+    let Fitted {
+        parts,
+        cloud_points,
+        reshaped,
+    } = fitted;
     let grasp = grasp_in_camera(&support.basis, &parts.fit)?;
     grip_at_box_depth(buf, &grasp.position)?;
-    let mut evidence = evidence(cfg, support, &buf.objects, n_objects, &parts.fit, &grasp);
-    evidence.cloud_reshaped = reshaped;
+    let evidence = evidence(
+        cfg,
+        support,
+        &buf.objects,
+        cloud_points,
+        reshaped,
+        &parts.fit,
+        &grasp,
+    );
     Ok(GraspEstimate {
         camera_from_grasp: grasp.camera_from_grasp,
         position_m: grasp.position,
@@ -527,14 +568,15 @@ fn drill_cloud(
 }
 
 /// Stage 3 again, for the fallback: removes from the drill's component the pieces that
-/// stand on the floor apart from it in space; whether any went, at least `min_share` of the
-/// component (and enough are left). Below that share nothing is removed.
+/// stand on the floor apart from it in space, at least `min_share` of the component, and
+/// says what went. Below that share nothing is removed. Whether enough points are left to
+/// fit again is [`enough_left`]'s to say.
 fn without_touching(
     cfg: &RobustConfig,
     buf: &mut RobustBuffers,
     min_share: f32,
     lifted_body: bool,
-) -> bool {
+) -> Removed {
     let params = touching::SplitParams {
         cell_m: TOUCH_VOXEL_M,
         floating_m: cfg.floating_m as f32,
@@ -544,7 +586,11 @@ fn without_touching(
     };
     buf.touching
         .split(&mut buf.objects, &buf.drill_central, &params)
-        && buf.objects.len() >= cfg.min_points
+}
+
+/// Whether a fallback that removed points left enough of the drill's cloud to fit again.
+fn enough_left(cfg: &RobustConfig, buf: &RobustBuffers) -> bool {
+    buf.objects.len() >= cfg.min_points
 }
 
 fn merge_cells(cfg: &RobustConfig) -> i32 {
@@ -786,6 +832,7 @@ fn evidence(
     support: &Support,
     drill: &[PlanePt],
     drill_points: usize,
+    cloud_reshaped: bool,
     fit: &PartFit,
     grasp: &Grasp,
 ) -> Evidence {
@@ -811,7 +858,7 @@ fn evidence(
             fit.axis.xy().try_normalize(1e-9).unwrap_or_else(Vector2::x),
             cfg.axis_strip_half_width_m,
         ),
-        cloud_reshaped: false,
+        cloud_reshaped,
     }
 }
 

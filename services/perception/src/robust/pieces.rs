@@ -63,9 +63,16 @@ impl Pieces {
         self.low[l]
     }
 
-    /// Marks `best` and the pieces lifted above `floating_m` within `merge_cells` of its
-    /// footprint as kept; returns how many points the other pieces hold.
-    pub fn keep_around(&mut self, best: usize, floating_m: f32, merge_cells: i32) -> usize {
+    /// Marks `best`, `also` (if any) and the pieces lifted above `floating_m` within
+    /// `merge_cells` of `best`'s footprint as kept; returns how many points the other
+    /// pieces hold.
+    pub fn keep_around(
+        &mut self,
+        best: usize,
+        also: Option<usize>,
+        floating_m: f32,
+        merge_cells: i32,
+    ) -> usize {
         let main = self.extent[best];
         let mut gone = 0;
         for l in 0..self.sizes.len() {
@@ -74,7 +81,8 @@ impl Pieces {
                 .max(main[0] - e[2])
                 .max(e[1] - main[3])
                 .max(main[1] - e[3]);
-            self.keep[l] = l == best || (self.low[l] > floating_m && gap <= merge_cells);
+            self.keep[l] =
+                l == best || also == Some(l) || (self.low[l] > floating_m && gap <= merge_cells);
             if !self.keep[l] {
                 gone += self.sizes[l] as usize;
             }
@@ -95,13 +103,6 @@ impl Pieces {
     /// Number of pieces.
     pub fn len(&self) -> usize {
         self.sizes.len()
-    }
-
-    /// Also keeps piece `l` (after [`Self::keep_around`]); returns how many points it holds.
-    pub fn keep_also(&mut self, l: usize) -> usize {
-        let was = self.keep[l];
-        self.keep[l] = true;
-        if was { 0 } else { self.sizes[l] as usize }
     }
 
     /// Whether piece `l` was kept by the last [`Self::keep_around`].

@@ -90,7 +90,7 @@ impl Segmenter {
             self.kept_central.clear();
             return 0;
         };
-        self.pieces.keep_around(best, floating_m, merge_cells);
+        self.pieces.keep_around(best, None, floating_m, merge_cells);
         let mut k = 0;
         self.kept_central.clear();
         for i in 0..points.len() {

@@ -38,8 +38,25 @@ pub(crate) struct TouchSplit {
     pieces: Pieces,
     /// Per piece: its points under a lifted body's footprint ([`Self::foot_under`]).
     under: Vec<u32>,
-    /// Whether the last split kept the piece under a lifted body.
-    lifted: bool,
+}
+
+/// What [`TouchSplit::split`] took off the drill's component.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Removed {
+    /// Nothing: one piece, too small a share apart, or a lifted drill piece with nothing
+    /// under it (or not allowed to keep it).
+    Nothing,
+    /// The pieces standing on the floor apart from the drill's.
+    Apart,
+    /// The pieces around a lifted body, the one under it kept as its battery.
+    AroundLiftedBody,
+}
+
+impl Removed {
+    /// Whether any point went.
+    pub fn any(self) -> bool {
+        self != Removed::Nothing
+    }
 }
 
 const OCCUPIED: u32 = u32::MAX - 1;
@@ -74,18 +91,20 @@ impl TouchSplit {
             stack: Vec::with_capacity(max_points),
             pieces: Pieces::with_capacity(max_points),
             under: Vec::with_capacity(max_points),
-            lifted: false,
         }
     }
 
     /// Keeps in `points` only the drill's piece and the lifted pieces near it; `central[i]`
-    /// says whether point i's pixel is in the middle of the box. Returns whether anything
-    /// was removed. Where the drill's piece does not reach the floor (the grip's foot
-    /// hidden: what stands on the floor may be the drill's own), `points` are left as they
-    /// were, unless `lifted_body` and a piece on the floor lies under it: that piece stays
-    /// too.
-    pub fn split(&mut self, points: &mut Vec<PlanePt>, central: &[bool], p: &SplitParams) -> bool {
-        self.lifted = false;
+    /// says whether point i's pixel is in the middle of the box. Returns what was removed.
+    /// Where the drill's piece does not reach the floor (the grip's foot hidden: what stands
+    /// on the floor may be the drill's own), `points` are left as they were, unless
+    /// `lifted_body` and a piece on the floor lies under it: that piece stays too.
+    pub fn split(
+        &mut self,
+        points: &mut Vec<PlanePt>,
+        central: &[bool],
+        p: &SplitParams,
+    ) -> Removed {
         // The grid spans the points' bounds (a standing drill: ~60 x 60 x 50 voxels).
         let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
         for q in points.iter() {
@@ -98,7 +117,7 @@ impl TouchSplit {
         let dim = |a: usize| ((hi[a] - lo[a]) / p.cell_m) as usize + 3;
         let dims = [dim(0), dim(1), dim(2)];
         if points.is_empty() || dims.iter().product::<usize>() > MAX_VOXELS {
-            return false;
+            return Removed::Nothing;
         }
         self.dims = dims;
         self.voxels.clear();
@@ -113,17 +132,16 @@ impl TouchSplit {
         }
         let n = self.label();
         if n < 2 {
-            return false;
+            return Removed::Nothing;
         }
         self.pieces.reset(n);
         for ((&v, &c), q) in self.voxel_of.iter().zip(central).zip(points.iter()) {
-            let l = self.voxels[v as usize] as usize;
-            let v = v as usize;
-            let (x, y) = ((v % dims[0]) as i32, (v / dims[0] % dims[1]) as i32);
-            self.pieces.add(l, c, q.z, x, y);
+            let (x, y) = self.cell_xy(v);
+            self.pieces
+                .add(self.voxels[v as usize] as usize, c, q.z, x, y);
         }
         let Some(best) = self.pieces.best() else {
-            return false;
+            return Removed::Nothing;
         };
         let foot = if self.pieces.low(best) <= p.floating_m {
             None
@@ -132,15 +150,14 @@ impl TouchSplit {
         {
             Some(f)
         } else {
-            return false;
+            return Removed::Nothing;
         };
-        let mut gone = self.pieces.keep_around(best, p.floating_m, p.merge_cells);
-        if let Some(f) = foot {
-            gone -= self.pieces.keep_also(f);
-        }
+        let gone = self
+            .pieces
+            .keep_around(best, foot, p.floating_m, p.merge_cells);
         let before = points.len();
         if gone == 0 || (gone as f32) < p.min_share * before as f32 {
-            return false;
+            return Removed::Nothing;
         }
         let mut k = 0;
         for i in 0..before {
@@ -151,14 +168,18 @@ impl TouchSplit {
             }
         }
         points.truncate(k);
-        self.lifted = foot.is_some() && k < before;
-        k < before
+        match (k < before, foot) {
+            (false, _) => Removed::Nothing,
+            (true, None) => Removed::Apart,
+            (true, Some(_)) => Removed::AroundLiftedBody,
+        }
     }
 
-    /// Whether the last [`Self::split`] removed points around a lifted body, keeping the
-    /// piece under it.
-    pub fn lifted(&self) -> bool {
-        self.lifted
+    /// Footprint cell (lateral, forward) of voxel `v`.
+    #[inline]
+    fn cell_xy(&self, v: u32) -> (i32, i32) {
+        let (v, [gx, gy, _]) = (v as usize, self.dims);
+        ((v % gx) as i32, (v / gx % gy) as i32)
     }
 
     /// The drill's body seen lifted (`best` lowest above `floating_m`: the grip hidden under
@@ -169,12 +190,10 @@ impl TouchSplit {
         let n = self.pieces.len();
         self.under.clear();
         self.under.resize(n, 0);
-        let dims = self.dims;
         for &v in &self.voxel_of {
-            let v = v as usize;
-            let (x, y) = ((v % dims[0]) as i32, (v / dims[0] % dims[1]) as i32);
+            let (x, y) = self.cell_xy(v);
             if x >= e[0] && x <= e[2] && y >= e[1] && y <= e[3] {
-                self.under[self.voxels[v] as usize] += 1;
+                self.under[self.voxels[v as usize] as usize] += 1;
             }
         }
         let (pieces, under) = (&self.pieces, &self.under);
@@ -268,7 +287,11 @@ mod tests {
     fn removes_a_touching_can_and_keeps_a_lifted_piece() {
         let (mut pts, central) = scene();
         let lifted = pts.iter().filter(|p| p.y < 0.99).count();
-        assert!(TouchSplit::new(1000).split(&mut pts, &central, &params()));
+        assert!(
+            TouchSplit::new(1000)
+                .split(&mut pts, &central, &params())
+                .any()
+        );
         assert!(pts.iter().all(|p| p.x < 0.04), "the can is gone");
         assert_eq!(pts.iter().filter(|p| p.y < 0.99).count(), lifted);
         assert_eq!(pts.len(), 200 + lifted);
@@ -282,7 +305,11 @@ mod tests {
             *c = p.y < 0.99;
         }
         let mut kept = pts.clone();
-        assert!(!TouchSplit::new(1000).split(&mut kept, &central, &params()));
+        assert!(
+            !TouchSplit::new(1000)
+                .split(&mut kept, &central, &params())
+                .any()
+        );
         assert_eq!(kept, pts);
     }
 
@@ -309,7 +336,11 @@ mod tests {
         }
         let can = pts.iter().filter(|p| p.x >= 0.15).count();
         let before = pts.len();
-        assert!(TouchSplit::new(1000).split(&mut pts, &central, &params()));
+        assert!(
+            TouchSplit::new(1000)
+                .split(&mut pts, &central, &params())
+                .any()
+        );
         assert!(pts.iter().all(|p| p.x < 0.15), "the can is gone");
         assert_eq!(pts.len(), before - can, "battery and body stay");
     }
@@ -324,13 +355,13 @@ mod tests {
             min_share: share + 0.01,
             ..params()
         };
-        assert!(!TouchSplit::new(1000).split(&mut kept, &central, &p));
+        assert!(!TouchSplit::new(1000).split(&mut kept, &central, &p).any());
         assert_eq!(kept, pts);
         let p = SplitParams {
             min_share: share - 0.01,
             ..params()
         };
-        assert!(TouchSplit::new(1000).split(&mut kept, &central, &p));
+        assert!(TouchSplit::new(1000).split(&mut kept, &central, &p).any());
         assert_eq!(kept.len(), pts.len() - can);
     }
 }
