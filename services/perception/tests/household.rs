@@ -92,29 +92,37 @@ fn a_standing_fit_with_clutter_attached_is_split_too() {
     }
 }
 
+/// Scene `i` estimated and asserted posed within 2 cm / 10 deg.
+fn posed_well(
+    scenes: &graspline_sim::scenario::RandomScenes,
+    i: usize,
+    est: &mut GraspEstimator,
+) -> graspline_perception::GraspEstimate {
+    let (r, truth, floor) = sim_scenes::estimate_scene(scenes, i, est);
+    let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
+    let (error_m, error_deg) = sim_scenes::errors(&g, &truth, &floor);
+    eprintln!(
+        "scene {i}: {:.1} cm, {error_deg:.1} deg off, confidence {:.2}",
+        error_m * 100.0,
+        g.confidence
+    );
+    assert!(error_m <= 0.02 && error_deg <= 10.0, "scene {i}");
+    g
+}
+
 /// Seen from above, the body hides the grip and is a piece of its own, lifted off the
 /// floor, while clutter stands against the battery under it (`touching.rs`): the battery
 /// is the piece under the body and stays, the clutter goes. Scenes 42, 114 and 287 were
 /// refused (`grip_not_narrower`), and without the split still are; they are posed within
-/// 2 cm / 10 deg now.
+/// 2 cm / 10 deg now (at 0.4: seen from more than 44 deg above, their confidence is capped,
+/// `confidence::RESHAPED_MAX_ELEVATION_RAD`; they were at 0.93, 0.73 and 0.92 before it).
 #[test]
 fn a_body_seen_lifted_keeps_its_battery_and_loses_the_clutter() {
     let scenes = sim_scenes::scenes(dev_scenes());
     let mut with = GraspEstimator::new(EstimatorConfig::default());
     let mut without = GraspEstimator::new(without_split());
     for i in [42, 114, 287] {
-        let (r, truth, floor) = sim_scenes::estimate_scene(&scenes, i, &mut with);
-        let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
-        let error_m =
-            metrics::position_error_m(&g.position_m, &nalgebra::Point3::from(truth.position_m));
-        let axis = nalgebra::Vector3::from(truth.chuck_axis);
-        let error_deg = metrics::orientation_error_deg(&g.chuck_axis, &axis, &floor);
-        eprintln!(
-            "scene {i}: {:.1} cm, {error_deg:.1} deg off, confidence {:.2}",
-            error_m * 100.0,
-            g.confidence
-        );
-        assert!(error_m <= 0.02 && error_deg <= 10.0, "scene {i}");
+        posed_well(&scenes, i, &mut with);
         let (r, ..) = sim_scenes::estimate_scene(&scenes, i, &mut without);
         assert!(r.is_err(), "scene {i} posed without the split: {r:?}");
     }
@@ -129,18 +137,7 @@ fn clutter_a_gap_parts_from_the_drill_in_its_slices_goes() {
     let scenes = sim_scenes::scenes(dev_scenes());
     let mut est = GraspEstimator::new(EstimatorConfig::default());
     for i in [180, 314, 478] {
-        let (r, truth, floor) = sim_scenes::estimate_scene(&scenes, i, &mut est);
-        let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
-        let error_m =
-            metrics::position_error_m(&g.position_m, &nalgebra::Point3::from(truth.position_m));
-        let axis = nalgebra::Vector3::from(truth.chuck_axis);
-        let error_deg = metrics::orientation_error_deg(&g.chuck_axis, &axis, &floor);
-        eprintln!(
-            "scene {i}: {:.1} cm, {error_deg:.1} deg off, confidence {:.2}",
-            error_m * 100.0,
-            g.confidence
-        );
-        assert!(error_m <= 0.02 && error_deg <= 10.0, "scene {i}");
+        let g = posed_well(&scenes, i, &mut est);
         assert!(g.confidence >= 0.5, "scene {i}: {}", g.confidence);
     }
 }
@@ -160,11 +157,10 @@ fn a_reshaped_cloud_seen_from_above_is_not_confident() {
     let scenes = sim_scenes::scenes(steep);
     let mut est = GraspEstimator::new(EstimatorConfig::default());
     for i in [18, 277] {
-        let (r, truth, _) = sim_scenes::estimate_scene(&scenes, i, &mut est);
+        let (r, truth, floor) = sim_scenes::estimate_scene(&scenes, i, &mut est);
         let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
         let e = g.evidence.expect("the robust method's evidence");
-        let error_m =
-            metrics::position_error_m(&g.position_m, &nalgebra::Point3::from(truth.position_m));
+        let (error_m, _) = sim_scenes::errors(&g, &truth, &floor);
         eprintln!(
             "scene {i}: {:.1} cm off, {:.0} deg up, confidence {:.2}",
             error_m * 100.0,

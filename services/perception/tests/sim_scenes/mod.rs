@@ -39,6 +39,15 @@ pub fn scenes(opts: scenario::RandomOptions) -> scenario::RandomScenes {
     scenario::RandomScenes::new(opts).expect("random scenes (the mesh drills ship in data/drills)")
 }
 
+/// How far `g` is from `truth`: position (metres) and the chuck direction in the floor
+/// plane (normal `floor`, degrees), the paper's measures.
+pub fn errors(g: &GraspEstimate, truth: &GraspTruth, floor: &Vector3<f64>) -> (f64, f64) {
+    let pos = metrics::position_error_m(&g.position_m, &Point3::from(truth.position_m));
+    let ori =
+        metrics::orientation_error_deg(&g.chuck_axis, &Vector3::from(truth.chuck_axis), floor);
+    (pos, ori)
+}
+
 /// How many of the first `n` scenes are posed within 2 cm / 10 deg.
 pub fn good_of(opts: scenario::RandomOptions, n: usize, cfg: EstimatorConfig) -> usize {
     let scenes = scenes(opts);
@@ -46,12 +55,7 @@ pub fn good_of(opts: scenario::RandomOptions, n: usize, cfg: EstimatorConfig) ->
     let mut good = 0;
     for i in 0..n {
         if let (Ok(g), truth, floor) = estimate_scene(&scenes, i, &mut est) {
-            let pos = metrics::position_error_m(&g.position_m, &Point3::from(truth.position_m));
-            let ori = metrics::orientation_error_deg(
-                &g.chuck_axis,
-                &Vector3::from(truth.chuck_axis),
-                &floor,
-            );
+            let (pos, ori) = errors(&g, &truth, &floor);
             good += usize::from(pos <= 0.02 && ori <= 10.0);
         }
     }
@@ -72,12 +76,7 @@ pub fn confident_of(
         if let (Ok(g), truth, floor) = estimate_scene(&scenes, i, &mut est)
             && g.confidence >= 0.5
         {
-            let pos = metrics::position_error_m(&g.position_m, &Point3::from(truth.position_m));
-            let ori = metrics::orientation_error_deg(
-                &g.chuck_axis,
-                &Vector3::from(truth.chuck_axis),
-                &floor,
-            );
+            let (pos, ori) = errors(&g, &truth, &floor);
             confident += 1;
             gross += usize::from(pos > 0.05 || ori > 20.0);
         }
