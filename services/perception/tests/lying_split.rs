@@ -3,11 +3,14 @@
 //! part kept alone shows no grip band. The pieces beside it are joined, and the fit on
 //! them is kept only where they lie as a hidden part would; failing that, the drill is
 //! read as two strips with the grip hidden between them.
+mod sim_scenes;
 mod support;
 
 use graspline_perception::{
-    DepthImage, EstimateError, EstimatorConfig, GraspEstimate, GraspEstimator, Posture, metrics,
+    DepthImage, EstimateError, EstimatorConfig, FitPath, GraspEstimate, GraspEstimator, Posture,
+    metrics,
 };
+use graspline_sim::scenario::RandomOptions;
 use support::raycast::{DrillSpec, Frame, Scene, render};
 
 fn low(drill: DrillSpec, h: f64, dist: f64, yaw: f64) -> Frame {
@@ -82,6 +85,36 @@ fn joined_grip_on_the_far_part_is_refused() {
             placed += 1;
         }
     }
-    // Two of them show body and battery as two clean strips (17-19 mm, under 2 deg).
-    assert_eq!(placed, 2, "frames placed with the grip hidden");
+    // Two of them show body and battery as two clean strips (17-19 mm, under 2 deg); a
+    // third, whose body reaches as far from the battery both ways, is told by its narrower
+    // chuck (4 mm, 0.5 deg, at a confidence under the arm's threshold).
+    assert_eq!(placed, 3, "frames placed with the grip hidden");
+}
+
+/// Development `--lying 1` seed 0 scenes 106, 262 and 306 (types B, A and B, seen from 22,
+/// 28 and 44 deg above, the grip hidden between body and battery): the body reaches
+/// as far from the battery both ways, so both chuck signs agreed with themselves and the
+/// frames were refused (`hidden_grip_no_chuck_end`). The chuck, narrower across than the
+/// housing's back, tells them now: 0.9, 0.6 and 1.2 cm and 3, 1 and 2 deg off (at 0.47,
+/// 0.40 and 0.24: a tie broken is not acted on unless the rest of the evidence is strong).
+#[test]
+fn a_hidden_grip_s_tie_is_broken_by_the_narrower_chuck() {
+    let scenes = sim_scenes::scenes(RandomOptions {
+        seed: 0,
+        lying_probability: 1.0,
+        ..Default::default()
+    });
+    let mut est = GraspEstimator::new(EstimatorConfig::default());
+    for i in [106, 262, 306] {
+        let (r, truth, floor) = sim_scenes::estimate_scene(&scenes, i, &mut est);
+        let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
+        let (error_m, error_deg) = sim_scenes::errors(&g, &truth, &floor);
+        assert!(
+            error_m <= 0.02 && error_deg <= 10.0,
+            "scene {i}: {:.1} cm, {error_deg:.1} deg",
+            error_m * 100.0
+        );
+        let path = g.evidence.map(|e| e.path);
+        assert_eq!(path, Some(FitPath::LyingHiddenGrip), "scene {i}");
+    }
 }

@@ -5,13 +5,16 @@
 //! two parallel strips, body and battery, with a gap where the grip is, empty or holding
 //! a few of its points. Across the strips that gap is widest; the body is the longer
 //! strip. The grip is not measured, so its centre is placed from the battery, which it
-//! meets a fixed distance behind the battery's middle on every drill we know.
+//! meets a fixed distance behind the battery's middle on every drill we know. Which way is
+//! behind is the chuck sign's question: where the body reaches as far from the battery
+//! both ways, the end that is narrower across (the chuck) answers it
+//! ([`super::lying_sign::narrower_end`]).
 
 use nalgebra::{Vector2, Vector3};
 
 use super::axis::CameraGeometry;
 use super::lying::{body_support, fill_across, refined_on_body, rel};
-use super::lying_sign::chuck_sign;
+use super::lying_sign::{chuck_sign, narrower_end, tie_margin};
 use super::profile::{MAX_SLICES, Profile};
 use super::tuning::{
     BODY_OVER_BATTERY, CONTRAST, GAP_COARSE_STEP_DEG, GAP_COARSE_STEPS, GAP_FINE_STEP_DEG,
@@ -143,8 +146,12 @@ pub(crate) fn fit(
         }
     }
     // Both signs can agree with themselves: the body then reaches as far from the
-    // battery's middle both ways, and the reach cannot tell.
-    if consistent != 1 {
+    // battery's middle both ways, and the reach cannot tell; a chuck clearly narrower than
+    // the housing's back can, at a margin that leaves the pose below the arm's threshold
+    // unless the rest of the evidence is strong.
+    if consistent == 2 {
+        chosen = narrower_end(body, d).map(|(dir, ratio)| (dir, tie_margin(ratio)));
+    } else if consistent != 1 {
         chosen = None;
     }
     let (dir, margin) = chosen.ok_or(EstimateError::OrientationUndetermined {
@@ -259,6 +266,12 @@ mod tests {
     /// strip 12 cm long whose middle is 2.2 cm ahead of the grip; the grip between them is
     /// hidden, leaving a 9 cm gap.
     fn strips(battery_m: f32) -> Vec<PlanePt> {
+        strips_with(battery_m, -0.07, 0.15, 0.06)
+    }
+
+    /// As [`strips`], the body from `back_m` to `front_m` along x, its last 5 cm ahead
+    /// `chuck_across_m` across instead of 6 cm.
+    fn strips_with(battery_m: f32, back_m: f32, front_m: f32, chuck_across_m: f32) -> Vec<PlanePt> {
         let mut pts = Vec::new();
         let mut grid = |x0: f32, x1: f32, y0: f32, y1: f32, z: f32| {
             let mut x = x0;
@@ -271,7 +284,10 @@ mod tests {
                 x += 0.004;
             }
         };
-        grid(-0.07, 0.15, 0.60, 0.66, 0.06);
+        let chuck_from = front_m - 0.05;
+        grid(back_m, chuck_from, 0.60, 0.66, 0.06);
+        let (y0, y1) = (0.63 - 0.5 * chuck_across_m, 0.63 + 0.5 * chuck_across_m);
+        grid(chuck_from + 0.004, front_m, y0, y1, 0.06);
         let half = 0.5 * battery_m;
         grid(0.022 - half, 0.022 + half, 0.75, 0.83, 0.08);
         pts
@@ -286,10 +302,13 @@ mod tests {
     }
 
     fn fit_strips(battery_m: f32) -> Result<PartFit, EstimateError> {
+        fit_points(&strips(battery_m))
+    }
+
+    fn fit_points(pts: &[PlanePt]) -> Result<PartFit, EstimateError> {
         let (mut profile, mut body, mut scratch) = (Profile::new(), Vec::new(), Vec::new());
-        let pts = strips(battery_m);
         fit(
-            &pts,
+            pts,
             0.005,
             &mut profile,
             &mut body,
@@ -310,6 +329,23 @@ mod tests {
             "half the battery: {:?}",
             f.grip
         );
+    }
+
+    #[test]
+    fn a_body_reaching_as_far_both_ways_is_told_by_its_narrower_chuck() {
+        // The body's ends 14 cm from the battery's middle both ways: either sign places a
+        // grip from which its own end reaches furthest, so the reach cannot tell.
+        let pts = strips_with(0.12, 0.022 - 0.14, 0.022 + 0.14, 0.06);
+        let r = fit_points(&pts);
+        assert!(
+            matches!(r, Err(EstimateError::OrientationUndetermined { .. })),
+            "{r:?}"
+        );
+        // With a chuck 3.2 cm across the narrower end decides, at a reduced margin.
+        let pts = strips_with(0.12, 0.022 - 0.14, 0.022 + 0.14, 0.032);
+        let f = fit_points(&pts).unwrap();
+        assert!(f.axis.x > 0.99, "chuck toward +x: {:?}", f.axis);
+        assert!(f.sign_margin < 0.5, "{}", f.sign_margin);
     }
 
     #[test]

@@ -6,15 +6,17 @@
 //! behind the body (the chuck is lower than the housing's top), so its reach is only a
 //! lower bound; the near end is always in view and its reach alone says what it is. A side
 //! handle, where there is one, stands up ahead of the grip and marks the chuck's side
-//! whatever the view.
+//! whatever the view. Seen from above, the chuck is also narrower across than the
+//! housing's back; a weaker cue, kept for the ties the reach leaves in the hidden-grip fit.
 
 use nalgebra::Vector2;
 
 use super::PlanePt;
 use super::axis::ReachHist;
 use super::tuning::{
-    ALONG_VIEW, END_M, FULL_MARGIN_NEAR_M, FULL_MARGIN_REACH_M, MIN_BODY_M, MIN_THICKNESS_M,
-    NEAR_CHUCK_MIN_M, REACH_MARGIN_M, TALL_END,
+    ALONG_VIEW, END_M, FULL_MARGIN_NEAR_M, FULL_MARGIN_REACH_M, MIN_BODY_M, MIN_END_POINTS,
+    MIN_THICKNESS_M, NARROW_END_RATIO, NARROW_END_WINDOW_M, NEAR_CHUCK_MIN_M, REACH_MARGIN_M,
+    TALL_END,
 };
 
 /// What the body shows at one end.
@@ -75,6 +77,55 @@ pub(crate) fn chuck_sign(
         }
     };
     Some((if positive { d } else { -d }, margin.min(1.0)))
+}
+
+/// The end of the body that is narrower across the chuck direction, as `d` or `-d`, and how
+/// many times narrower; `None` where neither end is clearly narrower.
+///
+/// Seen from above, a lying drill's body is as wide across as its motor housing is deep
+/// (5-7 cm) up to the housing's back, and as wide as the chuck (3-4.5 cm) over the chuck's
+/// length. The very ends are no measure (a rounded back narrows to its apex within a
+/// centimetre or two), so each end is measured `NARROW_END_WINDOW_M` in from its edge.
+/// Where the reach cannot tell the ends apart, this can; it is a weaker cue than the
+/// reach (measured the same way on the bodies of the plain lying fit's poses, development
+/// `--lying 1` seed 0, labelled boxes: of the ends differing by more than
+/// `NARROW_END_RATIO`, the narrower was the chuck 124 times in 130; the height extent of
+/// the same windows, 93 in 152), so it only breaks ties.
+pub(crate) fn narrower_end(body: &[PlanePt], d: Vector2<f64>) -> Option<(Vector2<f64>, f64)> {
+    let c = super::centroid_xy(body);
+    let t_of = |p: &PlanePt| (p.x as f64 - c.x) * d.x + (p.y as f64 - c.y) * d.y;
+    let u_of = |p: &PlanePt| (p.y as f64 - c.y) * d.x - (p.x as f64 - c.x) * d.y;
+    let mut hist = ReachHist::default();
+    for p in body {
+        hist.add(t_of(p));
+    }
+    let (t_pos, t_neg) = hist.edges()?;
+    let (near, far) = NARROW_END_WINDOW_M;
+    let width = |from: f64, to: f64| {
+        let (mut lo, mut hi, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0usize);
+        for p in body.iter().filter(|p| (from..=to).contains(&t_of(p))) {
+            let u = u_of(p);
+            lo = lo.min(u);
+            hi = hi.max(u);
+            n += 1;
+        }
+        (n >= MIN_END_POINTS).then_some(hi - lo)
+    };
+    let w_pos = width(t_pos - far, t_pos - near)?;
+    let w_neg = width(t_neg + near, t_neg + far)?;
+    let (narrow, wide, dir) = if w_pos < w_neg {
+        (w_pos, w_neg, d)
+    } else {
+        (w_neg, w_pos, -d)
+    };
+    let ratio = wide / narrow.max(1e-3);
+    (ratio > NARROW_END_RATIO).then_some((dir, ratio))
+}
+
+/// The sign margin of a tie the reach left and [`narrower_end`] broke with `ratio`: nil
+/// (so capped below the arm's threshold) at `NARROW_END_RATIO`, full at twice it.
+pub(crate) fn tie_margin(ratio: f64) -> f64 {
+    ((ratio - NARROW_END_RATIO) / NARROW_END_RATIO).clamp(0.0, 1.0)
 }
 
 /// Reach and end thickness of the body toward +d and -d from the grip.
@@ -140,6 +191,40 @@ mod tests {
             let (s, _) = chuck_sign(&pts, Vector2::zeros(), d, Vector2::y(), 0.08).unwrap();
             assert!(s.x > 0.9, "{s:?}");
         }
+    }
+
+    /// A body seen from above along x, from `back_m` behind to `front_m` ahead of x = 0:
+    /// 6 cm across, narrowing to `chuck_across_m` over its last 5 cm ahead.
+    fn footprint(back_m: f32, front_m: f32, chuck_across_m: f32) -> Vec<PlanePt> {
+        let mut pts = Vec::new();
+        let mut x = -back_m;
+        while x <= front_m {
+            let half = if x > front_m - 0.05 {
+                0.5 * chuck_across_m
+            } else {
+                0.03
+            };
+            let mut y = -half;
+            while y <= half {
+                pts.push(PlanePt::new(x, y, 0.06));
+                y += 0.004;
+            }
+            x += 0.004;
+        }
+        pts
+    }
+
+    #[test]
+    fn the_narrower_end_is_the_chuck_and_bodies_alike_at_both_ends_say_nothing() {
+        let pts = footprint(0.1, 0.1, 0.032);
+        for d in [Vector2::x(), -Vector2::x()] {
+            let (dir, ratio) = narrower_end(&pts, d).unwrap();
+            assert!(dir.x > 0.99, "{dir:?}");
+            assert!(ratio > 1.6, "{ratio}");
+        }
+        assert!(narrower_end(&footprint(0.1, 0.1, 0.06), Vector2::x()).is_none());
+        // A chuck hardly narrower than the housing is no cue.
+        assert!(narrower_end(&footprint(0.1, 0.1, 0.045), Vector2::x()).is_none());
     }
 
     #[test]

@@ -632,5 +632,17 @@ pub(crate) const TALL_END: f64 = 1.3;
 /// object), and even with its far end hidden a drill shows more.
 pub(crate) const MIN_BODY_M: f64 = 0.14;
 
+/// The window, in from each end of a lying drill's body along the chuck, over which
+/// [`super::lying_sign::narrower_end`] measures the body's width across (metres from the
+/// end: the rounded back's apex lies in the first 2 cm, the chuck is 4-6 cm long), the
+/// points it needs there, and how many times wider the wider end must be. The ratio was
+/// read on development `--lying 1` seed 0 (labelled boxes, the plain lying fit's poses):
+/// at 1.4 the narrower end was the chuck 174 times in 184, at 1.6 124 in 130, at 2.0 66 in
+/// 69. A tie broken at the ratio gets a nil sign margin (capped below the arm's threshold),
+/// at twice it a full one ([`super::lying_sign::tie_margin`]).
+pub(crate) const NARROW_END_WINDOW_M: (f64, f64) = (0.02, 0.05);
+pub(crate) const MIN_END_POINTS: usize = 5;
+pub(crate) const NARROW_END_RATIO: f64 = 1.6;
+
 /// |cos| of the angle between the view and the axis above which the far end may hide.
 pub(crate) const ALONG_VIEW: f64 = 0.5;
