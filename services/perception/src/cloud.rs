@@ -83,6 +83,14 @@ pub(crate) fn clip_box(b: &PixelBox, k: &CameraIntrinsics) -> Result<PixelRect, 
 }
 
 /// Pixel stride so that a rectangle of `area` pixels yields about `target` samples.
+///
+/// The step is 4x in samples where the stride goes from 1 to 2 (a box of 10,001 pixels
+/// gets a quarter of the samples of one of 10,000), so the box-shift check
+/// (`stability.rs`) caps many poses whose box lies near that area. Strides of n by n - 1
+/// (2x steps) were tried: on the held-out random set 4,772 -> 4,797 posed and 4,350 ->
+/// 4,436 at confidence >= 0.5, but 12 -> 16 of them more than 5 cm or 20 deg off (the caps
+/// the step caused had also held back wrong poses), so the square grid stays until a check
+/// of its own catches those.
 pub(crate) fn stride_for(area: usize, target: usize) -> usize {
     if target == 0 || area <= target {
         return 1;
