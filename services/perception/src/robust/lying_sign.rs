@@ -87,10 +87,10 @@ pub(crate) fn chuck_sign(
 /// length. The very ends are no measure (a rounded back narrows to its apex within a
 /// centimetre or two), so each end is measured `NARROW_END_WINDOW_M` in from its edge.
 /// Where the reach cannot tell the ends apart, this can; it is a weaker cue than the
-/// reach (measured the same way on the bodies of the plain lying fit's poses, development
-/// `--lying 1` seed 0, labelled boxes: of the ends differing by more than
-/// `NARROW_END_RATIO`, the narrower was the chuck 124 times in 130; the height extent of
-/// the same windows, 93 in 152), so it only breaks ties.
+/// reach (measured in the same windows, ends taken from the grip, on the bodies of the
+/// plain lying fit's poses of development `--lying 1` seed 0, labelled boxes: of the ends
+/// differing by more than `NARROW_END_RATIO`, the narrower was the chuck 124 times in 130;
+/// the height extent of the same windows, 93 in 152), so it only breaks ties.
 pub(crate) fn narrower_end(body: &[PlanePt], d: Vector2<f64>) -> Option<(Vector2<f64>, f64)> {
     let c = super::centroid_xy(body);
     let t_of = |p: &PlanePt| (p.x as f64 - c.x) * d.x + (p.y as f64 - c.y) * d.y;
