@@ -151,8 +151,6 @@ pub(crate) fn fit(
     // unless the rest of the evidence is strong.
     if consistent == 2 {
         chosen = narrower_end(body, d).map(|(dir, ratio)| (dir, tie_margin(ratio)));
-    } else if consistent != 1 {
-        chosen = None;
     }
     let (dir, margin) = chosen.ok_or(EstimateError::OrientationUndetermined {
         rule: Refusal::HiddenGripNoChuckEnd,

@@ -95,20 +95,10 @@ pub(crate) fn narrower_end(body: &[PlanePt], d: Vector2<f64>) -> Option<(Vector2
     let c = super::centroid_xy(body);
     let t_of = |p: &PlanePt| (p.x as f64 - c.x) * d.x + (p.y as f64 - c.y) * d.y;
     let u_of = |p: &PlanePt| (p.y as f64 - c.y) * d.x - (p.x as f64 - c.x) * d.y;
-    let mut hist = ReachHist::default();
-    for p in body {
-        hist.add(t_of(p));
-    }
-    let (t_pos, t_neg) = hist.edges()?;
+    let (t_pos, t_neg) = edges_along(body, &t_of)?;
     let (near, far) = NARROW_END_WINDOW_M;
     let width = |from: f64, to: f64| {
-        let (mut lo, mut hi, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0usize);
-        for p in body.iter().filter(|p| (from..=to).contains(&t_of(p))) {
-            let u = u_of(p);
-            lo = lo.min(u);
-            hi = hi.max(u);
-            n += 1;
-        }
+        let (lo, hi, n) = extent_in(body, &t_of, from, to, u_of);
         (n >= MIN_END_POINTS).then_some(hi - lo)
     };
     let w_pos = width(t_pos - far, t_pos - near)?;
@@ -136,18 +126,11 @@ fn ends(
     thickness_m: f32,
 ) -> Option<(End, End)> {
     let t_of = |p: &PlanePt| (p.x as f64 - g.x) * d.x + (p.y as f64 - g.y) * d.y;
-    let mut hist = ReachHist::default();
-    for p in body {
-        hist.add(t_of(p));
-    }
-    let (e_pos, e_neg) = hist.edges()?;
+    let (e_pos, e_neg) = edges_along(body, &t_of)?;
     let thickness = |from: f64, to: f64| {
-        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-        for p in body.iter().filter(|p| (from..=to).contains(&t_of(p))) {
-            lo = lo.min(p.z);
-            hi = hi.max(p.z);
-        }
-        ((hi - lo) / thickness_m).max(0.0) as f64
+        // Heights are f32: the extent is taken in f32, as they are.
+        let (lo, hi, _) = extent_in(body, &t_of, from, to, |p| p.z as f64);
+        ((hi as f32 - lo as f32) / thickness_m).max(0.0) as f64
     };
     Some((
         End {
@@ -159,6 +142,35 @@ fn ends(
             thickness: thickness(e_neg, e_neg + END_M),
         },
     ))
+}
+
+/// The body's outer edges along `t_of` (highest, then lowest; [`ReachHist::edges`], so
+/// that a stray point does not set them).
+fn edges_along(body: &[PlanePt], t_of: &impl Fn(&PlanePt) -> f64) -> Option<(f64, f64)> {
+    let mut hist = ReachHist::default();
+    for p in body {
+        hist.add(t_of(p));
+    }
+    hist.edges()
+}
+
+/// Lowest and highest `value` of the body's points whose `t_of` lies in `from..=to`, and
+/// how many there are (infinities when none).
+fn extent_in(
+    body: &[PlanePt],
+    t_of: &impl Fn(&PlanePt) -> f64,
+    from: f64,
+    to: f64,
+    value: impl Fn(&PlanePt) -> f64,
+) -> (f64, f64, usize) {
+    let (mut lo, mut hi, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0);
+    for p in body.iter().filter(|p| (from..=to).contains(&t_of(p))) {
+        let v = value(p);
+        lo = lo.min(v);
+        hi = hi.max(v);
+        n += 1;
+    }
+    (lo, hi, n)
 }
 
 #[cfg(test)]

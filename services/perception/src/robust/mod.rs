@@ -208,18 +208,10 @@ pub(crate) fn estimate(
         {
             match fit(buf) {
                 Ok(apart) => Fitted::on(apart, buf, false),
-                Err(_) => Fitted {
-                    parts,
-                    cloud_points: n_found,
-                    reshaped: false,
-                },
+                Err(_) => Fitted::in_view(parts, n_found),
             }
         }
-        Ok(parts) => Fitted {
-            parts,
-            cloud_points: n_found,
-            reshaped: false,
-        },
+        Ok(parts) => Fitted::in_view(parts, n_found),
         Err(e) => refit(cfg, buf, e, fit, |buf: &mut RobustBuffers| {
             hidden_grip(cfg, buf, depth, &support, samples.stride)
         })?,
@@ -237,6 +229,15 @@ struct Fitted {
 }
 
 impl Fitted {
+    /// `parts` fitted on the drill's cloud as found, of `cloud_points` points.
+    fn in_view(parts: Parts, cloud_points: usize) -> Self {
+        Self {
+            parts,
+            cloud_points,
+            reshaped: false,
+        }
+    }
+
     /// `parts` fitted on the cloud now in `buf.objects`.
     fn on(parts: Parts, buf: &RobustBuffers, reshaped: bool) -> Self {
         Self {
