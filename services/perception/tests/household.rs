@@ -92,24 +92,6 @@ fn a_standing_fit_with_clutter_attached_is_split_too() {
     }
 }
 
-/// Scene `i` estimated and asserted posed within 2 cm / 10 deg.
-fn posed_well(
-    scenes: &graspline_sim::scenario::RandomScenes,
-    i: usize,
-    est: &mut GraspEstimator,
-) -> graspline_perception::GraspEstimate {
-    let (r, truth, floor) = sim_scenes::estimate_scene(scenes, i, est);
-    let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
-    let (error_m, error_deg) = sim_scenes::errors(&g, &truth, &floor);
-    eprintln!(
-        "scene {i}: {:.1} cm, {error_deg:.1} deg off, confidence {:.2}",
-        error_m * 100.0,
-        g.confidence
-    );
-    assert!(error_m <= 0.02 && error_deg <= 10.0, "scene {i}");
-    g
-}
-
 /// Seen from above, the body hides the grip and is a piece of its own, lifted off the
 /// floor, while clutter stands against the battery under it (`touching.rs`): the battery
 /// is the piece under the body and stays, the clutter goes. Scenes 42, 114 and 287 were
@@ -122,7 +104,7 @@ fn a_body_seen_lifted_keeps_its_battery_and_loses_the_clutter() {
     let mut with = GraspEstimator::new(EstimatorConfig::default());
     let mut without = GraspEstimator::new(without_split());
     for i in [42, 114, 287] {
-        posed_well(&scenes, i, &mut with);
+        sim_scenes::posed_well(&scenes, i, &mut with);
         let (r, ..) = sim_scenes::estimate_scene(&scenes, i, &mut without);
         assert!(r.is_err(), "scene {i} posed without the split: {r:?}");
     }
@@ -137,7 +119,7 @@ fn clutter_a_gap_parts_from_the_drill_in_its_slices_goes() {
     let scenes = sim_scenes::scenes(dev_scenes());
     let mut est = GraspEstimator::new(EstimatorConfig::default());
     for i in [180, 314, 478] {
-        let g = posed_well(&scenes, i, &mut est);
+        let g = sim_scenes::posed_well(&scenes, i, &mut est);
         assert!(g.confidence >= 0.5, "scene {i}: {}", g.confidence);
     }
 }

@@ -106,14 +106,7 @@ fn a_hidden_grip_s_tie_is_broken_by_the_narrower_chuck() {
     });
     let mut est = GraspEstimator::new(EstimatorConfig::default());
     for i in [106, 262, 306] {
-        let (r, truth, floor) = sim_scenes::estimate_scene(&scenes, i, &mut est);
-        let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
-        let (error_m, error_deg) = sim_scenes::errors(&g, &truth, &floor);
-        assert!(
-            error_m <= 0.02 && error_deg <= 10.0,
-            "scene {i}: {:.1} cm, {error_deg:.1} deg",
-            error_m * 100.0
-        );
+        let g = sim_scenes::posed_well(&scenes, i, &mut est);
         let path = g.evidence.map(|e| e.path);
         assert_eq!(path, Some(FitPath::LyingHiddenGrip), "scene {i}");
     }

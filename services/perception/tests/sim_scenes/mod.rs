@@ -35,6 +35,24 @@ pub fn estimate_scene(
     (r, truth, Vector3::from(f.truth.floor_normal))
 }
 
+/// Scene `i` estimated and asserted posed within 2 cm / 10 deg.
+pub fn posed_well(
+    scenes: &scenario::RandomScenes,
+    i: usize,
+    est: &mut GraspEstimator,
+) -> GraspEstimate {
+    let (r, truth, floor) = estimate_scene(scenes, i, est);
+    let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
+    let (error_m, error_deg) = errors(&g, &truth, &floor);
+    eprintln!(
+        "scene {i}: {:.1} cm, {error_deg:.1} deg off, confidence {:.2}",
+        error_m * 100.0,
+        g.confidence
+    );
+    assert!(error_m <= 0.02 && error_deg <= 10.0, "scene {i}");
+    g
+}
+
 pub fn scenes(opts: scenario::RandomOptions) -> scenario::RandomScenes {
     scenario::RandomScenes::new(opts).expect("random scenes (the mesh drills ship in data/drills)")
 }
