@@ -167,6 +167,7 @@ mod tests {
             view_elevation_rad: 0.3,
             chuck_reach_m: 0.15,
             cloud_reshaped: false,
+            grown_box_px: None,
         }
     }
 

@@ -133,6 +133,10 @@ pub struct RobustConfig {
     /// 62.8 -> 72.0 % posed, 171 -> 192 poses at confidence >= 0.5; the second, see the
     /// README. False is the method without either.
     pub split_touching: bool,
+    /// A box that clips the drill (`robust/grow.rs`): where every fit in the box refused,
+    /// fit again in the box grown to the object in its middle. Poses made in the box as
+    /// given are unchanged. False is the method without it.
+    pub grow_box: bool,
     /// The floor band reaches this fraction of the box height below the box ...
     pub band_below_frac: f64,
     /// ... and this fraction of the box width to either side.
@@ -220,6 +224,7 @@ impl Default for RobustConfig {
             edge_jump_rel: 0.05,
             box_shift_px: 4.0,
             box_shift_parallel: true,
+            grow_box: true,
             split_touching: true,
             band_below_frac: 0.5,
             band_side_frac: 0.3,

@@ -167,6 +167,11 @@ pub struct Evidence {
     /// ([`crate::confidence`]).
     #[serde(default)]
     pub cloud_reshaped: bool,
+    /// The box the pose was fitted in, `[u0, v0, u1, v1)` pixels, where the box as given
+    /// clipped the drill and every fit in it refused (`RobustConfig::grow_box`); `None`
+    /// when the pose was fitted in the box as given.
+    #[serde(default)]
+    pub grown_box_px: Option<[u32; 4]>,
 }
 
 impl Evidence {
@@ -287,10 +292,17 @@ impl GraspEstimator {
         };
         let trace = match self.cfg.method {
             Method::Robust => {
-                // The box-shift check left its last estimate in the buffers: redo the main one.
-                if self.cfg.robust.box_shift_px > 0.0 && result.is_ok() {
-                    let _ = robust::estimate(&self.cfg.robust, &mut self.robust, depth, &rect);
-                }
+                // The box-shift check and the grown box leave other estimates in the
+                // buffers: redo the one in the box the result was fitted in (a refusal's is
+                // the box as given).
+                let grown = result.as_ref().ok().and_then(|g| g.evidence?.grown_box_px);
+                let rect = grown.map_or(rect, |[u0, v0, u1, v1]| cloud::PixelRect {
+                    u0: u0 as usize,
+                    v0: v0 as usize,
+                    u1: u1 as usize,
+                    v1: v1 as usize,
+                });
+                let _ = robust::estimate_in(&self.cfg.robust, &mut self.robust, depth, &rect);
                 robust::trace::trace(&self.cfg.robust, &mut self.robust, depth, &rect, &result)
             }
             Method::Paper => {

@@ -136,7 +136,7 @@ impl ShiftWorker {
                             intrinsics: &*job.intrinsics,
                         }
                     };
-                    let answer = robust::estimate(&cfg, &mut buf, &depth, &job.rect)
+                    let answer = robust::estimate_in(&cfg, &mut buf, &depth, &job.rect)
                         .ok()
                         .map(|g| (g.position_m, g.chuck_axis));
                     mb.put(Slot::Answer(answer));

@@ -63,6 +63,18 @@ pub struct EvalArgs {
     /// Another set of box moves (repeat a small set of frames under several).
     #[arg(long, default_value_t = 0)]
     pub box_jitter_seed: u64,
+    /// Cut one side of every box (the side drawn per frame, from the jitter seed) by this
+    /// fraction of the box's size across it, before any jitter: a detector's box that clips
+    /// the drill, as on real frames.
+    #[arg(long, default_value_t = 0.0, value_parser = cut_fraction)]
+    pub box_cut_frac: f32,
+}
+
+fn cut_fraction(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if (0.0..0.9).contains(&v) => Ok(v),
+        _ => Err(format!("{s:?} is not a fraction in [0, 0.9)")),
+    }
 }
 
 fn non_negative_px(s: &str) -> Result<f32, String> {
@@ -86,10 +98,13 @@ fn mix(mut x: u64) -> u64 {
 pub struct BoxJitter {
     pub px: f32,
     pub seed: u64,
+    /// Fraction of the box cut off one side (`EvalArgs::box_cut_frac`).
+    pub cut_frac: f32,
 }
 
 impl BoxJitter {
     pub fn apply(&self, b: [f32; 4], frame: usize) -> [f32; 4] {
+        let b = self.cut(b, frame);
         if self.px <= 0.0 {
             return b;
         }
@@ -101,6 +116,25 @@ impl BoxJitter {
             let unit = (x >> 11) as f64 / (1u64 << 53) as f64; // [0, 1)
             b[i] + self.px * (2.0 * unit as f32 - 1.0)
         })
+    }
+}
+
+impl BoxJitter {
+    /// `b` with the side drawn for `frame` (0 left, 1 top, 2 right, 3 bottom) moved in by
+    /// `cut_frac` of the box's size across it.
+    fn cut(&self, mut b: [f32; 4], frame: usize) -> [f32; 4] {
+        if self.cut_frac <= 0.0 {
+            return b;
+        }
+        let side = (mix(self.seed ^ mix(frame as u64) ^ 0xC07) % 4) as usize;
+        let size = if side.is_multiple_of(2) {
+            b[2] - b[0]
+        } else {
+            b[3] - b[1]
+        };
+        let d = self.cut_frac * size;
+        b[side] += if side < 2 { d } else { -d };
+        b
     }
 }
 
@@ -317,6 +351,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let jitter = BoxJitter {
         px: args.box_jitter_px,
         seed: args.box_jitter_seed,
+        cut_frac: args.box_cut_frac,
     };
     if args.frames.is_some() {
         args.scenes.refuse_random_only("a frame directory")?;
@@ -625,8 +660,13 @@ mod tests {
     #[test]
     fn box_jitter_is_bounded_reproducible_and_per_frame() {
         let b = [100.0, 50.0, 200.0, 150.0];
-        assert_eq!(BoxJitter { px: 0.0, seed: 0 }.apply(b, 3), b);
-        let j = BoxJitter { px: 6.0, seed: 0 };
+        let none = BoxJitter {
+            px: 0.0,
+            seed: 0,
+            cut_frac: 0.0,
+        };
+        assert_eq!(none.apply(b, 3), b);
+        let j = BoxJitter { px: 6.0, ..none };
         let mut moved = 0;
         for frame in 0..200 {
             let m = j.apply(b, frame);
@@ -649,6 +689,27 @@ mod tests {
         };
         let (f0, f1) = (d(10), d(11));
         assert!(f0.iter().all(|x| !f1.contains(x)), "{f0:?} {f1:?}");
-        assert_ne!(j.apply(b, 0), BoxJitter { px: 6.0, seed: 1 }.apply(b, 0));
+        assert_ne!(j.apply(b, 0), BoxJitter { seed: 1, ..j }.apply(b, 0));
+    }
+
+    #[test]
+    fn box_cut_takes_the_fraction_off_one_side_and_every_side_comes_up() {
+        let b = [100.0, 50.0, 200.0, 250.0];
+        let cut = BoxJitter {
+            px: 0.0,
+            seed: 0,
+            cut_frac: 0.3,
+        };
+        let mut sides = [0; 4];
+        for frame in 0..100 {
+            let c = cut.apply(b, frame);
+            let moved: Vec<usize> = (0..4).filter(|&i| c[i] != b[i]).collect();
+            assert_eq!(moved.len(), 1, "{c:?}");
+            let i = moved[0];
+            let expected = [b[0] + 30.0, b[1] + 60.0, b[2] - 30.0, b[3] - 60.0][i];
+            assert_eq!(c[i], expected);
+            sides[i] += 1;
+        }
+        assert!(sides.iter().all(|&n| n > 10), "{sides:?}");
     }
 }

@@ -43,6 +43,7 @@
 //! the camera, z height above the support), converted back to the camera frame at the end.
 
 mod axis;
+mod grow;
 mod lying;
 mod lying_gap;
 mod lying_join;
@@ -78,10 +79,11 @@ use segment::Segmenter;
 use touching::Removed;
 use tuning::{
     CENTRAL_HALF_FRAC, CONTRAST_SPAN, FLOOR_FRAC_SPAN, FLOOR_FRAC_ZERO, FOOT_FRAC,
-    FREE_SPACE_EXTRA_TOL_M, FREE_SPACE_TOL_GAIN, FRONT_GAP_M, HIDDEN_DIV, MAX_GRIP_BEHIND_BOX_M,
-    MAX_GRIP_OFFSET_M, MIN_OBJECT_DIV, MIN_OBJECT_POINTS, MIN_PART_CONTRAST, MIN_PLANE_INLIERS,
-    MIN_SLICE_ROWS, NEAR_QUANTILE_DIV, POINTS_FULL_MULT, RETRY_DIV, STEEP_INLIER_GAIN,
-    STEEP_MAX_BELOW_DIV, STEEP_RETRY_BELOW_FRAC, TOUCH_MERGE_M, TOUCH_MIN_SHARE, TOUCH_VOXEL_M,
+    FREE_SPACE_EXTRA_TOL_M, FREE_SPACE_TOL_GAIN, FRONT_GAP_M, GROW_WINDOW_SAMPLES, HIDDEN_DIV,
+    MAX_GRIP_BEHIND_BOX_M, MAX_GRIP_OFFSET_M, MIN_OBJECT_DIV, MIN_OBJECT_POINTS, MIN_PART_CONTRAST,
+    MIN_PLANE_INLIERS, MIN_SLICE_ROWS, NEAR_QUANTILE_DIV, POINTS_FULL_MULT, RETRY_DIV,
+    STEEP_INLIER_GAIN, STEEP_MAX_BELOW_DIV, STEEP_RETRY_BELOW_FRAC, TOUCH_MERGE_M, TOUCH_MIN_SHARE,
+    TOUCH_VOXEL_M,
 };
 
 /// A point in support-plane coordinates: x lateral, y forward (away from the camera), z
@@ -145,6 +147,9 @@ pub(crate) struct RobustBuffers {
     touching: touching::TouchSplit,
     slice_gaps: slice_gaps::SliceGaps,
     standing: standing::StandingBuffers,
+    /// The support plane of the last [`estimate_in`], if it found one.
+    support_basis: Option<PlaneBasis>,
+    grower: grow::Grower,
 }
 
 impl RobustBuffers {
@@ -174,20 +179,55 @@ impl RobustBuffers {
                 lower: Vec::with_capacity(n),
                 spans: Vec::with_capacity(n),
             },
+            support_basis: None,
+            grower: grow::Grower::new(2 * GROW_WINDOW_SAMPLES + 1024),
         }
     }
 }
 
-/// The robust method, stage by stage; each stage's refusal ends it (the posture fit has its
-/// fallbacks inside [`fit_parts`]).
+/// The robust method on the box `rect`, and where every fit in it refused after a support
+/// plane was found, on the box grown to the object it clips ([`grow`]; the first refusal
+/// stays the reported one, the grown box's rules beside it).
 pub(crate) fn estimate(
     cfg: &RobustConfig,
     buf: &mut RobustBuffers,
     depth: &DepthImage,
     rect: &PixelRect,
 ) -> Result<GraspEstimate, EstimateError> {
+    let e = match estimate_in(cfg, buf, depth, rect) {
+        Ok(g) => return Ok(g),
+        Err(e) => e,
+    };
+    let grown = match buf.support_basis {
+        Some(basis) if cfg.grow_box => buf.grower.grown(cfg, depth, rect, &basis),
+        _ => None,
+    };
+    let Some(grown) = grown else {
+        return Err(e);
+    };
+    match estimate_in(cfg, buf, depth, &grown) {
+        Ok(mut g) => {
+            if let Some(ev) = &mut g.evidence {
+                ev.grown_box_px = Some([grown.u0, grown.v0, grown.u1, grown.v1].map(|c| c as u32));
+            }
+            Ok(g)
+        }
+        Err(l) => Err(e.then(l)),
+    }
+}
+
+/// The robust method on the box as given, stage by stage; each stage's refusal ends it
+/// (the posture fit has its fallbacks inside [`fit_parts`]).
+pub(crate) fn estimate_in(
+    cfg: &RobustConfig,
+    buf: &mut RobustBuffers,
+    depth: &DepthImage,
+    rect: &PixelRect,
+) -> Result<GraspEstimate, EstimateError> {
+    buf.support_basis = None;
     let samples = sample_box(cfg, buf, depth, rect)?;
     let support = support_plane(cfg, buf, depth, rect)?;
+    buf.support_basis = Some(support.basis);
     drill_cloud(cfg, buf, &support.basis)?;
     let fit = |buf: &mut RobustBuffers| {
         let cue = posture_cue(cfg, &buf.objects, &mut buf.heights);
@@ -860,6 +900,7 @@ fn evidence(
             cfg.axis_strip_half_width_m,
         ),
         cloud_reshaped,
+        grown_box_px: None,
     }
 }
 

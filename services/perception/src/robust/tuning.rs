@@ -26,6 +26,18 @@ pub(crate) const CENTRAL_HALF_FRAC: f32 = 0.2;
 /// support (standing: the battery's base; lying: its near side on the floor).
 pub(crate) const FOOT_FRAC: f32 = 0.25;
 
+/// A box clipping the drill (`grow.rs`): the object in its middle is followed at most this
+/// fraction of the box's width / height beyond each edge, ...
+pub(crate) const GROW_WINDOW_FRAC: f64 = 1.5;
+/// ... on a grid of about this many samples over that window, ...
+pub(crate) const GROW_WINDOW_SAMPLES: usize = 6000;
+/// ... from sample to sample within `edge_jump_rel` of the depth, or this, whichever is
+/// more (the depth noise of a near surface) ...
+pub(crate) const GROW_JUMP_MIN_M: f32 = 0.01;
+/// ... and an edge moves out where at least this many of the object's samples lie beyond
+/// it (fewer are a speck of the depth camera's edge noise).
+pub(crate) const GROW_MIN_BEYOND: usize = 4;
+
 /// A support plane needs this many inliers among the plane samples.
 pub(crate) const MIN_PLANE_INLIERS: usize = 30;
 

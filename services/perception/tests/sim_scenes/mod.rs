@@ -22,11 +22,25 @@ pub fn estimate_scene(
     GraspTruth,
     Vector3<f64>,
 ) {
+    estimate_scene_boxed(scenes, i, est, |b| b)
+}
+
+/// [`estimate_scene`] in the labelled box as `boxed` changes it (`[x0, y0, x1, y1]`).
+pub fn estimate_scene_boxed(
+    scenes: &scenario::RandomScenes,
+    i: usize,
+    est: &mut GraspEstimator,
+    boxed: impl FnOnce([f32; 4]) -> [f32; 4],
+) -> (
+    Result<GraspEstimate, EstimateError>,
+    GraspTruth,
+    Vector3<f64>,
+) {
     let scene = scenes.scene(i).expect("scene");
     let f = Simulator::new(scene.intrinsics).render(&scene);
     let d = f.truth.drill.as_ref().expect("a drill in view");
     let truth = d.grasp.expect("simulated truth has a grasp");
-    let [x0, y0, x1, y1] = d.bbox_xyxy.map(|v| v as f32);
+    let [x0, y0, x1, y1] = boxed(d.bbox_xyxy.map(|v| v as f32));
     let depth = DepthImage {
         depth: &f.image.depth,
         intrinsics: &scene.intrinsics,
