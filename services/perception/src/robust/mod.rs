@@ -28,6 +28,8 @@
 //!      │   (standing_hidden: placed from the battery's top)
 //!      │ still refused: again without clutter a gap parts from the drill
 //!      │   in its height slices (slice_gaps)
+//!      │ still refused: every stage again in the box grown to the object
+//!      │   it clips (grow: the box edges the object crosses moved out)
 //!      ▼
 //!  grasp_in_camera ....... grasp frame back in the camera frame           ChuckAxisVertical,
 //!                          at the depth of the box's middle               GripBehindBox
