@@ -368,8 +368,14 @@ impl FrameContext<'_> {
                 };
                 // Why the arm would not act on it, whatever the fit said.
                 let capped = summary::capped_note(est.evidence.and_then(|e| e.cap()));
+                let grown = est
+                    .evidence
+                    .and_then(|e| e.grown_box_px)
+                    .map_or(String::new(), |b| {
+                        format!(" (in the box grown to the object it clipped: {b:?})")
+                    });
                 format!(
-                    "{label}: {posture}, confidence {:.2}{capped}{off}",
+                    "{label}: {posture}, confidence {:.2}{capped}{grown}{off}",
                     est.confidence
                 )
             }
