@@ -128,3 +128,26 @@ fn refused_input_has_an_empty_trace_and_paper_has_points_only() {
     assert!(trace.points.iter().all(|p| p.role == PointRole::Other));
     assert!(trace.support_plane.is_none());
 }
+
+#[test]
+fn a_pose_in_a_grown_box_is_traced_in_that_box() {
+    // Drill A's box with its lower half cut off, the battery with it: every fit in it
+    // refuses and the pose is fitted in the box grown down to the floor.
+    let f = render(&Scene::paper(DrillSpec::A, 0.7, 45.0));
+    let mut bbox = f.loose_bbox(0.05);
+    bbox.y1 -= 0.5 * (bbox.y1 - bbox.y0);
+    let mut plain = GraspEstimator::new(EstimatorConfig::default());
+    let mut traced = GraspEstimator::new(EstimatorConfig::default());
+    let want = plain.estimate(&depth(&f), bbox);
+    let (got, trace) = traced.estimate_traced(&depth(&f), bbox);
+    assert_eq!(got, want);
+    let est = want.expect("posed from the grown box");
+    let [_, _, _, v1] = est
+        .evidence
+        .and_then(|e| e.grown_box_px)
+        .expect("fitted in a grown box");
+    assert!(v1 as f32 > bbox.y1 + 10.0, "{v1} vs {}", bbox.y1);
+    // The battery lies below the box as given: the trace is of the grown one.
+    assert!(count(&trace.points, PointRole::Battery) > 20);
+    assert!(count(&trace.points, PointRole::Grip) > 20);
+}
