@@ -138,6 +138,36 @@ impl BoxJitter {
     }
 }
 
+/// The estimator on the detector's top box of a frame with no drill (`None`: no box, or the
+/// detector failed).
+fn false_box(
+    estimator: &mut GraspEstimator,
+    k: &CameraIntrinsics,
+    image: &RgbdImage,
+    det: &mut OrtDetector,
+) -> Option<FalseBox> {
+    let best = match det.detect(&RgbView::packed(&image.rgb, image.width, image.height)) {
+        Ok([best, ..]) => *best,
+        Ok([]) => return None,
+        Err(e) => {
+            tracing::warn!(error = %e, "detector failed on a frame");
+            return None;
+        }
+    };
+    let [x0, y0, x1, y1] = best.bbox;
+    let depth = DepthImage {
+        depth: &image.depth,
+        intrinsics: k,
+    };
+    let r = estimator.estimate(&depth, PixelBox { x0, y0, x1, y1 });
+    Some(FalseBox {
+        box_xyxy_px: best.bbox,
+        score: best.score,
+        confidence: r.as_ref().ok().map(|g| g.confidence),
+        refusal: r.err().map(|e| e.reason()),
+    })
+}
+
 /// One evaluated frame, as written to the JSON report.
 #[derive(Debug, Clone, Serialize)]
 pub struct Pattern {
@@ -170,6 +200,21 @@ pub struct Pattern {
     /// The frame's grasp truth, in the camera optical frame, so that an error can be split
     /// into its directions (height over the floor, along the chuck, across it).
     pub truth: Option<TruthOut>,
+    /// A frame with no drill, detector boxes: what the estimator made of the detector's top
+    /// box, if it returned one (a pose here is a pose of something that is not a drill).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub without_drill: Option<FalseBox>,
+}
+
+/// The detector's top box on a frame with no drill, and the estimator's answer to it.
+#[derive(Debug, Clone, Serialize)]
+pub struct FalseBox {
+    pub box_xyxy_px: [f32; 4],
+    pub score: f32,
+    /// The pose's confidence, or `None` when the estimator refused the box.
+    pub confidence: Option<f64>,
+    /// The refusal code, when it refused.
+    pub refusal: Option<&'static str>,
 }
 
 /// A frame's grasp truth, in the camera optical frame (REP 103).
@@ -201,6 +246,7 @@ impl Pattern {
             has_grasp_truth: false,
             estimate: None,
             truth: None,
+            without_drill: None,
         }
     }
 }
@@ -294,6 +340,17 @@ struct Summary {
     position_error_m: Stats,
     orientation_error_deg: Stats,
     orientation_error_3d_deg: Stats,
+    /// Frames with no drill (`--drill-free`, detector boxes): how many, how many had a box,
+    /// and how many of those boxes the estimator posed, at any confidence and at >= 0.5.
+    without_drill: WithoutDrill,
+}
+
+#[derive(Debug, Default, Serialize, PartialEq)]
+struct WithoutDrill {
+    frames: usize,
+    boxed: usize,
+    posed: usize,
+    posed_at_0_5: usize,
 }
 
 #[derive(Debug, Default, Serialize)]
@@ -424,6 +481,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     if args.frames.is_some() {
         print_frames(&patterns);
     }
+    let w = &summary.without_drill;
+    if w.frames > 0 && args.boxes == BoxSource::Detector {
+        println!(
+            "frames without a drill: {}; the detector boxed something on {}, the estimator posed {} of those ({} at confidence >= 0.5)",
+            w.frames, w.boxed, w.posed, w.posed_at_0_5
+        );
+    }
     print_counts("refused, by first rule", &summary.refusals.by_code);
     print_counts(
         "posed with the confidence capped (at most 0.4)",
@@ -540,6 +604,7 @@ pub fn evaluate(
     p.params = truth.params.clone();
     let Some(d) = &truth.drill else {
         p.failure = Some("no_drill_in_ground_truth".into());
+        p.without_drill = detector.and_then(|det| false_box(estimator, k, image, det));
         return p;
     };
     p.truth = d.grasp.as_ref().map(|g| TruthOut {
@@ -632,7 +697,25 @@ fn summarize(patterns: &[Pattern]) -> Summary {
         position_error_m: stats(|p| p.position_error_m),
         orientation_error_deg: stats(|p| p.orientation_error_deg),
         orientation_error_3d_deg: stats(|p| p.orientation_error_3d_deg),
+        without_drill: without_drill(patterns),
     }
+}
+
+fn without_drill(patterns: &[Pattern]) -> WithoutDrill {
+    let free = patterns
+        .iter()
+        .filter(|p| p.failure.as_deref() == Some("no_drill_in_ground_truth"));
+    let mut w = WithoutDrill::default();
+    for p in free {
+        w.frames += 1;
+        let Some(b) = &p.without_drill else { continue };
+        w.boxed += 1;
+        if let Some(c) = b.confidence {
+            w.posed += 1;
+            w.posed_at_0_5 += usize::from(c >= 0.5);
+        }
+    }
+    w
 }
 
 /// `what: code n, code n, ...` on one line; nothing when there are none.
@@ -690,6 +773,42 @@ mod tests {
         let (f0, f1) = (d(10), d(11));
         assert!(f0.iter().all(|x| !f1.contains(x)), "{f0:?} {f1:?}");
         assert_ne!(j.apply(b, 0), BoxJitter { seed: 1, ..j }.apply(b, 0));
+    }
+
+    #[test]
+    fn poses_of_boxes_on_frames_without_a_drill_are_counted() {
+        let free = |b: Option<(Option<f64>, Option<&'static str>)>| Pattern {
+            failure: Some("no_drill_in_ground_truth".into()),
+            without_drill: b.map(|(confidence, refusal)| FalseBox {
+                box_xyxy_px: [0.0, 0.0, 10.0, 10.0],
+                score: 0.9,
+                confidence,
+                refusal,
+            }),
+            ..Pattern::empty("none")
+        };
+        let drill = Pattern {
+            detected: true,
+            estimated: true,
+            confidence: Some(0.9),
+            ..Pattern::empty("a")
+        };
+        let patterns = [
+            free(None),
+            free(Some((None, Some("parts_not_separable")))),
+            free(Some((Some(0.3), None))),
+            free(Some((Some(0.7), None))),
+            drill,
+        ];
+        assert_eq!(
+            without_drill(&patterns),
+            WithoutDrill {
+                frames: 4,
+                boxed: 3,
+                posed: 2,
+                posed_at_0_5: 1,
+            }
+        );
     }
 
     #[test]
