@@ -184,6 +184,17 @@ impl Evidence {
     pub fn cap(&self) -> Option<&'static str> {
         confidence::cap(self)
     }
+
+    /// [`Self::grown_box_px`] as a box (pixel centres at integers, edges inclusive), the
+    /// one that clips back to the same pixels.
+    pub fn grown_box(&self) -> Option<PixelBox> {
+        self.grown_box_px.map(|[u0, v0, u1, v1]| PixelBox {
+            x0: u0 as f32,
+            y0: v0 as f32,
+            x1: (u1 - 1) as f32,
+            y1: (v1 - 1) as f32,
+        })
+    }
 }
 
 fn stable_default() -> bool {
@@ -295,13 +306,10 @@ impl GraspEstimator {
                 // The box-shift check and the grown box leave other estimates in the
                 // buffers: redo the one in the box the result was fitted in (a refusal's is
                 // the box as given).
-                let grown = result.as_ref().ok().and_then(|g| g.evidence?.grown_box_px);
-                let rect = grown.map_or(rect, |[u0, v0, u1, v1]| cloud::PixelRect {
-                    u0: u0 as usize,
-                    v0: v0 as usize,
-                    u1: u1 as usize,
-                    v1: v1 as usize,
-                });
+                let grown = result.as_ref().ok().and_then(|g| g.evidence?.grown_box());
+                let rect = grown
+                    .and_then(|b| cloud::clip_box(&b, depth.intrinsics).ok())
+                    .unwrap_or(rect);
                 let _ = robust::estimate_in(&self.cfg.robust, &mut self.robust, depth, &rect);
                 robust::trace::trace(&self.cfg.robust, &mut self.robust, depth, &rect, &result)
             }

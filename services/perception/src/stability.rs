@@ -35,15 +35,7 @@ pub(crate) fn check(
     }
     // A pose fitted in the box grown to the object it clipped is checked on that box: the
     // question is whether the pose hinges on the edges of the box it was fitted in.
-    let bbox = match g.evidence.and_then(|e| e.grown_box_px) {
-        Some([u0, v0, u1, v1]) => PixelBox {
-            x0: u0 as f32,
-            y0: v0 as f32,
-            x1: (u1 - 1) as f32,
-            y1: (v1 - 1) as f32,
-        },
-        None => *bbox,
-    };
+    let bbox = g.evidence.and_then(|e| e.grown_box()).unwrap_or(*bbox);
     let rect = |d: f32| {
         let shifted = PixelBox {
             x0: bbox.x0 - d,

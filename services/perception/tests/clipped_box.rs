@@ -8,7 +8,8 @@ use graspline_perception::{EstimatorConfig, GraspEstimator};
 use graspline_sim::scenario::RandomOptions;
 
 /// `b` with 30 % of its size cut off one side (0 left, 1 top, 2 right, 3 bottom), as
-/// `graspline eval --box-cut-frac 0.3` cuts it.
+/// `graspline eval --box-cut-frac 0.3` cuts it (that is the binary crate's `BoxJitter`,
+/// which this crate's tests cannot depend on).
 fn cut(b: [f32; 4], side: usize) -> [f32; 4] {
     let mut c = b;
     let size = if side.is_multiple_of(2) {
@@ -42,16 +43,7 @@ fn a_drill_clipped_by_its_box_is_posed_from_the_box_grown_to_it() {
             r.is_err(),
             "scene {i}: posed in the clipped box itself: {r:?}"
         );
-        let (r, truth, floor) =
-            sim_scenes::estimate_scene_boxed(&scenes, i, &mut grown, |b| cut(b, side));
-        let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
-        let (error_m, error_deg) = sim_scenes::errors(&g, &truth, &floor);
-        eprintln!(
-            "scene {i}: {:.1} cm, {error_deg:.1} deg off, confidence {:.2}",
-            error_m * 100.0,
-            g.confidence
-        );
-        assert!(error_m <= 0.02 && error_deg <= 10.0, "scene {i}");
+        let g = sim_scenes::posed_well_boxed(&scenes, i, &mut grown, |b| cut(b, side));
         assert!(g.confidence >= 0.5, "scene {i}");
         let e = g.evidence.expect("robust evidence");
         assert!(e.grown_box_px.is_some(), "scene {i}: not grown");

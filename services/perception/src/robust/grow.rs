@@ -9,16 +9,15 @@
 //! [`super::estimate`] runs it only where a fit on the box as given refused, so no pose
 //! made on the box as given changes.
 
-use super::tuning::{
-    CENTRAL_HALF_FRAC, GROW_JUMP_MIN_M, GROW_MIN_BEYOND, GROW_WINDOW_FRAC, GROW_WINDOW_SAMPLES,
-};
+use super::BoxMiddle;
+use super::tuning::{GROW_JUMP_MIN_M, GROW_MIN_BEYOND, GROW_WINDOW_FRAC, GROW_WINDOW_SAMPLES};
 use crate::DepthImage;
 use crate::RobustConfig;
 use crate::cloud::{Deprojector, PixelRect, stride_for};
 use crate::frame::PlaneBasis;
 
 /// Reused storage of the search.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub(crate) struct Grower {
     /// Depth (metres) of each grid sample standing on the plane, 0 for any other.
     z_m: Vec<f32>,
@@ -84,21 +83,13 @@ impl Grower {
         }
 
         // Seeds: what stands on the plane in the middle of the box, as the fits' seed.
-        let (cu, cv) = (
-            (rect.u0 + rect.u1) as f32 * 0.5,
-            (rect.v0 + rect.v1) as f32 * 0.5,
-        );
-        let (hu, hv) = (
-            rect.width() as f32 * CENTRAL_HALF_FRAC,
-            rect.height() as f32 * CENTRAL_HALF_FRAC,
-        );
+        let middle = BoxMiddle::of(rect);
         self.seen.clear();
         self.seen.resize(self.z_m.len(), false);
         self.queue.clear();
         for i in 0..self.z_m.len() {
             let (u, v) = pixel(i);
-            let middle = (u as f32 - cu).abs() <= hu && (v as f32 - cv).abs() <= hv;
-            if middle && self.z_m[i] > 0.0 {
+            if middle.in_column(u) && middle.in_row(v) && self.z_m[i] > 0.0 {
                 self.seen[i] = true;
                 self.queue.push(i as u32);
             }

@@ -380,6 +380,35 @@ struct BoxSamples {
     stride: usize,
 }
 
+/// The middle of a box: within `CENTRAL_HALF_FRAC` of its size from its centre, each way.
+pub(crate) struct BoxMiddle {
+    cu: f32,
+    cv: f32,
+    hu: f32,
+    hv: f32,
+}
+
+impl BoxMiddle {
+    pub fn of(rect: &PixelRect) -> Self {
+        Self {
+            cu: (rect.u0 + rect.u1) as f32 * 0.5,
+            cv: (rect.v0 + rect.v1) as f32 * 0.5,
+            hu: rect.width() as f32 * CENTRAL_HALF_FRAC,
+            hv: rect.height() as f32 * CENTRAL_HALF_FRAC,
+        }
+    }
+
+    /// Whether pixel column `u` is in the middle of the box's width.
+    pub fn in_column(&self, u: usize) -> bool {
+        (u as f32 - self.cu).abs() <= self.hu
+    }
+
+    /// Whether pixel row `v` is in the middle of the box's height.
+    pub fn in_row(&self, v: usize) -> bool {
+        (v as f32 - self.cv).abs() <= self.hv
+    }
+}
+
 /// Stage 1: box samples, flagged when in the middle 40 % of the box (the detector centres
 /// its box on the drill; clutter enters at the edges).
 fn sample_box(
@@ -389,22 +418,15 @@ fn sample_box(
     rect: &PixelRect,
 ) -> Result<BoxSamples, EstimateError> {
     let stride = stride_for(rect.area(), cfg.max_box_samples);
-    let (cu, cv) = (
-        (rect.u0 + rect.u1) as f32 * 0.5,
-        (rect.v0 + rect.v1) as f32 * 0.5,
-    );
-    let (hu, hv) = (
-        rect.width() as f32 * CENTRAL_HALF_FRAC,
-        rect.height() as f32 * CENTRAL_HALF_FRAC,
-    );
+    let middle = BoxMiddle::of(rect);
     buf.box_pts.clear();
     buf.central.clear();
     buf.foot_pts.clear();
     let foot_from_v = rect.v1 as f32 - rect.height() as f32 * FOOT_FRAC;
     for_each_point_off_edges(depth, rect, stride, cfg.edge_jump_rel as f32, |u, v, p| {
         buf.box_pts.push(p);
-        let in_column = (u as f32 - cu).abs() <= hu;
-        buf.central.push(in_column && (v as f32 - cv).abs() <= hv);
+        let in_column = middle.in_column(u);
+        buf.central.push(in_column && middle.in_row(v));
         if in_column && v as f32 >= foot_from_v {
             buf.foot_pts.push(p);
         }

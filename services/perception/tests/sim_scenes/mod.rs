@@ -55,7 +55,17 @@ pub fn posed_well(
     i: usize,
     est: &mut GraspEstimator,
 ) -> GraspEstimate {
-    let (r, truth, floor) = estimate_scene(scenes, i, est);
+    posed_well_boxed(scenes, i, est, |b| b)
+}
+
+/// [`posed_well`] in the labelled box as `boxed` changes it.
+pub fn posed_well_boxed(
+    scenes: &scenario::RandomScenes,
+    i: usize,
+    est: &mut GraspEstimator,
+    boxed: impl FnOnce([f32; 4]) -> [f32; 4],
+) -> GraspEstimate {
+    let (r, truth, floor) = estimate_scene_boxed(scenes, i, est, boxed);
     let g = r.unwrap_or_else(|e| panic!("scene {i} refused: {e}"));
     let (error_m, error_deg) = errors(&g, &truth, &floor);
     eprintln!(
