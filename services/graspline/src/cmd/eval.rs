@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use graspline_detection::{Detector, OrtDetector, RgbView};
+use graspline_detection::{Detection, Detector, OrtDetector, RgbView};
 use graspline_framedir::{GraspTruth, GroundTruth, RgbdImage};
 use graspline_perception::{
     DepthImage, EstimatorConfig, GraspEstimate, GraspEstimator, Method, PixelBox, metrics,
@@ -94,7 +94,7 @@ fn mix(mut x: u64) -> u64 {
 
 /// Reproducible box-edge moves: frame `i`'s edges move by amounts drawn from `i` and the
 /// seed alone.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct BoxJitter {
     pub px: f32,
     pub seed: u64,
@@ -138,6 +138,18 @@ impl BoxJitter {
     }
 }
 
+/// The detector's top-scored box on `image`, `None` when it returned none; a detector
+/// failure is logged and is `Err`.
+fn top_detection(det: &mut OrtDetector, image: &RgbdImage) -> Result<Option<Detection>, ()> {
+    match det.detect(&RgbView::packed(&image.rgb, image.width, image.height)) {
+        Ok(dets) => Ok(dets.first().copied()),
+        Err(e) => {
+            tracing::warn!(error = %e, "detector failed on a frame");
+            Err(())
+        }
+    }
+}
+
 /// The estimator on the detector's top box of a frame with no drill (`None`: no box, or the
 /// detector failed).
 fn false_box(
@@ -146,14 +158,7 @@ fn false_box(
     image: &RgbdImage,
     det: &mut OrtDetector,
 ) -> Option<FalseBox> {
-    let best = match det.detect(&RgbView::packed(&image.rgb, image.width, image.height)) {
-        Ok([best, ..]) => *best,
-        Ok([]) => return None,
-        Err(e) => {
-            tracing::warn!(error = %e, "detector failed on a frame");
-            return None;
-        }
-    };
+    let best = top_detection(det, image).ok()??;
     let [x0, y0, x1, y1] = best.bbox;
     let depth = DepthImage {
         depth: &image.depth,
@@ -615,14 +620,13 @@ pub fn evaluate(
     p.has_grasp_truth = p.truth.is_some();
     let [x0, y0, x1, y1] = match detector {
         None => d.bbox_xyxy.map(|v| v as f32),
-        Some(det) => match det.detect(&RgbView::packed(&image.rgb, image.width, image.height)) {
-            Ok([best, ..]) => best.bbox,
-            Ok([]) => {
+        Some(det) => match top_detection(det, image) {
+            Ok(Some(best)) => best.bbox,
+            Ok(None) => {
                 p.failure = Some("not_detected".into());
                 return p;
             }
-            Err(e) => {
-                tracing::warn!(error = %e, "detector failed on a frame");
+            Err(()) => {
                 p.failure = Some("detector_error".into());
                 return p;
             }
@@ -743,13 +747,11 @@ mod tests {
     #[test]
     fn box_jitter_is_bounded_reproducible_and_per_frame() {
         let b = [100.0, 50.0, 200.0, 150.0];
-        let none = BoxJitter {
-            px: 0.0,
-            seed: 0,
-            cut_frac: 0.0,
+        assert_eq!(BoxJitter::default().apply(b, 3), b);
+        let j = BoxJitter {
+            px: 6.0,
+            ..Default::default()
         };
-        assert_eq!(none.apply(b, 3), b);
-        let j = BoxJitter { px: 6.0, ..none };
         let mut moved = 0;
         for frame in 0..200 {
             let m = j.apply(b, frame);
@@ -815,9 +817,8 @@ mod tests {
     fn box_cut_takes_the_fraction_off_one_side_and_every_side_comes_up() {
         let b = [100.0, 50.0, 200.0, 250.0];
         let cut = BoxJitter {
-            px: 0.0,
-            seed: 0,
             cut_frac: 0.3,
+            ..Default::default()
         };
         let mut sides = [0; 4];
         for frame in 0..100 {

@@ -69,8 +69,8 @@ impl Overlay {
             if let Some(est) = &d.estimate {
                 let colour = ESTIMATE[n.min(ESTIMATE.len() - 1)];
                 // The box the pose was fitted in, where the given one clipped the drill.
-                if let Some([u0, v0, u1, v1]) = est.evidence.and_then(|e| e.grown_box_px) {
-                    let b = [u0, v0, u1 - 1, v1 - 1].map(|c| c as f32);
+                if let Some(g) = est.evidence.and_then(|e| e.grown_box()) {
+                    let b = [g.x0, g.y0, g.x1, g.y1];
                     c.rect(b, colour, 1);
                     label_below(&mut c, b, "grown", colour);
                 }
