@@ -299,5 +299,24 @@ fn render_table(s: &Summary) -> String {
         fmt(s.detect_ms_median, 2),
         fmt(s.detect_ms_p95, 2),
     );
+    let sweep: Vec<String> = s
+        .by_threshold
+        .iter()
+        .map(|a| {
+            format!(
+                "{:.1}: recall {:.1} %, {:.3} false/frame, {} drill-free frames boxed",
+                a.threshold,
+                100.0 * a.recall,
+                a.false_positives_per_frame,
+                a.empty_frames_with_detection
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        t,
+        "at other thresholds: {}; highest score on a box off the drill {}",
+        sweep.join("; "),
+        fmt(s.max_score_off_drill, 3)
+    );
     t
 }

@@ -121,6 +121,59 @@ pub struct Summary {
     pub detect_ms_median: Option<f64>,
     pub detect_ms_p95: Option<f64>,
     pub per_drill: BTreeMap<String, DrillStats>,
+    /// The highest score of a box that does not match the drill (any box on a drill-free
+    /// frame), over every frame and whatever the threshold: how far a non-drill object got.
+    pub max_score_off_drill: Option<f64>,
+    /// Recall and false positives read again at each of [`SWEEP_THRESHOLDS`] from the
+    /// reported boxes, so that one run shows what another threshold would give.
+    pub by_threshold: Vec<AtThreshold>,
+}
+
+/// The thresholds `Summary::by_threshold` reads the boxes at (all above the report's floor
+/// score, so each is exact).
+pub const SWEEP_THRESHOLDS: [f32; 5] = [0.5, 0.6, 0.7, 0.8, 0.9];
+
+/// The summary's figures at one threshold.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AtThreshold {
+    pub threshold: f32,
+    /// Drill frames whose top box at or above the threshold matches the drill.
+    pub detected: usize,
+    pub recall: f64,
+    pub false_positives_per_frame: f64,
+    pub empty_frames_with_detection: usize,
+}
+
+fn off_drill(b: &ReportedBox) -> bool {
+    b.iou.is_none_or(|v| v < MATCH_IOU)
+}
+
+/// [`score_frame`]'s rules applied to the reported boxes (best first) at `threshold`.
+fn at_threshold(patterns: &[Pattern], threshold: f32) -> AtThreshold {
+    let t = f64::from(threshold);
+    let (mut detected, mut drill_frames, mut fp, mut empty_hit) = (0, 0, 0, 0);
+    for p in patterns {
+        let kept = || p.boxes.iter().filter(|b| b.score >= t);
+        let false_here = kept().filter(|b| off_drill(b)).count();
+        fp += false_here;
+        if p.has_drill() {
+            drill_frames += 1;
+            detected += kept().next().is_some_and(|b| !off_drill(b)) as usize;
+        } else {
+            empty_hit += (false_here > 0) as usize;
+        }
+    }
+    AtThreshold {
+        threshold,
+        detected,
+        recall: ratio(detected, drill_frames),
+        false_positives_per_frame: ratio(fp, patterns.len()),
+        empty_frames_with_detection: empty_hit,
+    }
+}
+
+fn ratio(n: usize, d: usize) -> f64 {
+    if d > 0 { n as f64 / d as f64 } else { 0.0 }
 }
 
 fn stats<'a>(it: impl Iterator<Item = &'a Pattern>) -> DrillStats {
@@ -162,23 +215,24 @@ pub fn summarize(patterns: &[Pattern]) -> Summary {
         drill_frames: all.total,
         empty_frames: empty.len(),
         detected: all.detected,
-        recall: if all.total > 0 {
-            all.detected as f64 / all.total as f64
-        } else {
-            0.0
-        },
+        recall: ratio(all.detected, all.total),
         mean_iou: all.mean_iou,
         min_score: all.min_score,
         false_positives,
-        false_positives_per_frame: if patterns.is_empty() {
-            0.0
-        } else {
-            false_positives as f64 / patterns.len() as f64
-        },
+        false_positives_per_frame: ratio(false_positives, patterns.len()),
         empty_frames_with_detection: empty.iter().filter(|p| p.false_positives > 0).count(),
         detect_ms_median: crate::cmd::eval::percentile(&ms, 0.5),
         detect_ms_p95: crate::cmd::eval::percentile(&ms, 0.95),
         per_drill,
+        max_score_off_drill: patterns
+            .iter()
+            .flat_map(|p| p.boxes.iter().filter(|b| off_drill(b)))
+            .map(|b| b.score)
+            .max_by(f64::total_cmp),
+        by_threshold: SWEEP_THRESHOLDS
+            .iter()
+            .map(|&t| at_threshold(patterns, t))
+            .collect(),
     }
 }
 
@@ -302,5 +356,77 @@ mod tests {
             }
         );
         assert!(!s.per_drill.contains_key(NO_DRILL));
+    }
+
+    fn boxed(drill: &str, boxes: &[(f64, Option<f64>)]) -> Pattern {
+        let boxes: Vec<ReportedBox> = boxes
+            .iter()
+            .map(|&(score, iou)| ReportedBox {
+                xyxy_px: [0.0; 4],
+                score,
+                iou,
+            })
+            .collect();
+        let top = boxes.first();
+        Pattern {
+            boxes: boxes.clone(),
+            ..pattern(
+                drill,
+                false,
+                top.and_then(|b| b.iou).unwrap_or(0.0),
+                top.map_or(0.0, |b| b.score),
+                0,
+            )
+        }
+    }
+
+    #[test]
+    fn the_sweep_reads_the_reported_boxes_at_each_threshold() {
+        let p = [
+            // The drill at 0.65 over a box off it at 0.55: a hit up to 0.65, none above.
+            boxed("a", &[(0.65, Some(0.8)), (0.55, Some(0.1))]),
+            // A box off the drill scored above the drill's own: a miss at any threshold.
+            boxed("a", &[(0.75, Some(0.2)), (0.72, Some(0.9))]),
+            boxed(NO_DRILL, &[(0.85, None)]),
+            boxed(NO_DRILL, &[]),
+        ];
+        assert!(
+            SWEEP_THRESHOLDS
+                .iter()
+                .all(|&t| t >= super::super::REPORT_MIN_SCORE)
+        );
+        let s = summarize(&p);
+        let at = |t: f32| s.by_threshold.iter().find(|a| a.threshold == t).unwrap();
+        assert_eq!(at(0.5).detected, 1);
+        assert!((at(0.5).false_positives_per_frame - 3.0 / 4.0).abs() < 1e-12);
+        assert_eq!(
+            (at(0.6).detected, at(0.7).detected, at(0.8).detected),
+            (1, 0, 0)
+        );
+        assert!((at(0.8).false_positives_per_frame - 1.0 / 4.0).abs() < 1e-12);
+        assert_eq!(at(0.8).empty_frames_with_detection, 1);
+        assert_eq!(at(0.9).empty_frames_with_detection, 0);
+        assert!((at(0.6).recall - 0.5).abs() < 1e-12);
+        assert_eq!(s.max_score_off_drill, Some(0.85));
+    }
+
+    #[test]
+    fn the_sweep_at_the_run_threshold_is_the_run_itself() {
+        // score_frame and the sweep are two readings of one rule; they must agree.
+        let dets = [
+            det([400.0, 10.0, 450.0, 60.0], 0.83),
+            det([100.0, 100.0, 200.0, 200.0], 0.81),
+        ];
+        for t in SWEEP_THRESHOLDS {
+            let s = score_frame(Some(GT), &dets, t);
+            let p = Pattern {
+                boxes: reported_boxes(Some(GT), &dets),
+                ..pattern("a", s.detected, 0.0, 0.0, s.false_positives)
+            };
+            let a = &summarize(std::slice::from_ref(&p)).by_threshold;
+            let a = a.iter().find(|a| a.threshold == t).unwrap();
+            assert_eq!(a.detected, s.detected as usize, "at {t}");
+            assert!((a.false_positives_per_frame - s.false_positives as f64).abs() < 1e-12);
+        }
     }
 }
