@@ -16,7 +16,7 @@ use serde::Serialize;
 use shared_types::CameraIntrinsics;
 
 use super::sim::{LabelledFrames, ScenarioArgs, ScenarioKind, SceneSource};
-use score::{MATCH_IOU, Pattern, Summary, score_frame, summarize};
+use score::{MATCH_IOU, Pattern, Summary, score_boxes, summarize};
 
 /// Offset of the drill-free scenes' seed from `--seed`, so they are not the drill scenes with
 /// the drill removed, and stay clear of the detector's training seeds (1001-3001, 7).
@@ -237,8 +237,8 @@ fn evaluate(
     let t0 = Instant::now();
     let dets = det.detect(&RgbView::packed(&image.rgb, image.width, image.height))?;
     let detect_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let truth_box = truth.drill.as_ref().map(|d| d.bbox_xyxy);
-    let s = score_frame(truth_box, dets, threshold);
+    let boxes = score::reported_boxes(truth.drill.as_ref().map(|d| d.bbox_xyxy), dets);
+    let s = score_boxes(&boxes, threshold);
     Ok(Pattern {
         drill: truth
             .drill
@@ -249,7 +249,7 @@ fn evaluate(
         iou: s.iou,
         score: s.score,
         false_positives: s.false_positives,
-        boxes: score::reported_boxes(truth_box, dets),
+        boxes,
         detect_ms,
     })
 }

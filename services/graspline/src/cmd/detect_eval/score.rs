@@ -24,27 +24,18 @@ pub struct FrameScore {
     pub false_positives: usize,
 }
 
-/// Scores the detections of one frame (best first, as the detector returns them) against the
-/// drill's ground-truth box (`None` on a drill-free frame).
-pub fn score_frame(truth: Option<[f64; 4]>, dets: &[Detection], threshold: f32) -> FrameScore {
-    let kept: Vec<&Detection> = dets.iter().filter(|d| d.score >= threshold).collect();
-    let Some(gt) = truth else {
-        return FrameScore {
-            detected: false,
-            iou: None,
-            score: kept.first().map(|d| f64::from(d.score)),
-            false_positives: kept.len(),
-        };
-    };
-    let gt = gt.map(|v| v as f32);
-    let overlap = |d: &Detection| f64::from(iou(&d.bbox, &gt));
-    let top = kept.first();
-    let top_iou = top.map(|d| overlap(d));
+/// Scores one frame's reported boxes (best first, as the detector returned them, with their
+/// IoU against the drill's labelled box): what `evaluate` keeps per frame, and what the
+/// threshold sweep reads again at other thresholds, so the two cannot part.
+pub fn score_boxes(boxes: &[ReportedBox], threshold: f32) -> FrameScore {
+    let t = f64::from(threshold);
+    let kept = || boxes.iter().filter(|b| b.score >= t);
+    let top = kept().next();
     FrameScore {
-        detected: top_iou.is_some_and(|v| v >= MATCH_IOU),
-        iou: top_iou,
-        score: top.map(|d| f64::from(d.score)),
-        false_positives: kept.iter().filter(|d| overlap(d) < MATCH_IOU).count(),
+        detected: top.is_some_and(|b| !off_drill(b)),
+        iou: top.and_then(|b| b.iou),
+        score: top.map(|b| b.score),
+        false_positives: kept().filter(|b| off_drill(b)).count(),
     }
 }
 
@@ -148,19 +139,17 @@ fn off_drill(b: &ReportedBox) -> bool {
     b.iou.is_none_or(|v| v < MATCH_IOU)
 }
 
-/// [`score_frame`]'s rules applied to the reported boxes (best first) at `threshold`.
+/// [`score_boxes`] on every frame's reported boxes at `threshold`.
 fn at_threshold(patterns: &[Pattern], threshold: f32) -> AtThreshold {
-    let t = f64::from(threshold);
     let (mut detected, mut drill_frames, mut fp, mut empty_hit) = (0, 0, 0, 0);
     for p in patterns {
-        let kept = || p.boxes.iter().filter(|b| b.score >= t);
-        let false_here = kept().filter(|b| off_drill(b)).count();
-        fp += false_here;
+        let s = score_boxes(&p.boxes, threshold);
+        fp += s.false_positives;
         if p.has_drill() {
             drill_frames += 1;
-            detected += kept().next().is_some_and(|b| !off_drill(b)) as usize;
+            detected += s.detected as usize;
         } else {
-            empty_hit += (false_here > 0) as usize;
+            empty_hit += (s.false_positives > 0) as usize;
         }
     }
     AtThreshold {
@@ -249,6 +238,12 @@ mod tests {
     }
 
     const GT: [f64; 4] = [100.0, 100.0, 200.0, 200.0];
+
+    /// The detector's answer (best first) scored against the labelled box (`None`: a
+    /// drill-free frame), as `evaluate` scores it.
+    fn score_frame(truth: Option<[f64; 4]>, dets: &[Detection], threshold: f32) -> FrameScore {
+        score_boxes(&reported_boxes(truth, dets), threshold)
+    }
 
     #[test]
     fn top_detection_on_the_drill_is_a_hit() {
@@ -367,16 +362,12 @@ mod tests {
                 iou,
             })
             .collect();
-        let top = boxes.first();
+        let (iou, score) = boxes
+            .first()
+            .map_or((0.0, 0.0), |b| (b.iou.unwrap_or(0.0), b.score));
         Pattern {
-            boxes: boxes.clone(),
-            ..pattern(
-                drill,
-                false,
-                top.and_then(|b| b.iou).unwrap_or(0.0),
-                top.map_or(0.0, |b| b.score),
-                0,
-            )
+            boxes,
+            ..pattern(drill, false, iou, score, 0)
         }
     }
 
@@ -412,7 +403,7 @@ mod tests {
 
     #[test]
     fn the_sweep_at_the_run_threshold_is_the_run_itself() {
-        // score_frame and the sweep are two readings of one rule; they must agree.
+        // A frame's own score and the sweep's reading of its boxes must agree.
         let dets = [
             det([400.0, 10.0, 450.0, 60.0], 0.83),
             det([100.0, 100.0, 200.0, 200.0], 0.81),
