@@ -9,7 +9,8 @@ use clap::{Args, ValueEnum};
 use graspline_detection::{Detection, Detector, OrtDetector, RgbView};
 use graspline_framedir::{GraspTruth, GroundTruth, RgbdImage};
 use graspline_perception::{
-    DepthImage, EstimatorConfig, GraspEstimate, GraspEstimator, Method, PixelBox, metrics,
+    DepthImage, EstimateError, EstimatorConfig, GraspEstimate, GraspEstimator, Method, PixelBox,
+    metrics,
 };
 use graspline_sim::{NoiseModel, Simulator};
 use nalgebra::{Point3, Vector3};
@@ -150,6 +151,20 @@ fn top_detection(det: &mut OrtDetector, image: &RgbdImage) -> Result<Option<Dete
     }
 }
 
+/// The estimator on `image`'s depth in the box `[x0, y0, x1, y1]` (source pixels).
+fn estimate_boxed(
+    estimator: &mut GraspEstimator,
+    k: &CameraIntrinsics,
+    image: &RgbdImage,
+    [x0, y0, x1, y1]: [f32; 4],
+) -> Result<GraspEstimate, EstimateError> {
+    let depth = DepthImage {
+        depth: &image.depth,
+        intrinsics: k,
+    };
+    estimator.estimate(&depth, PixelBox { x0, y0, x1, y1 })
+}
+
 /// The estimator on the detector's top box of a frame with no drill (`None`: no box, or the
 /// detector failed).
 fn false_box(
@@ -159,12 +174,7 @@ fn false_box(
     det: &mut OrtDetector,
 ) -> Option<FalseBox> {
     let best = top_detection(det, image).ok()??;
-    let [x0, y0, x1, y1] = best.bbox;
-    let depth = DepthImage {
-        depth: &image.depth,
-        intrinsics: k,
-    };
-    let r = estimator.estimate(&depth, PixelBox { x0, y0, x1, y1 });
+    let r = estimate_boxed(estimator, k, image, best.bbox);
     Some(FalseBox {
         box_xyxy_px: best.bbox,
         score: best.score,
@@ -639,11 +649,7 @@ pub fn evaluate(
         &[x0, y0, x1, y1],
         &d.bbox_xyxy.map(|v| v as f32),
     )));
-    let depth = DepthImage {
-        depth: &image.depth,
-        intrinsics: k,
-    };
-    match estimator.estimate(&depth, PixelBox { x0, y0, x1, y1 }) {
+    match estimate_boxed(estimator, k, image, [x0, y0, x1, y1]) {
         Ok(est) => {
             p.estimated = true;
             p.confidence = Some(est.confidence);
